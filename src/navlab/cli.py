@@ -1,0 +1,273 @@
+"""The ``navlab`` command: parses arguments, calls one runtime function, maps errors to exit codes.
+
+Exit codes: 0 success, 1 a run that failed its purpose, 2 bad input (arguments,
+files, config, unreachable addresses). ``--json`` prints exactly one JSON object on
+stdout; everything for humans goes to stderr.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import signal
+import sys
+import threading
+from collections.abc import Callable
+from enum import Enum
+from pathlib import Path
+from types import FrameType
+from typing import Annotated, Any, NoReturn
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from navlab import __version__
+from navlab.errors import InputError, NavlabError
+
+__all__ = ["app", "main"]
+
+err_console = Console(stderr=True)
+
+app = typer.Typer(
+    name="navlab",
+    help="Localize and fly nano drones indoors from overhead cameras; simulator included.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+sim_app = typer.Typer(help="The simulator: virtual Plutos that speak MSP.", no_args_is_help=True)
+drone_app = typer.Typer(help="Talk to one drone over MSP (HOST[:PORT], port 23 by default).", no_args_is_help=True)
+bench_app = typer.Typer(help="Measure speed figures (medians over repeats).", no_args_is_help=True)
+app.add_typer(sim_app, name="sim")
+app.add_typer(drone_app, name="drone")
+app.add_typer(bench_app, name="bench")
+
+JsonFlag = Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout.")]
+
+
+def _fail(message: str, code: int) -> NoReturn:
+    err_console.print(f"[bold red]error:[/] {message}", highlight=False)
+    raise typer.Exit(code)
+
+
+def _run(fn: Callable[[], Any]) -> Any:
+    """Call ``fn``; navlab errors become one message and an exit code (2 input, 1 run)."""
+    try:
+        return fn()
+    except InputError as err:
+        _fail(str(err), 2)
+    except NavlabError as err:
+        _fail(str(err), 1)
+    except KeyboardInterrupt:
+        _fail("interrupted", 1)
+
+
+def _emit(payload: dict[str, Any]) -> None:
+    sys.stdout.write(json.dumps(payload, sort_keys=False) + "\n")
+    sys.stdout.flush()
+
+
+def _stop_on_signals() -> threading.Event:
+    """An event set by Ctrl-C / SIGTERM, so long-running commands can finish cleanly."""
+    stop = threading.Event()
+
+    def handler(signum: int, frame: FrameType | None) -> None:
+        stop.set()
+
+    signal.signal(signal.SIGINT, handler)
+    signal.signal(signal.SIGTERM, handler)
+    return stop
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"navlab {__version__}")
+        raise typer.Exit(0)
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version and exit.")
+    ] = False,
+    verbose: Annotated[bool, typer.Option("--verbose", "-v", help="Log progress to stderr.")] = False,
+) -> None:
+    logging.basicConfig(
+        level=logging.INFO if verbose else logging.WARNING,
+        format="%(asctime)s %(name)s: %(message)s",
+        stream=sys.stderr,
+    )
+
+
+# -- demo ---------------------------------------------------------------------------------
+class DemoName(str, Enum):
+    """Demos available in this version."""
+
+    link = "link"
+    all = "all"
+
+
+@app.command()
+def demo(
+    name: Annotated[DemoName, typer.Argument(help="Which demo; 'all' runs every one.")] = DemoName.all,
+    drones: Annotated[int, typer.Option("--drones", help="Number of drones.")] = 3,
+    seed: Annotated[int, typer.Option("--seed", help="Random seed.")] = 0,
+    out: Annotated[Path | None, typer.Option("--out", help="Directory for results.")] = None,
+    as_json: JsonFlag = False,
+) -> None:
+    """Run a demo against the built-in simulator (no hardware needed)."""
+    from navlab.runtime import run_link_demo
+
+    def go() -> dict[str, Any]:
+        results: dict[str, Any] = {}
+        if name in (DemoName.link, DemoName.all):
+            say = None if as_json else (lambda msg: err_console.print(f"[cyan]link demo:[/] {msg}"))
+            result = run_link_demo(drones, progress=say)
+            results["link"] = result.to_json()
+            if not as_json:
+                table = Table(title=f"link demo: {drones} virtual Plutos over TCP ({result.seconds:.1f} s)")
+                for col in ("port", "armed", "max alt m", "moved m", "pitch µs", "landed", "sent", "recv", "bad", "rtt ms"):
+                    table.add_column(col)
+                for d in result.drones:
+                    table.add_row(
+                        str(d.port), str(d.armed), f"{d.max_altitude_m:.2f}", f"{d.moved_m:.2f}",
+                        str(d.commanded_pitch_us), str(d.landed), str(d.frames_sent), str(d.frames_received),
+                        str(d.bad_frames), "-" if d.rtt_ms is None else f"{d.rtt_ms:.2f}",
+                    )
+                err_console.print(table)
+        if out is not None:
+            out.mkdir(parents=True, exist_ok=True)
+            tmp = out / "metrics.json.tmp"
+            tmp.write_text(json.dumps(results, indent=2))
+            tmp.replace(out / "metrics.json")
+        return results
+
+    results = _run(go)
+    if as_json:
+        _emit(results)
+    if not all(r.get("ok", True) for r in results.values()):
+        raise typer.Exit(1)
+
+
+# -- sim ----------------------------------------------------------------------------------
+@sim_app.command("serve")
+def sim_serve(
+    drones: Annotated[int, typer.Option("--drones", help="Number of virtual drones.")] = 1,
+    host: Annotated[str, typer.Option("--host", help="Interface to bind (loopback by default).")] = "127.0.0.1",
+    base_port: Annotated[int, typer.Option("--base-port", help="Drone i listens on BASE_PORT + i.")] = 2323,
+) -> None:
+    """Serve virtual Plutos on TCP until Ctrl-C; each speaks MSP like a real one on port 23."""
+    from navlab.runtime import serve_simulated_drones
+
+    stop = _stop_on_signals()
+
+    def ready(server: Any) -> None:
+        table = Table(title=f"{drones} virtual Pluto(s), simulated in real time; Ctrl-C stops")
+        table.add_column("drone")
+        table.add_column("address")
+        for i, port in enumerate(server.ports):
+            table.add_row(str(i), f"tcp://{host}:{port}")
+        err_console.print(table)
+
+    _run(lambda: serve_simulated_drones(drones, host=host, base_port=base_port, stop=stop, on_ready=ready))
+    err_console.print("stopped")
+
+
+# -- drone --------------------------------------------------------------------------------
+Address = Annotated[str, typer.Argument(help="HOST[:PORT] or tcp://HOST:PORT (port 23 by default).")]
+Timeout = Annotated[float, typer.Option("--timeout", help="Connection and reply timeout, s.")]
+Seconds = Annotated[float | None, typer.Option("--seconds", help="How long to hold (default: until Ctrl-C).")]
+
+
+@drone_app.command("status")
+def drone_status(address: Address, as_json: JsonFlag = False, timeout: Timeout = 2.0) -> None:
+    """Firmware, armed state, modes, battery, attitude and altitude (sends no RC)."""
+    from navlab.runtime import drone_status as read_status
+
+    status = _run(lambda: read_status(address, timeout_s=timeout))
+    if as_json:
+        _emit(status.to_json())
+        return
+    table = Table(title=f"drone at {status.address}", show_header=False)
+    for key, value in status.to_json().items():
+        table.add_row(key, _fmt(value))
+    err_console.print(table)
+
+
+def _fmt(value: object) -> str:
+    if isinstance(value, float):
+        return f"{value:.3f}"
+    if isinstance(value, dict):
+        return ", ".join(f"{k}={v}" for k, v in value.items())
+    return str(value)
+
+
+@drone_app.command("arm")
+def drone_arm(address: Address, seconds: Seconds = None, timeout: Timeout = 2.0) -> None:
+    """Arm on the ground (throttle low), hold until Ctrl-C or --seconds, then disarm."""
+    from navlab.runtime import hold_armed
+
+    stop = _stop_on_signals()
+    if not _run(lambda: hold_armed(address, seconds=seconds, stop=stop, timeout_s=timeout)):
+        _fail(f"drone at {address} did not arm (is it level, on the ground, battery ok?)", 1)
+
+
+@drone_app.command("disarm")
+def drone_disarm(address: Address, timeout: Timeout = 2.0) -> None:
+    """Disarm now (motors stop: only on the ground!)."""
+    from navlab.runtime.drone_ops import disarm_drone
+
+    if not _run(lambda: disarm_drone(address, timeout_s=timeout)):
+        _fail(f"drone at {address} did not report disarmed", 1)
+
+
+@drone_app.command("takeoff")
+def drone_takeoff(address: Address, seconds: Seconds = None, timeout: Timeout = 2.0) -> None:
+    """Take off (Pluto command), hover in altitude hold until Ctrl-C or --seconds, then land."""
+    from navlab.runtime import takeoff_and_hover
+
+    stop = _stop_on_signals()
+    if not _run(lambda: takeoff_and_hover(address, seconds=seconds, stop=stop, timeout_s=timeout)):
+        _fail(f"drone at {address} did not take off", 1)
+
+
+@drone_app.command("land")
+def drone_land(address: Address, timeout: Timeout = 2.0) -> None:
+    """Land a flying drone (without disarming it first) and wait until it disarms."""
+    from navlab.runtime import land_drone
+
+    if not _run(lambda: land_drone(address, timeout_s=timeout)):
+        _fail(f"drone at {address} did not report disarmed after landing", 1)
+
+
+# -- bench --------------------------------------------------------------------------------
+@bench_app.command("msp")
+def bench_msp(
+    as_json: JsonFlag = False,
+    repeats: Annotated[int, typer.Option("--repeats", min=1, help="Repeats (median).")] = 7,
+) -> None:
+    """Encode time of one SET_RAW_RC frame and parser throughput."""
+    from navlab.bench import bench_msp as run
+
+    result = _run(lambda: run(repeats=repeats))
+    if as_json:
+        _emit(result.to_json())
+        return
+    table = Table(title="MSP codec (median over repeats)")
+    table.add_column("figure")
+    table.add_column("value")
+    table.add_column("target")
+    table.add_row("encode SET_RAW_RC", f"{result.encode_us:.2f} µs", "≤ 10 µs (paper: 190 ms/packet)")
+    table.add_row("parse telemetry", f"{result.parse_mb_s:.2f} MB/s", "≥ 2 MB/s")
+    table.add_row("parse with 10% garbage", f"{result.parse_garbage_mb_s:.2f} MB/s", "")
+    err_console.print(table)
+
+
+def main() -> None:
+    """Entry point of the ``navlab`` console script."""
+    app()
+
+
+if __name__ == "__main__":
+    main()

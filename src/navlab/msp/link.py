@@ -1,0 +1,648 @@
+"""DroneLink: one drone over MSP v1, with a fixed-rate RC stream and telemetry.
+
+The layering follows cflib: a transport chosen by the address
+(:mod:`navlab.msp.transport`), one reader thread that parses replies into
+:class:`~navlab.msp.telemetry.Telemetry`, and one writer thread that, at a fixed
+rate (45 Hz by default), sends the latest :class:`~navlab.msp.rc.RcCommand`,
+at most one queued command and a round-robin share of telemetry requests, so the
+firmware's ceiling of one MSP command per 3.5 ms loop (≈ 285/s) is never
+approached. Control code only replaces the latest command; it never blocks on
+the network.
+
+Safety: the stream starts with a disarmed frame and never stops while the link
+is open; if the connection drops, the writer reconnects with exponential
+backoff and resumes. :meth:`DroneLink.close` (and leaving a ``with`` block,
+also by an exception) sends neutral sticks, lands, waits for the drone to
+disarm, streams disarm frames and only then closes the socket.
+
+Every link owns its own parser, buffers and state; any number of links can run
+in one process.
+"""
+
+from __future__ import annotations
+
+import logging
+import statistics
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from types import TracebackType
+from typing import Final, Self
+
+from navlab.msp.errors import LinkError, LinkUnreachableError, MspDecodeError
+from navlab.msp.framing import Frame, encode
+from navlab.msp.ids import MspId, PlutoCommand
+from navlab.msp.messages import (
+    Altitude,
+    Analog,
+    ApiVersion,
+    Attitude,
+    CommandState,
+    FcVariant,
+    FlightStatus,
+    Message,
+    RawMessage,
+    RcChannels,
+    SetCommand,
+    Status,
+    command_frame,
+    decode,
+    rc_frame,
+)
+from navlab.msp.parser import Parser
+from navlab.msp.rc import HeadingMode, RcCommand
+from navlab.msp.telemetry import LinkHealth, Sample, Telemetry
+from navlab.msp.transport import DroneAddress, TcpTransport, Transport, parse_address
+from navlab.msp.variants import FirmwareVariant
+
+__all__ = ["DroneLink", "LinkConfig", "TransportFactory"]
+
+_log = logging.getLogger(__name__)
+
+TransportFactory = Callable[[DroneAddress, float], Transport]
+"""Opens a transport to an address within a timeout (s); raises LinkUnreachableError."""
+
+FC_COMMANDS_PER_S: Final = 1e6 / 3500.0
+"""Firmware ceiling: one MSP command per 3.5 ms control loop."""
+
+_DEFAULT_TELEMETRY: Final = (
+    MspId.ATTITUDE,
+    MspId.ALTITUDE,
+    MspId.STATUS,
+    MspId.ATTITUDE,
+    MspId.ALTITUDE,
+    MspId.ANALOG,
+    MspId.ATTITUDE,
+    MspId.ALTITUDE,
+    MspId.RC,
+)
+
+
+@dataclass(frozen=True, slots=True)
+class LinkConfig:
+    """How a :class:`DroneLink` streams and polls.
+
+    Attributes
+    ----------
+    rate_hz : float
+        RC stream rate, Hz (45; ≥ 5 so the 0.5 s firmware failsafe never trips).
+    telemetry : tuple of MspId
+        Round-robin schedule of telemetry requests.
+    telemetry_per_cycle : int
+        Requests sent per RC frame.
+    budget_fraction : float
+        Share of the firmware's ≈ 285 commands/s the stream may use.
+    connect_timeout_s, identify_timeout_s : float
+        Limits for the TCP connection and for the first MSP reply, s.
+    reconnect : bool
+        Reconnect when the connection drops.
+    backoff_initial_s, backoff_max_s : float
+        Reconnection backoff, doubling from initial to max, s.
+    land_timeout_s : float
+        How long :meth:`DroneLink.close` waits for the drone to land and disarm, s.
+    disarm_hold_s : float
+        How long disarm frames are streamed before the socket closes, s.
+    alt_hold : bool
+        Fly in altitude-hold mode (AUX3): the throttle stick commands a climb rate.
+    heading : HeadingMode
+        AUX1 heading mode.
+    assume_variant : FirmwareVariant
+        Decoders to use if the firmware does not identify itself.
+    oneshot_per_cycle : int
+        Queued commands and queries sent per RC frame.
+    stream_rc : bool
+        Stream RC frames (False: a read-only monitor that never commands the drone,
+        for looking at a drone someone else flies).
+    """
+
+    rate_hz: float = 45.0
+    telemetry: tuple[MspId, ...] = _DEFAULT_TELEMETRY
+    telemetry_per_cycle: int = 2
+    budget_fraction: float = 0.6
+    connect_timeout_s: float = 2.0
+    identify_timeout_s: float = 2.0
+    reconnect: bool = True
+    backoff_initial_s: float = 0.1
+    backoff_max_s: float = 2.0
+    land_timeout_s: float = 8.0
+    disarm_hold_s: float = 0.3
+    alt_hold: bool = True
+    heading: HeadingMode = HeadingMode.FREE
+    assume_variant: FirmwareVariant = FirmwareVariant.MAGIS
+    oneshot_per_cycle: int = 1
+    stream_rc: bool = True
+
+    def __post_init__(self) -> None:
+        if not 5.0 <= self.rate_hz <= 100.0:
+            raise ValueError(f"rate_hz must be within 5..100 Hz, got {self.rate_hz}")
+        per_s = self.rate_hz * (1 + self.telemetry_per_cycle)
+        budget = self.budget_fraction * FC_COMMANDS_PER_S
+        if per_s > budget:
+            raise ValueError(
+                f"rate_hz={self.rate_hz} with telemetry_per_cycle={self.telemetry_per_cycle} sends "
+                f"{per_s:.0f} commands/s, above the budget of {budget:.0f}/s "
+                f"({self.budget_fraction:.0%} of the firmware's {FC_COMMANDS_PER_S:.0f}/s)"
+            )
+        if self.telemetry_per_cycle and not self.telemetry:
+            raise ValueError("telemetry schedule is empty but telemetry_per_cycle > 0")
+
+
+def _tcp_factory(address: DroneAddress, timeout_s: float) -> Transport:
+    return TcpTransport.connect(address, timeout_s)
+
+
+class DroneLink:
+    """A link to one drone: connect, stream RC, read telemetry, land safely on close.
+
+    Parameters
+    ----------
+    address : str or DroneAddress
+        ``tcp://host:port``, ``host:port`` or ``host`` (port 23).
+    config : LinkConfig, optional
+    transport_factory : callable, optional
+        Opens the transport (default: TCP).
+    initial_rc : RcCommand, optional
+        First command streamed (default: disarmed). Use an armed-neutral frame to take
+        over a drone that is already flying without disarming it.
+    clock : callable, optional
+        Monotonic time source, s.
+
+    Examples
+    --------
+    >>> with DroneLink("127.0.0.1:5760") as link:  # doctest: +SKIP
+    ...     link.takeoff()
+    ...     link.set_rc(pitch=1550)
+    """
+
+    def __init__(
+        self,
+        address: str | DroneAddress,
+        config: LinkConfig | None = None,
+        *,
+        transport_factory: TransportFactory | None = None,
+        initial_rc: RcCommand | None = None,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.address = address if isinstance(address, DroneAddress) else parse_address(address)
+        self.config = config or LinkConfig()
+        self._factory = transport_factory or _tcp_factory
+        self._clock = clock
+        self._lock = threading.RLock()
+        self._changed = threading.Condition(self._lock)
+        self._stop = threading.Event()
+        self._transport: Transport | None = None
+        self._parser = Parser()
+        self._rc = initial_rc or RcCommand.disarmed(alt_hold=self.config.alt_hold, heading=self.config.heading)
+        self._arm_requested = self._rc.arm_switch
+        self._oneshots: deque[tuple[bytes, int | None]] = deque()
+        self._schedule_pos = 0
+        self._telemetry = Telemetry()
+        self._replies: dict[int, tuple[int, Message | RawMessage | None]] = {}
+        self._reply_seq = 0
+        self._outstanding: dict[int, float] = {}
+        self._rtts: deque[float] = deque(maxlen=64)
+        self._variant = self.config.assume_variant
+        self._identified = False
+        self._frames_sent = 0
+        self._frames_received = 0
+        self._error_replies = 0
+        self._acks = 0
+        self._reconnects = 0
+        self._last_rx: float | None = None
+        self._opened = False
+        self._closed = False
+        self._writer: threading.Thread | None = None
+        self._reader: threading.Thread | None = None
+        self.fc_variant: str | None = None
+        self.api_version: ApiVersion | None = None
+
+    # -- lifecycle ------------------------------------------------------------------
+    def open(self) -> Self:
+        """Connect, start streaming disarmed frames and identify the firmware.
+
+        Raises
+        ------
+        LinkUnreachableError
+            Refused, unreachable, timed out, or the peer does not answer MSP.
+        """
+        if self._opened:
+            return self
+        transport = self._factory(self.address, self.config.connect_timeout_s)
+        with self._lock:
+            self._transport = transport
+            self._opened = True
+        self._writer = threading.Thread(target=self._write_loop, name=f"msp-writer {self.address}", daemon=True)
+        self._reader = threading.Thread(target=self._read_loop, name=f"msp-reader {self.address}", daemon=True)
+        self._reader.start()
+        self._writer.start()
+        try:
+            self._identify()
+        except BaseException:
+            self._shutdown()
+            raise
+        return self
+
+    def __enter__(self) -> Self:
+        return self.open()
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        if exc is not None:
+            _log.warning("leaving link to %s on %s: landing", self.address, exc_type.__name__ if exc_type else exc)
+        self.close()
+
+    def close(self, *, land: bool = True) -> None:
+        """Bring the drone down safely, then close the connection.
+
+        With ``land`` (the default) an armed drone gets neutral sticks and the land
+        command, and the link waits (up to ``land_timeout_s``) until it reports
+        disarmed. Then disarm frames are streamed for ``disarm_hold_s`` before the
+        socket closes. Idempotent.
+        """
+        if not self._opened or self._closed:
+            return
+        if not self.config.stream_rc:
+            self._shutdown()
+            return
+        try:
+            if land and self.connected and self._maybe_armed():
+                self._land_and_wait(self.config.land_timeout_s)
+            self.set_rc(RcCommand.disarmed(alt_hold=self.config.alt_hold, heading=self.config.heading))
+            self._stop.wait(self.config.disarm_hold_s)
+        finally:
+            self._shutdown()
+
+    def _shutdown(self) -> None:
+        self._closed = True
+        self._stop.set()
+        for thread in (self._writer, self._reader):
+            if thread is not None and thread is not threading.current_thread():
+                thread.join(timeout=2.0)
+        with self._lock:
+            if self._transport is not None:
+                self._transport.close()
+                self._transport = None
+            self._changed.notify_all()
+
+    # -- identity -------------------------------------------------------------------
+    def _identify(self) -> None:
+        timeout = self.config.identify_timeout_s
+        reply = self._request(MspId.FC_VARIANT, timeout)
+        if reply is None and self._last_rx is None:
+            raise LinkUnreachableError(
+                f"{self.address} accepted the connection but sent no MSP reply within "
+                f"{timeout:g} s: is it a flight controller speaking MSP v1?"
+            )
+        if isinstance(reply, FcVariant):
+            self.fc_variant = reply.identifier
+            variant = reply.variant
+            if variant is not FirmwareVariant.UNKNOWN:
+                self._variant = variant
+        api = self._request(MspId.API_VERSION, timeout)
+        if isinstance(api, ApiVersion):
+            self.api_version = api
+        self._identified = True
+        _log.info("link %s: firmware %s (%s)", self.address, self.fc_variant, self._variant.name)
+
+    @property
+    def variant(self) -> FirmwareVariant:
+        """The firmware family, as identified at connection (or ``assume_variant``)."""
+        return self._variant
+
+    # -- commands -------------------------------------------------------------------
+    @property
+    def rc(self) -> RcCommand:
+        """The command currently streamed."""
+        with self._lock:
+            return self._rc
+
+    def set_rc(
+        self,
+        rc: RcCommand | None = None,
+        *,
+        roll: int | None = None,
+        pitch: int | None = None,
+        throttle: int | None = None,
+        yaw: int | None = None,
+    ) -> RcCommand:
+        """Replace the streamed command (whole, or just the given sticks); returns it."""
+        self._require_stream()
+        with self._lock:
+            base = self._rc if rc is None else rc
+            new = base.with_sticks(roll=roll, pitch=pitch, throttle=throttle, yaw=yaw)
+            self._rc = new
+            if new.arm_switch:
+                self._arm_requested = True
+            return new
+
+    def _require_stream(self) -> None:
+        if not self.config.stream_rc:
+            raise LinkError(f"link to {self.address} is a read-only monitor (stream_rc=False)")
+
+    def send(self, message: Message) -> None:
+        """Queue one message (sent once, in the next free writer slot)."""
+        self._require_stream()
+        frame = command_frame(message, self._variant)
+        with self._lock:
+            self._oneshots.append((frame, None))
+
+    def query(self, cmd: MspId | int, timeout_s: float = 1.0) -> Message | RawMessage:
+        """Request one message and wait for its reply.
+
+        Raises
+        ------
+        LinkError
+            No reply within ``timeout_s``, or the firmware answered with an error.
+        """
+        reply = self._request(int(cmd), timeout_s)
+        if reply is None:
+            raise LinkError(f"{self.address} gave no valid reply to MSP {cmd} within {timeout_s:g} s")
+        return reply
+
+    def _request(self, cmd: int, timeout_s: float) -> Message | RawMessage | None:
+        with self._lock:
+            seq = self._replies.get(cmd, (0, None))[0]
+            self._oneshots.append((encode(cmd), cmd))
+            deadline = self._clock() + timeout_s
+            while not self._stop.is_set():
+                got = self._replies.get(cmd)
+                if got is not None and got[0] > seq:
+                    return got[1]
+                remaining = deadline - self._clock()
+                if remaining <= 0:
+                    return None
+                self._changed.wait(min(remaining, 0.05))
+        return None
+
+    def arm(self, *, wait: bool = True, timeout_s: float = 2.0) -> bool:
+        """Arm by switch: ARM box on with throttle low. Returns whether STATUS confirms it."""
+        self.set_rc(RcCommand.arming(alt_hold=self.config.alt_hold, heading=self.config.heading))
+        return not wait or self.wait_for(lambda t: t.armed is True, timeout_s)
+
+    def disarm(self, *, wait: bool = True, timeout_s: float = 2.0) -> bool:
+        """ARM box off (the firmware disarms at once). Returns whether STATUS confirms it."""
+        self.set_rc(RcCommand.disarmed(alt_hold=self.config.alt_hold, heading=self.config.heading))
+        ok = not wait or self.wait_for(lambda t: t.armed is False, timeout_s)
+        if ok:
+            with self._lock:
+                self._arm_requested = False
+        return ok
+
+    def takeoff(self, *, wait: bool = False, timeout_s: float = 5.0) -> bool:
+        """Pluto take-off: ARM box on, sticks centred, MSP_SET_COMMAND take-off (sent once).
+
+        The firmware arms itself and climbs about 1.2 m, then holds altitude.
+        Returns whether the drone reports armed (immediately True unless ``wait``).
+
+        Raises
+        ------
+        LinkError
+            The firmware is not Pluto's (it has no take-off command).
+        """
+        if not self._variant.is_pluto:
+            raise LinkError(
+                f"{self.address} runs {self._variant.name}, which has no take-off command; "
+                "arm() and raise the throttle instead"
+            )
+        self.set_rc(RcCommand.armed_neutral(alt_hold=True, heading=self.config.heading))
+        self.send(SetCommand(PlutoCommand.TAKE_OFF))
+        return not wait or self.wait_for(lambda t: t.armed is True, timeout_s)
+
+    def land(self, *, wait: bool = False, timeout_s: float | None = None) -> bool:
+        """Land: neutral sticks and the land command (Pluto) or a slow descent (others).
+
+        With ``wait``, block until the drone reports disarmed (or ``timeout_s``,
+        default ``land_timeout_s``) and return whether it did.
+        """
+        timeout = self.config.land_timeout_s if timeout_s is None else timeout_s
+        if wait:
+            return self._land_and_wait(timeout)
+        self._start_landing()
+        return True
+
+    def _start_landing(self) -> None:
+        neutral = RcCommand.armed_neutral(alt_hold=True, heading=self.config.heading)
+        if self._variant.is_pluto:
+            self.set_rc(neutral)
+            self.send(SetCommand(PlutoCommand.LAND))
+        else:
+            self.set_rc(neutral.with_sticks(throttle=1300))
+
+    def _land_and_wait(self, timeout_s: float) -> bool:
+        start = self._clock()
+        self._start_landing()
+
+        def down(t: Telemetry) -> bool:
+            st = t.status
+            return st is not None and st.t_s > start and not st.value.armed
+
+        landed = self.wait_for(down, timeout_s)
+        if not landed:
+            _log.warning("drone at %s did not report disarmed within %.1f s of landing", self.address, timeout_s)
+        return landed
+
+    def _maybe_armed(self) -> bool:
+        with self._lock:
+            return self._arm_requested or self._telemetry.armed is True
+
+    # -- state ----------------------------------------------------------------------
+    @property
+    def connected(self) -> bool:
+        """A transport is open."""
+        with self._lock:
+            return self._transport is not None
+
+    @property
+    def telemetry(self) -> Telemetry:
+        """The latest telemetry (a consistent snapshot)."""
+        with self._lock:
+            return self._telemetry
+
+    def wait_for(self, predicate: Callable[[Telemetry], bool], timeout_s: float) -> bool:
+        """Block until ``predicate(telemetry)`` holds or ``timeout_s`` passes."""
+        deadline = self._clock() + timeout_s
+        with self._lock:
+            while True:
+                if predicate(self._telemetry):
+                    return True
+                remaining = deadline - self._clock()
+                if remaining <= 0 or self._stop.is_set():
+                    return False
+                self._changed.wait(min(remaining, 0.05))
+
+    @property
+    def health(self) -> LinkHealth:
+        """Connection state and counters."""
+        with self._lock:
+            age = None if self._last_rx is None else self._clock() - self._last_rx
+            rtt = statistics.median(self._rtts) if self._rtts else None
+            stats = self._parser.stats
+            return LinkHealth(
+                connected=self._transport is not None,
+                variant=self._variant,
+                last_reply_age_s=age,
+                frames_sent=self._frames_sent,
+                frames_received=self._frames_received,
+                bad_frames=stats.bad_frames + self._error_replies,
+                acks=self._acks,
+                rtt_s=rtt,
+                reconnects=self._reconnects,
+                rc_rate_hz=self.config.rate_hz,
+            )
+
+    # -- threads --------------------------------------------------------------------
+    def _batch(self, now: float) -> bytes:
+        cfg = self.config
+        with self._lock:
+            parts = [rc_frame(self._rc)] if cfg.stream_rc else []
+            for _ in range(min(cfg.oneshot_per_cycle, len(self._oneshots))):
+                frame, cmd = self._oneshots.popleft()
+                parts.append(frame)
+                if cmd is not None:
+                    self._outstanding.setdefault(cmd, now)
+            for _ in range(cfg.telemetry_per_cycle):
+                cmd = int(cfg.telemetry[self._schedule_pos % len(cfg.telemetry)])
+                self._schedule_pos += 1
+                sent = self._outstanding.get(cmd)
+                if sent is None or now - sent > 1.0:
+                    self._outstanding[cmd] = now
+                parts.append(encode(cmd))
+            self._frames_sent += len(parts)
+        return b"".join(parts)
+
+    def _write_loop(self) -> None:
+        period = 1.0 / self.config.rate_hz
+        next_tick = self._clock()
+        backoff = self.config.backoff_initial_s
+        while not self._stop.is_set():
+            transport = self._current()
+            if transport is None:
+                if not self.config.reconnect:
+                    self._stop.wait(period)
+                    continue
+                if self._try_reconnect():
+                    backoff = self.config.backoff_initial_s
+                    next_tick = self._clock()
+                else:
+                    self._stop.wait(backoff)
+                    backoff = min(2.0 * backoff, self.config.backoff_max_s)
+                continue
+            try:
+                transport.send(self._batch(self._clock()))
+            except OSError as err:
+                self._lost(transport, err)
+                continue
+            except Exception:  # a bug must never stop the stream
+                _log.exception("link %s: failed to build an RC batch", self.address)
+            next_tick += period
+            delay = next_tick - self._clock()
+            if delay < -period:  # fell behind (suspended?): do not burst to catch up
+                next_tick = self._clock()
+                delay = 0.0
+            self._stop.wait(max(delay, 0.0))
+
+    def _try_reconnect(self) -> bool:
+        try:
+            transport = self._factory(self.address, self.config.connect_timeout_s)
+        except LinkUnreachableError as err:
+            _log.debug("reconnect to %s failed: %s", self.address, err)
+            return False
+        with self._lock:
+            if self._stop.is_set():
+                transport.close()
+                return False
+            self._transport = transport
+            self._reconnects += 1
+            self._outstanding.clear()
+            self._changed.notify_all()
+        _log.info("link %s: reconnected", self.address)
+        return True
+
+    def _current(self) -> Transport | None:
+        with self._lock:
+            return self._transport
+
+    def _lost(self, transport: Transport, err: BaseException) -> None:
+        with self._lock:
+            if self._transport is not transport:
+                return
+            self._transport = None
+            for frame in self._parser.flush():
+                self._handle(frame, self._clock())
+            self._changed.notify_all()
+        transport.close()
+        if not self._stop.is_set():
+            _log.warning("link %s lost: %s", self.address, err)
+
+    def _read_loop(self) -> None:
+        while not self._stop.is_set():
+            transport = self._current()
+            if transport is None:
+                with self._lock:
+                    self._changed.wait(0.05)
+                continue
+            try:
+                data = transport.recv(0.1)
+            except OSError as err:
+                self._lost(transport, err)
+                continue
+            if not data:
+                continue
+            now = self._clock()
+            with self._lock:
+                for frame in self._parser.feed(data):
+                    try:
+                        self._handle(frame, now)
+                    except Exception:  # isolate one bad frame: log, count, go on
+                        self._error_replies += 1
+                        _log.exception("link %s: failed to handle %s", self.address, frame)
+                self._changed.notify_all()
+
+    def _handle(self, frame: Frame, now: float) -> None:
+        if frame.direction == "<":
+            return  # an echo of a request: not from the flight controller
+        self._frames_received += 1
+        self._last_rx = now
+        sent = self._outstanding.pop(frame.cmd, None)
+        if sent is not None:
+            self._rtts.append(now - sent)
+        if frame.direction == "!":
+            self._error_replies += 1
+            self._reply_seq += 1
+            self._replies[frame.cmd] = (self._replies.get(frame.cmd, (0, None))[0] + 1, None)
+            return
+        if not frame.payload and frame.cmd >= 200:
+            self._acks += 1
+            return
+        try:
+            message = decode(frame.cmd, frame.payload, self._variant)
+        except MspDecodeError as err:
+            self._error_replies += 1
+            _log.debug("link %s: %s", self.address, err)
+            return
+        self._replies[frame.cmd] = (self._replies.get(frame.cmd, (0, None))[0] + 1, message)
+        self._telemetry = _updated(self._telemetry, message, now)
+
+
+def _updated(tel: Telemetry, message: Message | RawMessage, now: float) -> Telemetry:
+    if isinstance(message, Attitude):
+        return replace(tel, attitude=Sample(message, now))
+    if isinstance(message, Altitude):
+        return replace(tel, altitude=Sample(message, now))
+    if isinstance(message, Analog):
+        return replace(tel, analog=Sample(message, now))
+    if isinstance(message, RcChannels):
+        return replace(tel, rc=Sample(message, now))
+    if isinstance(message, Status):
+        return replace(tel, status=Sample(message, now))
+    if isinstance(message, CommandState):
+        return replace(tel, command=Sample(message, now))
+    if isinstance(message, FlightStatus):
+        return replace(tel, flight_status=Sample(message, now))
+    return tel

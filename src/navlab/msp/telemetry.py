@@ -1,0 +1,93 @@
+"""Timestamped telemetry and link-health values reported by a :class:`~navlab.msp.link.DroneLink`."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Generic, TypeVar
+
+from navlab.msp.messages import Altitude, Analog, Attitude, CommandState, FlightStatus, RcChannels, Status
+from navlab.msp.variants import FirmwareVariant
+
+__all__ = ["LinkHealth", "Sample", "Telemetry"]
+
+T = TypeVar("T")
+
+
+@dataclass(frozen=True, slots=True)
+class Sample(Generic[T]):
+    """A decoded value and the time it was received.
+
+    Attributes
+    ----------
+    value : T
+    t_s : float
+        Receive time on the link's clock (``time.monotonic`` by default), s.
+    """
+
+    value: T
+    t_s: float
+
+
+@dataclass(frozen=True, slots=True)
+class Telemetry:
+    """The latest of each telemetry message from one drone (None until first received)."""
+
+    attitude: Sample[Attitude] | None = None
+    altitude: Sample[Altitude] | None = None
+    analog: Sample[Analog] | None = None
+    rc: Sample[RcChannels] | None = None
+    status: Sample[Status] | None = None
+    command: Sample[CommandState] | None = None
+    flight_status: Sample[FlightStatus] | None = None
+
+    @property
+    def armed(self) -> bool | None:
+        """Armed according to the latest MSP_STATUS (None before one arrived)."""
+        return None if self.status is None else self.status.value.armed
+
+    @property
+    def battery_v(self) -> float | None:
+        """Latest battery voltage, V."""
+        return None if self.analog is None else self.analog.value.voltage_v
+
+    @property
+    def altitude_m(self) -> float | None:
+        """Latest altitude estimate of the drone, m."""
+        return None if self.altitude is None else self.altitude.value.altitude_m
+
+
+@dataclass(frozen=True, slots=True)
+class LinkHealth:
+    """State and counters of one link.
+
+    Attributes
+    ----------
+    connected : bool
+    variant : FirmwareVariant
+        Firmware identified at connection.
+    last_reply_age_s : float or None
+        Time since the last valid frame from the drone, s.
+    frames_sent, frames_received : int
+        MSP frames written / parsed since the link was created.
+    bad_frames : int
+        Frames rejected by the parser plus error replies (``$M!``).
+    acks : int
+        Empty replies acknowledging commands.
+    rtt_s : float or None
+        Median round trip of recent telemetry requests, s.
+    reconnects : int
+        Successful reconnections after a lost connection.
+    rc_rate_hz : float
+        Configured RC stream rate, Hz.
+    """
+
+    connected: bool
+    variant: FirmwareVariant
+    last_reply_age_s: float | None
+    frames_sent: int
+    frames_received: int
+    bad_frames: int
+    acks: int
+    rtt_s: float | None
+    reconnects: int
+    rc_rate_hz: float

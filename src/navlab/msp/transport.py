@@ -1,0 +1,142 @@
+"""Byte transports under a :class:`~navlab.msp.link.DroneLink`, chosen by URI scheme.
+
+``tcp://host:port`` (or just ``host[:port]``; port 23 by default, as a Pluto's
+ESP8266 bridge listens) opens a TCP socket with ``TCP_NODELAY``. Betaflight and
+INAV software-in-the-loop builds listen on TCP 5761. Transports are plain objects
+behind the :class:`Transport` protocol, so tests and other runtimes can inject
+their own (cflib's ``crtp`` drivers are the model).
+"""
+
+from __future__ import annotations
+
+import socket
+from dataclasses import dataclass
+from typing import Final, Protocol
+from urllib.parse import urlsplit
+
+from navlab.msp.errors import LinkUnreachableError
+
+__all__ = ["DEFAULT_PORT", "DroneAddress", "TcpTransport", "Transport", "parse_address"]
+
+DEFAULT_PORT: Final = 23
+
+
+class Transport(Protocol):
+    """A connected byte stream to one drone."""
+
+    def send(self, data: bytes) -> None:
+        """Send all of ``data``; raises :class:`OSError` if the connection is gone."""
+        ...
+
+    def recv(self, timeout_s: float) -> bytes:
+        """Bytes received within ``timeout_s`` (``b""`` if none); raises on a closed peer."""
+        ...
+
+    def close(self) -> None:
+        """Close the connection (idempotent)."""
+        ...
+
+
+@dataclass(frozen=True, slots=True)
+class DroneAddress:
+    """Where a drone is reached: ``scheme://host:port``."""
+
+    host: str
+    port: int = DEFAULT_PORT
+    scheme: str = "tcp"
+
+    def __str__(self) -> str:
+        return f"{self.scheme}://{self.host}:{self.port}"
+
+
+def parse_address(text: str, *, default_port: int = DEFAULT_PORT) -> DroneAddress:
+    """Parse ``tcp://host:port``, ``host:port`` or ``host`` into a :class:`DroneAddress`.
+
+    Raises
+    ------
+    LinkUnreachableError
+        If the text is not such an address (an :class:`~navlab.errors.InputError`).
+
+    Examples
+    --------
+    >>> parse_address("192.168.4.1")
+    DroneAddress(host='192.168.4.1', port=23, scheme='tcp')
+    >>> str(parse_address("tcp://127.0.0.1:5761"))
+    'tcp://127.0.0.1:5761'
+    """
+    raw = text.strip()
+    if not raw:
+        raise LinkUnreachableError("drone address is empty; expected HOST[:PORT] or tcp://HOST:PORT")
+    url = raw if "://" in raw else f"tcp://{raw}"
+    try:
+        parts = urlsplit(url)
+        port = parts.port
+    except ValueError as err:
+        raise LinkUnreachableError(f"bad drone address {text!r}: {err}") from err
+    if parts.scheme != "tcp":
+        raise LinkUnreachableError(
+            f"bad drone address {text!r}: scheme {parts.scheme!r} is not supported (use tcp://)"
+        )
+    if not parts.hostname or parts.path not in ("", "/"):
+        raise LinkUnreachableError(f"bad drone address {text!r}: expected HOST[:PORT]")
+    return DroneAddress(host=parts.hostname, port=default_port if port is None else port)
+
+
+class TcpTransport:
+    """A TCP connection with Nagle's algorithm off (one MSP frame = one small segment).
+
+    Use :meth:`connect` to open one.
+    """
+
+    def __init__(self, sock: socket.socket, address: DroneAddress) -> None:
+        self._sock = sock
+        self.address = address
+
+    @classmethod
+    def connect(cls, address: DroneAddress, timeout_s: float) -> TcpTransport:
+        """Connect within ``timeout_s`` seconds.
+
+        Raises
+        ------
+        LinkUnreachableError
+            Refused, unreachable, unknown host or timed out; the message names the address.
+        """
+        try:
+            sock = socket.create_connection((address.host, address.port), timeout=timeout_s)
+        except TimeoutError as err:
+            raise LinkUnreachableError(
+                f"no answer from drone at {address} within {timeout_s:g} s"
+            ) from err
+        except ConnectionRefusedError as err:
+            raise LinkUnreachableError(
+                f"connection refused by {address}: nothing listens on port {address.port}"
+            ) from err
+        except OSError as err:
+            raise LinkUnreachableError(f"cannot reach drone at {address}: {err.strerror or err}") from err
+        sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_KEEPALIVE, 1)
+        sock.settimeout(None)
+        return cls(sock, address)
+
+    def send(self, data: bytes) -> None:
+        """Send all of ``data``."""
+        self._sock.sendall(data)
+
+    def recv(self, timeout_s: float) -> bytes:
+        """Receive what arrives within ``timeout_s``; raises ConnectionError on EOF."""
+        self._sock.settimeout(timeout_s)
+        try:
+            data = self._sock.recv(65536)
+        except TimeoutError:
+            return b""
+        if not data:
+            raise ConnectionResetError(f"drone at {self.address} closed the connection")
+        return data
+
+    def close(self) -> None:
+        """Close the socket."""
+        try:
+            self._sock.shutdown(socket.SHUT_RDWR)
+        except OSError:
+            pass
+        self._sock.close()

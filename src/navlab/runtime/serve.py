@@ -1,0 +1,48 @@
+"""``navlab sim serve``: virtual Plutos on loopback ports, simulated in real time."""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable
+
+import numpy as np
+
+from navlab.errors import InputError
+from navlab.sim import Fleet, PlutoServer
+
+__all__ = ["grid_positions", "serve_simulated_drones"]
+
+
+def grid_positions(n: int, spacing_m: float = 0.5) -> np.ndarray:
+    """Start positions for ``n`` drones on the floor: a square grid, centred, shape (n, 3)."""
+    cols = max(1, int(np.ceil(np.sqrt(n))))
+    idx = np.arange(n)
+    xy = np.stack((idx % cols, idx // cols), axis=1).astype(float) * spacing_m
+    xy -= xy.mean(axis=0) if n else 0.0
+    return np.column_stack((xy, np.zeros(n)))
+
+
+def serve_simulated_drones(
+    n: int,
+    *,
+    host: str = "127.0.0.1",
+    base_port: int,
+    stop: threading.Event,
+    on_ready: Callable[[PlutoServer], None] | None = None,
+) -> None:
+    """Serve ``n`` simulated drones until ``stop`` is set.
+
+    Raises
+    ------
+    InputError
+        ``n`` out of range or a port cannot be bound.
+    """
+    if not 1 <= n <= 100:
+        raise InputError(f"--drones must be within 1..100, got {n}")
+    if not 0 <= base_port <= 65535 - n:
+        raise InputError(f"--base-port must be within 0..{65535 - n}, got {base_port}")
+    fleet = Fleet(grid_positions(n))
+    with PlutoServer(fleet, host=host, base_port=base_port) as server:
+        if on_ready is not None:
+            on_ready(server)
+        stop.wait()
