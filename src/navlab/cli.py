@@ -13,7 +13,7 @@ import signal
 import sys
 import threading
 from collections.abc import Callable
-from enum import Enum
+from enum import StrEnum
 from pathlib import Path
 from types import FrameType
 from typing import Annotated, Any, NoReturn
@@ -37,7 +37,9 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
 )
 sim_app = typer.Typer(help="The simulator: virtual Plutos that speak MSP.", no_args_is_help=True)
-drone_app = typer.Typer(help="Talk to one drone over MSP (HOST[:PORT], port 23 by default).", no_args_is_help=True)
+drone_app = typer.Typer(
+    help="Talk to one drone over MSP (HOST[:PORT], port 23 by default).", no_args_is_help=True
+)
 bench_app = typer.Typer(help="Measure speed figures (medians over repeats).", no_args_is_help=True)
 app.add_typer(sim_app, name="sim")
 app.add_typer(drone_app, name="drone")
@@ -89,9 +91,14 @@ def _version(value: bool) -> None:
 @app.callback()
 def _root(
     version: Annotated[
-        bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version and exit.")
+        bool,
+        typer.Option(
+            "--version", callback=_version, is_eager=True, help="Print the version and exit."
+        ),
     ] = False,
-    verbose: Annotated[bool, typer.Option("--verbose", "-v", help="Log progress to stderr.")] = False,
+    verbose: Annotated[
+        bool, typer.Option("--verbose", "-v", help="Log progress to stderr.")
+    ] = False,
 ) -> None:
     logging.basicConfig(
         level=logging.INFO if verbose else logging.WARNING,
@@ -101,7 +108,7 @@ def _root(
 
 
 # -- demo ---------------------------------------------------------------------------------
-class DemoName(str, Enum):
+class DemoName(StrEnum):
     """Demos available in this version."""
 
     link = "link"
@@ -110,7 +117,9 @@ class DemoName(str, Enum):
 
 @app.command()
 def demo(
-    name: Annotated[DemoName, typer.Argument(help="Which demo; 'all' runs every one.")] = DemoName.all,
+    name: Annotated[
+        DemoName, typer.Argument(help="Which demo; 'all' runs every one.")
+    ] = DemoName.all,
     drones: Annotated[int, typer.Option("--drones", help="Number of drones.")] = 3,
     seed: Annotated[int, typer.Option("--seed", help="Random seed.")] = 0,
     out: Annotated[Path | None, typer.Option("--out", help="Directory for results.")] = None,
@@ -126,14 +135,34 @@ def demo(
             result = run_link_demo(drones, progress=say)
             results["link"] = result.to_json()
             if not as_json:
-                table = Table(title=f"link demo: {drones} virtual Plutos over TCP ({result.seconds:.1f} s)")
-                for col in ("port", "armed", "max alt m", "moved m", "pitch µs", "landed", "sent", "recv", "bad", "rtt ms"):
+                table = Table(
+                    title=f"link demo: {drones} virtual Plutos over TCP ({result.seconds:.1f} s)"
+                )
+                for col in (
+                    "port",
+                    "armed",
+                    "max alt m",
+                    "moved m",
+                    "pitch µs",
+                    "landed",
+                    "sent",
+                    "recv",
+                    "bad",
+                    "rtt ms",
+                ):
                     table.add_column(col)
                 for d in result.drones:
                     table.add_row(
-                        str(d.port), str(d.armed), f"{d.max_altitude_m:.2f}", f"{d.moved_m:.2f}",
-                        str(d.commanded_pitch_us), str(d.landed), str(d.frames_sent), str(d.frames_received),
-                        str(d.bad_frames), "-" if d.rtt_ms is None else f"{d.rtt_ms:.2f}",
+                        str(d.port),
+                        str(d.armed),
+                        f"{d.max_altitude_m:.2f}",
+                        f"{d.moved_m:.2f}",
+                        str(d.commanded_pitch_us),
+                        str(d.landed),
+                        str(d.frames_sent),
+                        str(d.frames_received),
+                        str(d.bad_frames),
+                        "-" if d.rtt_ms is None else f"{d.rtt_ms:.2f}",
                     )
                 err_console.print(table)
         if out is not None:
@@ -154,8 +183,12 @@ def demo(
 @sim_app.command("serve")
 def sim_serve(
     drones: Annotated[int, typer.Option("--drones", help="Number of virtual drones.")] = 1,
-    host: Annotated[str, typer.Option("--host", help="Interface to bind (loopback by default).")] = "127.0.0.1",
-    base_port: Annotated[int, typer.Option("--base-port", help="Drone i listens on BASE_PORT + i.")] = 2323,
+    host: Annotated[
+        str, typer.Option("--host", help="Interface to bind (loopback by default).")
+    ] = "127.0.0.1",
+    base_port: Annotated[
+        int, typer.Option("--base-port", help="Drone i listens on BASE_PORT + i.")
+    ] = 2323,
 ) -> None:
     """Serve virtual Plutos on TCP until Ctrl-C; each speaks MSP like a real one on port 23."""
     from navlab.runtime import serve_simulated_drones
@@ -170,14 +203,22 @@ def sim_serve(
             table.add_row(str(i), f"tcp://{host}:{port}")
         err_console.print(table)
 
-    _run(lambda: serve_simulated_drones(drones, host=host, base_port=base_port, stop=stop, on_ready=ready))
+    _run(
+        lambda: serve_simulated_drones(
+            drones, host=host, base_port=base_port, stop=stop, on_ready=ready
+        )
+    )
     err_console.print("stopped")
 
 
 # -- drone --------------------------------------------------------------------------------
-Address = Annotated[str, typer.Argument(help="HOST[:PORT] or tcp://HOST:PORT (port 23 by default).")]
+Address = Annotated[
+    str, typer.Argument(help="HOST[:PORT] or tcp://HOST:PORT (port 23 by default).")
+]
 Timeout = Annotated[float, typer.Option("--timeout", help="Connection and reply timeout, s.")]
-Seconds = Annotated[float | None, typer.Option("--seconds", help="How long to hold (default: until Ctrl-C).")]
+Seconds = Annotated[
+    float | None, typer.Option("--seconds", help="How long to hold (default: until Ctrl-C).")
+]
 
 
 @drone_app.command("status")
@@ -258,7 +299,9 @@ def bench_msp(
     table.add_column("figure")
     table.add_column("value")
     table.add_column("target")
-    table.add_row("encode SET_RAW_RC", f"{result.encode_us:.2f} µs", "≤ 10 µs (paper: 190 ms/packet)")
+    table.add_row(
+        "encode SET_RAW_RC", f"{result.encode_us:.2f} µs", "≤ 10 µs (paper: 190 ms/packet)"
+    )
     table.add_row("parse telemetry", f"{result.parse_mb_s:.2f} MB/s", "≥ 2 MB/s")
     table.add_row("parse with 10% garbage", f"{result.parse_garbage_mb_s:.2f} MB/s", "")
     err_console.print(table)

@@ -6,7 +6,13 @@ and :class:`DroneLink` (one drone over TCP: fixed-rate RC stream, telemetry,
 reconnection, safe landing on close).
 """
 
-from navlab.msp.errors import LinkError, LinkUnreachableError, MspDecodeError, MspEncodeError, MspError
+from navlab.msp.errors import (
+    LinkError,
+    LinkUnreachableError,
+    MspDecodeError,
+    MspEncodeError,
+    MspError,
+)
 from navlab.msp.framing import Frame, crc8_dvb_s2, encode, xor_checksum
 from navlab.msp.ids import MspId, PlutoCommand, PlutoCommandStatus
 from navlab.msp.link import DroneLink, LinkConfig

@@ -194,7 +194,9 @@ class DroneLink:
         self._stop = threading.Event()
         self._transport: Transport | None = None
         self._parser = Parser()
-        self._rc = initial_rc or RcCommand.disarmed(alt_hold=self.config.alt_hold, heading=self.config.heading)
+        self._rc = initial_rc or RcCommand.disarmed(
+            alt_hold=self.config.alt_hold, heading=self.config.heading
+        )
         self._arm_requested = self._rc.arm_switch
         self._oneshots: deque[tuple[bytes, int | None]] = deque()
         self._schedule_pos = 0
@@ -233,8 +235,12 @@ class DroneLink:
         with self._lock:
             self._transport = transport
             self._opened = True
-        self._writer = threading.Thread(target=self._write_loop, name=f"msp-writer {self.address}", daemon=True)
-        self._reader = threading.Thread(target=self._read_loop, name=f"msp-reader {self.address}", daemon=True)
+        self._writer = threading.Thread(
+            target=self._write_loop, name=f"msp-writer {self.address}", daemon=True
+        )
+        self._reader = threading.Thread(
+            target=self._read_loop, name=f"msp-reader {self.address}", daemon=True
+        )
         self._reader.start()
         self._writer.start()
         try:
@@ -254,7 +260,11 @@ class DroneLink:
         tb: TracebackType | None,
     ) -> None:
         if exc is not None:
-            _log.warning("leaving link to %s on %s: landing", self.address, exc_type.__name__ if exc_type else exc)
+            _log.warning(
+                "leaving link to %s on %s: landing",
+                self.address,
+                exc_type.__name__ if exc_type else exc,
+            )
         self.close()
 
     def close(self, *, land: bool = True) -> None:
@@ -273,7 +283,9 @@ class DroneLink:
         try:
             if land and self.connected and self._maybe_armed():
                 self._land_and_wait(self.config.land_timeout_s)
-            self.set_rc(RcCommand.disarmed(alt_hold=self.config.alt_hold, heading=self.config.heading))
+            self.set_rc(
+                RcCommand.disarmed(alt_hold=self.config.alt_hold, heading=self.config.heading)
+            )
             self._stop.wait(self.config.disarm_hold_s)
         finally:
             self._shutdown()
@@ -362,7 +374,9 @@ class DroneLink:
         """
         reply = self._request(int(cmd), timeout_s)
         if reply is None:
-            raise LinkError(f"{self.address} gave no valid reply to MSP {cmd} within {timeout_s:g} s")
+            raise LinkError(
+                f"{self.address} gave no valid reply to MSP {cmd} within {timeout_s:g} s"
+            )
         return reply
 
     def _request(self, cmd: int, timeout_s: float) -> Message | RawMessage | None:
@@ -444,7 +458,11 @@ class DroneLink:
 
         landed = self.wait_for(down, timeout_s)
         if not landed:
-            _log.warning("drone at %s did not report disarmed within %.1f s of landing", self.address, timeout_s)
+            _log.warning(
+                "drone at %s did not report disarmed within %.1f s of landing",
+                self.address,
+                timeout_s,
+            )
         return landed
 
     def _maybe_armed(self) -> bool:

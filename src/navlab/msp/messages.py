@@ -136,7 +136,13 @@ class ApiVersion(Message):
         return cls(payload[0], payload[1], payload[2])
 
     def to_payload(self, variant: FirmwareVariant = V.MAGIS) -> bytes:
-        return bytes((_u(self.protocol, 8, "protocol"), _u(self.major, 8, "major"), _u(self.minor, 8, "minor")))
+        return bytes(
+            (
+                _u(self.protocol, 8, "protocol"),
+                _u(self.major, 8, "major"),
+                _u(self.minor, 8, "minor"),
+            )
+        )
 
 
 @dataclass(frozen=True, slots=True)
@@ -174,7 +180,9 @@ class FcVersion(Message):
         return cls(payload[0], payload[1], payload[2])
 
     def to_payload(self, variant: FirmwareVariant = V.MAGIS) -> bytes:
-        return bytes((_u(self.major, 8, "major"), _u(self.minor, 8, "minor"), _u(self.patch, 8, "patch")))
+        return bytes(
+            (_u(self.major, 8, "major"), _u(self.minor, 8, "minor"), _u(self.patch, 8, "patch"))
+        )
 
     def __str__(self) -> str:
         return f"{self.major}.{self.minor}.{self.patch}"
@@ -413,7 +421,9 @@ class RcChannels(Message):
         return cls(struct.unpack(f"<{len(payload) // 2}H", payload), variant)
 
     def to_payload(self, variant: FirmwareVariant = V.MAGIS) -> bytes:
-        return struct.pack(f"<{len(self.channels_us)}H", *(_u(c, 16, "channel") for c in self.channels_us))
+        return struct.pack(
+            f"<{len(self.channels_us)}H", *(_u(c, 16, "channel") for c in self.channels_us)
+        )
 
     def named(self) -> dict[str, int]:
         """Channels by name: roll, pitch, throttle, yaw, aux1.. (order fixed per variant)."""
@@ -424,7 +434,9 @@ class RcChannels(Message):
         """The first eight channels as an :class:`RcCommand` (wire order), clipped to 1000..2000."""
         named = self.named()
         order = ["roll", "pitch", "throttle", "yaw", "aux1", "aux2", "aux3", "aux4"]
-        return RcCommand.from_channels([min(max(named[k], 1000), 2000) for k in order if k in named])
+        return RcCommand.from_channels(
+            [min(max(named[k], 1000), 2000) for k in order if k in named]
+        )
 
 
 @dataclass(frozen=True, slots=True)
@@ -679,11 +691,15 @@ class SetRawRc(Message):
     @classmethod
     def from_payload(cls, payload: bytes, variant: FirmwareVariant = V.MAGIS) -> Self:
         if len(payload) % 2:
-            raise MspDecodeError(f"MSP_SET_RAW_RC payload must have an even length, got {len(payload)}")
+            raise MspDecodeError(
+                f"MSP_SET_RAW_RC payload must have an even length, got {len(payload)}"
+            )
         return cls(struct.unpack(f"<{len(payload) // 2}H", payload))
 
     def to_payload(self, variant: FirmwareVariant = V.MAGIS) -> bytes:
-        return struct.pack(f"<{len(self.channels_us)}H", *(_u(c, 16, "channel") for c in self.channels_us))
+        return struct.pack(
+            f"<{len(self.channels_us)}H", *(_u(c, 16, "channel") for c in self.channels_us)
+        )
 
     def command(self) -> RcCommand:
         """As an :class:`RcCommand` (raises if a channel is outside 1000..2000)."""
@@ -703,7 +719,9 @@ class SetCommand(Message):
     @classmethod
     def from_payload(cls, payload: bytes, variant: FirmwareVariant = V.MAGIS) -> Self:
         if len(payload) not in (1, 2):
-            raise MspDecodeError(f"MSP_SET_COMMAND payload must be 1 or 2 bytes, got {len(payload)}")
+            raise MspDecodeError(
+                f"MSP_SET_COMMAND payload must be 1 or 2 bytes, got {len(payload)}"
+            )
         return cls(payload[0])
 
     def to_payload(self, variant: FirmwareVariant = V.MAGIS) -> bytes:
@@ -768,7 +786,9 @@ _ALL: Final[tuple[type[Message], ...]] = (
 CATALOGUE: Final[dict[int, type[Message]]] = {int(cls.ID): cls for cls in _ALL}
 """Message class by id."""
 
-_PLUTO_ONLY: Final = frozenset({MspId.MAX_ALT, MspId.COMMAND, MspId.SET_COMMAND, MspId.SET_MAX_ALT, MspId.FLIGHT_STATUS})
+_PLUTO_ONLY: Final = frozenset(
+    {MspId.MAX_ALT, MspId.COMMAND, MspId.SET_COMMAND, MspId.SET_MAX_ALT, MspId.FLIGHT_STATUS}
+)
 
 
 def decode(cmd: int, payload: bytes, variant: FirmwareVariant = V.MAGIS) -> Message | RawMessage:

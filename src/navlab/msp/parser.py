@@ -206,7 +206,13 @@ class Parser:
                 pos += 1
                 continue
             out.append(
-                Frame(cmd, bytes(buf[body:end]), cast(Direction, direction), 1 if proto == _M else 2, flag)
+                Frame(
+                    cmd,
+                    bytes(buf[body:end]),
+                    cast(Direction, direction),
+                    1 if proto == _M else 2,
+                    flag,
+                )
             )
             self._frames += 1
             pos = end + 1

@@ -118,7 +118,9 @@ class RcCommand:
         developer: bool = False,
     ) -> RcCommand:
         """ARM box on with throttle low: the frame that arms a drone on the ground."""
-        return replace(cls.disarmed(alt_hold=alt_hold, heading=heading, developer=developer), aux4=AUX_ON)
+        return replace(
+            cls.disarmed(alt_hold=alt_hold, heading=heading, developer=developer), aux4=AUX_ON
+        )
 
     @classmethod
     def armed_neutral(

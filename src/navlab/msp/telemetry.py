@@ -1,11 +1,19 @@
-"""Timestamped telemetry and link-health values reported by a :class:`~navlab.msp.link.DroneLink`."""
+"""Timestamped telemetry and link-health values reported by a :class:`DroneLink`."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from typing import Generic, TypeVar
 
-from navlab.msp.messages import Altitude, Analog, Attitude, CommandState, FlightStatus, RcChannels, Status
+from navlab.msp.messages import (
+    Altitude,
+    Analog,
+    Attitude,
+    CommandState,
+    FlightStatus,
+    RcChannels,
+    Status,
+)
 from navlab.msp.variants import FirmwareVariant
 
 __all__ = ["LinkHealth", "Sample", "Telemetry"]

@@ -9,6 +9,7 @@ their own (cflib's ``crtp`` drivers are the model).
 
 from __future__ import annotations
 
+import contextlib
 import socket
 from dataclasses import dataclass
 from typing import Final, Protocol
@@ -66,7 +67,9 @@ def parse_address(text: str, *, default_port: int = DEFAULT_PORT) -> DroneAddres
     """
     raw = text.strip()
     if not raw:
-        raise LinkUnreachableError("drone address is empty; expected HOST[:PORT] or tcp://HOST:PORT")
+        raise LinkUnreachableError(
+            "drone address is empty; expected HOST[:PORT] or tcp://HOST:PORT"
+        )
     url = raw if "://" in raw else f"tcp://{raw}"
     try:
         parts = urlsplit(url)
@@ -112,7 +115,9 @@ class TcpTransport:
                 f"connection refused by {address}: nothing listens on port {address.port}"
             ) from err
         except OSError as err:
-            raise LinkUnreachableError(f"cannot reach drone at {address}: {err.strerror or err}") from err
+            raise LinkUnreachableError(
+                f"cannot reach drone at {address}: {err.strerror or err}"
+            ) from err
         sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         sock.setsockopt(socket.SOL_SOCKET, socket.SO_KEEPALIVE, 1)
         sock.settimeout(None)
@@ -135,8 +140,6 @@ class TcpTransport:
 
     def close(self) -> None:
         """Close the socket."""
-        try:
+        with contextlib.suppress(OSError):
             self._sock.shutdown(socket.SHUT_RDWR)
-        except OSError:
-            pass
         self._sock.close()

@@ -1,6 +1,12 @@
 """Runtimes: the operations the command line runs, wired from the domain packages."""
 
-from navlab.runtime.drone_ops import DroneStatus, drone_status, hold_armed, land_drone, takeoff_and_hover
+from navlab.runtime.drone_ops import (
+    DroneStatus,
+    drone_status,
+    hold_armed,
+    land_drone,
+    takeoff_and_hover,
+)
 from navlab.runtime.link_demo import LinkDemoResult, run_link_demo
 from navlab.runtime.serve import serve_simulated_drones
 

@@ -16,7 +16,14 @@ from navlab.msp import (
 )
 from navlab.msp.messages import BoardInfo, FcVersion, Status
 
-__all__ = ["DroneStatus", "disarm_drone", "drone_status", "hold_armed", "land_drone", "takeoff_and_hover"]
+__all__ = [
+    "DroneStatus",
+    "disarm_drone",
+    "drone_status",
+    "hold_armed",
+    "land_drone",
+    "takeoff_and_hover",
+]
 
 
 @dataclass(frozen=True, slots=True)
@@ -59,7 +66,9 @@ def drone_status(address: str, *, timeout_s: float = 2.0) -> DroneStatus:
     LinkUnreachableError
         Unreachable, refused, or not speaking MSP (an InputError: exit code 2).
     """
-    config = LinkConfig(stream_rc=False, connect_timeout_s=timeout_s, identify_timeout_s=timeout_s, reconnect=False)
+    config = LinkConfig(
+        stream_rc=False, connect_timeout_s=timeout_s, identify_timeout_s=timeout_s, reconnect=False
+    )
     with DroneLink(address, config) as link:
         version = _optional_query(link, MspId.FC_VERSION, timeout_s)
         board = _optional_query(link, MspId.BOARD_INFO, timeout_s)
@@ -104,7 +113,11 @@ def _wait(stop: threading.Event | None, seconds: float | None) -> None:
 
 
 def hold_armed(
-    address: str, *, seconds: float | None, stop: threading.Event | None = None, timeout_s: float = 2.0
+    address: str,
+    *,
+    seconds: float | None,
+    stop: threading.Event | None = None,
+    timeout_s: float = 2.0,
 ) -> bool:
     """Arm on the ground (throttle low), hold for ``seconds`` (None: until ``stop``), disarm.
 
@@ -127,7 +140,11 @@ def disarm_drone(address: str, *, timeout_s: float = 2.0) -> bool:
 
 
 def takeoff_and_hover(
-    address: str, *, seconds: float | None, stop: threading.Event | None = None, timeout_s: float = 2.0
+    address: str,
+    *,
+    seconds: float | None,
+    stop: threading.Event | None = None,
+    timeout_s: float = 2.0,
 ) -> bool:
     """Take off (Pluto command), hover in alt-hold for ``seconds`` or until ``stop``, land.
 
@@ -143,6 +160,8 @@ def takeoff_and_hover(
 
 def land_drone(address: str, *, timeout_s: float = 2.0, land_timeout_s: float = 15.0) -> bool:
     """Take over a (possibly flying) drone without disarming it, land it, wait for disarm."""
-    config = LinkConfig(connect_timeout_s=timeout_s, identify_timeout_s=timeout_s, land_timeout_s=land_timeout_s)
+    config = LinkConfig(
+        connect_timeout_s=timeout_s, identify_timeout_s=timeout_s, land_timeout_s=land_timeout_s
+    )
     with DroneLink(address, config, initial_rc=RcCommand.armed_neutral()) as link:
         return link.land(wait=True)

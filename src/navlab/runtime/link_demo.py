@@ -50,7 +50,9 @@ class LinkDemoResult:
     @property
     def ok(self) -> bool:
         """Every drone armed, climbed, moved and came down disarmed."""
-        return all(d.armed and d.landed and d.max_altitude_m > 0.5 and d.moved_m > 0.1 for d in self.drones)
+        return all(
+            d.armed and d.landed and d.max_altitude_m > 0.5 and d.moved_m > 0.1 for d in self.drones
+        )
 
     def to_json(self) -> dict[str, Any]:
         """JSON-ready dict."""
@@ -78,7 +80,9 @@ def run_link_demo(
     config = LinkConfig(land_timeout_s=8.0)
     with PlutoServer(fleet, base_port=0) as server, ExitStack() as stack:
         say(f"serving {n} virtual Plutos on 127.0.0.1:{server.ports}")
-        links = [stack.enter_context(DroneLink(f"127.0.0.1:{port}", config)) for port in server.ports]
+        links = [
+            stack.enter_context(DroneLink(f"127.0.0.1:{port}", config)) for port in server.ports
+        ]
         say("taking off")
         armed = [link.takeoff(wait=True, timeout_s=3.0) for link in links]
         for link in links:
@@ -102,7 +106,9 @@ def run_link_demo(
         say("landing")
         for link in links:
             link.land()
-        landed = [link.wait_for(lambda t: t.armed is False, config.land_timeout_s) for link in links]
+        landed = [
+            link.wait_for(lambda t: t.armed is False, config.land_timeout_s) for link in links
+        ]
         reports = []
         for i, link in enumerate(links):
             h = link.health

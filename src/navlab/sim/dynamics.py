@@ -125,11 +125,16 @@ def _horizontal_accel(state: VehicleState, p: DroneParams) -> FloatArray:
     return np.stack((ax, ay), axis=1) - drag
 
 
-def _vertical_accel(state: VehicleState, out: FirmwareOutput, p: DroneParams, dt: float) -> FloatArray:
+def _vertical_accel(
+    state: VehicleState, out: FirmwareOutput, p: DroneParams, dt: float
+) -> FloatArray:
     state.thrust += min(dt / p.tau_motor_s, 1.0) * (out.throttle - state.thrust)
     tracking = (out.climb_m_s - state.vel[:, 2]) / p.tau_z_s
     tilt_cos = np.cos(state.tilt[:, 0]) * np.cos(state.tilt[:, 1])
-    manual = GRAVITY * (p.thrust_to_weight * state.thrust * tilt_cos - 1.0) - p.drag_vertical * state.vel[:, 2]
+    manual = (
+        GRAVITY * (p.thrust_to_weight * state.thrust * tilt_cos - 1.0)
+        - p.drag_vertical * state.vel[:, 2]
+    )
     falling = -GRAVITY - p.drag_vertical * state.vel[:, 2]
     return np.where(out.armed, np.where(out.alt_mode, tracking, manual), falling)
 

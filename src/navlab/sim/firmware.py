@@ -31,7 +31,13 @@ from numpy.typing import NDArray
 
 from navlab.msp.ids import PlutoCommand, PlutoCommandStatus
 
-__all__ = ["FirmwareOutput", "FirmwareParams", "FirmwareState", "pitch_roll_lookup", "stick_to_tilt_rad"]
+__all__ = [
+    "FirmwareOutput",
+    "FirmwareParams",
+    "FirmwareState",
+    "pitch_roll_lookup",
+    "stick_to_tilt_rad",
+]
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -127,7 +133,9 @@ def pitch_roll_lookup(rc_rate: int, rc_expo: int) -> IntArray:
     return (2500 + rc_expo * (i * i - 25)) * i * rc_rate // 2500
 
 
-def stick_to_tilt_rad(rc_us: NDArray[np.integer] | NDArray[np.floating], params: FirmwareParams) -> FloatArray:
+def stick_to_tilt_rad(
+    rc_us: NDArray[np.integer] | NDArray[np.floating], params: FirmwareParams
+) -> FloatArray:
     """Angle-mode tilt setpoint for roll/pitch stick values.
 
     Parameters
@@ -148,7 +156,8 @@ def stick_to_tilt_rad(rc_us: NDArray[np.integer] | NDArray[np.floating], params:
     idx = np.minimum(d // 100, 4)
     command = lookup[idx] + (d - idx * 100) * (lookup[idx + 1] - lookup[idx]) // 100
     decideg = np.minimum(2 * command, np.rad2deg(params.max_tilt_rad) * 10.0)
-    return np.sign(offset) * np.deg2rad(decideg / 10.0)
+    tilt: FloatArray = np.sign(offset) * np.deg2rad(decideg / 10.0)
+    return tilt
 
 
 @dataclass(frozen=True, slots=True)
@@ -195,7 +204,9 @@ class FirmwareState:
             raise ValueError(f"number of drones must be >= 0, got {n}")
         self.n = n
         self.params = params
-        self.rc = np.tile(np.array([1500, 1500, 1000, 1500, 1800, 1000, 1000, 1000], np.int64), (n, 1))
+        self.rc = np.tile(
+            np.array([1500, 1500, 1000, 1500, 1800, 1000, 1000, 1000], np.int64), (n, 1)
+        )
         self.rc_deadline = np.full(n, -np.inf)
         self.rc_frames = np.zeros(n, np.int64)
         self.armed = np.zeros(n, bool)
@@ -223,7 +234,10 @@ class FirmwareState:
 
     def receive_command(self, i: int, code: int, t: float, z_est: float) -> bool:
         """MSP_SET_COMMAND for drone ``i``; returns False if the firmware ignores it."""
-        if self.command[i] == PlutoCommand.LAND and self.command_status[i] == PlutoCommandStatus.RUNNING:
+        if (
+            self.command[i] == PlutoCommand.LAND
+            and self.command_status[i] == PlutoCommandStatus.RUNNING
+        ):
             return False
         if code == PlutoCommand.TAKE_OFF:
             if not self._arm_box(i) or self.crashed[i]:
@@ -279,7 +293,9 @@ class FirmwareState:
         return t <= self.rc_deadline
 
     # -- per loop -----------------------------------------------------------------------
-    def update(self, t: float, z_est: FloatArray, vz_est: FloatArray, level: BoolArray) -> FirmwareOutput:
+    def update(
+        self, t: float, z_est: FloatArray, vz_est: FloatArray, level: BoolArray
+    ) -> FirmwareOutput:
         """Run one control pass for all drones at time ``t``.
 
         Parameters
@@ -313,7 +329,9 @@ class FirmwareState:
         self.switch_seen_off |= alive & ~box
         disarm_now = alive & ~box & self.armed
         self.disarm(disarm_now)
-        arm_now = alive & box & ~self.armed & low_throttle & self.switch_seen_off & level & ~self.crashed
+        arm_now = (
+            alive & box & ~self.armed & low_throttle & self.switch_seen_off & level & ~self.crashed
+        )
         self.armed |= arm_now
         self.throttle_stick_armed[arm_now] = False
         self.switch_seen_off[arm_now] = False
@@ -335,15 +353,23 @@ class FirmwareState:
         self.z_hold = np.where(entering | ~armed, z_est, self.z_hold)
         self.in_deadband = in_band
         climb_stick = np.clip(offset * p.climb_per_us, p.climb_min_m_s, p.climb_max_m_s)
-        hold = np.clip(p.alt_hold_gain * (self.z_hold - z_est), -p.alt_hold_max_m_s, p.alt_hold_max_m_s)
+        hold = np.clip(
+            p.alt_hold_gain * (self.z_hold - z_est), -p.alt_hold_max_m_s, p.alt_hold_max_m_s
+        )
         climb = np.where(in_band, hold, climb_stick)
         alt_mode = self.alt_hold_box() & armed
         climb = np.where(self.throttle_stick_armed, climb, p.climb_min_m_s)
 
         # commands override the vertical axis
-        takeoff = armed & (self.command == PlutoCommand.TAKE_OFF) & (self.command_status == PlutoCommandStatus.RUNNING)
+        takeoff = (
+            armed
+            & (self.command == PlutoCommand.TAKE_OFF)
+            & (self.command_status == PlutoCommandStatus.RUNNING)
+        )
         to_err = self.command_target_m - z_est
-        climb = np.where(takeoff, np.clip(p.alt_hold_gain * 2.0 * to_err, 0.2, p.climb_max_m_s), climb)
+        climb = np.where(
+            takeoff, np.clip(p.alt_hold_gain * 2.0 * to_err, 0.2, p.climb_max_m_s), climb
+        )
         done = takeoff & (to_err < 0.05)
         self.command_status[done] = PlutoCommandStatus.FINISHED
         self.z_hold[done] = self.command_target_m[done]

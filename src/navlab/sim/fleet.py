@@ -120,7 +120,9 @@ class Fleet:
         touchdown = self.state.on_ground & out.armed & (self.firmware.command == PlutoCommand.LAND)
         if touchdown.any():
             self.firmware.disarm(touchdown)
-        current = np.where(out.armed, self.params.battery.flight_current_a, self.params.battery.idle_current_a)
+        current = np.where(
+            out.armed, self.params.battery.flight_current_a, self.params.battery.idle_current_a
+        )
         self.drawn_mah += current * dt / 3.6
         self._last = out
         self._t += dt

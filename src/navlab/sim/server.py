@@ -10,6 +10,7 @@ against these ports.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import selectors
 import socket
@@ -71,9 +72,11 @@ class PlutoServer:
         self.host = host
         if ports is not None and len(ports) != backend.n:
             raise InputError(f"ports: need {backend.n} ports, got {len(ports)}")
-        self._wanted = list(ports) if ports is not None else [
-            0 if base_port == 0 else base_port + i for i in range(backend.n)
-        ]
+        self._wanted = (
+            list(ports)
+            if ports is not None
+            else [0 if base_port == 0 else base_port + i for i in range(backend.n)]
+        )
         self.identity = identity or PlutoIdentity()
         self.realtime = realtime
         self.lock = threading.Lock()
@@ -101,7 +104,9 @@ class PlutoServer:
                     sock.bind((self.host, port))
                 except OSError as err:
                     sock.close()
-                    raise InputError(f"cannot listen on {self.host}:{port} for drone {i}: {err.strerror or err}") from err
+                    raise InputError(
+                        f"cannot listen on {self.host}:{port} for drone {i}: {err.strerror or err}"
+                    ) from err
                 sock.listen(4)
                 sock.setblocking(False)
                 selector.register(sock, selectors.EVENT_READ, i)
@@ -116,7 +121,9 @@ class PlutoServer:
         self._selector = selector
         self._threads = [threading.Thread(target=self._net_loop, name="pluto-net", daemon=True)]
         if self.realtime:
-            self._threads.append(threading.Thread(target=self._sim_loop, name="pluto-sim", daemon=True))
+            self._threads.append(
+                threading.Thread(target=self._sim_loop, name="pluto-sim", daemon=True)
+            )
         for thread in self._threads:
             thread.start()
         _log.info("serving %d virtual Plutos on %s ports %s", self.backend.n, self.host, self.ports)
@@ -186,10 +193,8 @@ class PlutoServer:
 
     def _drop(self, conn: socket.socket) -> None:
         if self._selector is not None:
-            try:
+            with contextlib.suppress(KeyError, ValueError):
                 self._selector.unregister(conn)
-            except (KeyError, ValueError):
-                pass
         self._clients.pop(conn, None)
         conn.close()
 

@@ -11,7 +11,7 @@ silently) and ignores bad checksums.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Final
 
 from navlab.msp.errors import MspDecodeError
@@ -54,7 +54,17 @@ _SENSORS: Final = 0b111  # ACC, BARO, MAG
 # flight-indicator bits (runtime_config.h FlightStatus_e)
 _FSI_CRASH, _FSI_LOW_BAT, _FSI_SIGNAL_LOSS, _FSI_NOT_OK, _FSI_OK, _FSI_ARMED = 2, 3, 5, 6, 7, 8
 # MSP_FLIGHT_STATUS one-hot codes, newest Magis (App enum)
-_APP_BIT: Final = {0: 0, 1: 1, _FSI_CRASH: 6, _FSI_LOW_BAT: 8, 4: 7, _FSI_SIGNAL_LOSS: 5, _FSI_NOT_OK: 4, _FSI_OK: 3, _FSI_ARMED: 2}
+_APP_BIT: Final = {
+    0: 0,
+    1: 1,
+    _FSI_CRASH: 6,
+    _FSI_LOW_BAT: 8,
+    4: 7,
+    _FSI_SIGNAL_LOSS: 5,
+    _FSI_NOT_OK: 4,
+    _FSI_OK: 3,
+    _FSI_ARMED: 2,
+}
 
 
 @dataclass(frozen=True, slots=True)
@@ -62,10 +72,12 @@ class PlutoIdentity:
     """What a virtual Pluto reports about itself (Magis on a Pluto X by default)."""
 
     variant: FirmwareVariant = FirmwareVariant.MAGIS
-    api: ApiVersion = ApiVersion(0, 2, 0)
-    version: FcVersion = FcVersion(2, 0, 0)
+    api: ApiVersion = field(default_factory=lambda: ApiVersion(0, 2, 0))
+    version: FcVersion = field(default_factory=lambda: FcVersion(2, 0, 0))
     board: str = "PRIMUSX"
-    build: BuildInfo = BuildInfo("Jan 22 2025", "12:00:00", "navlab0")
+    build: BuildInfo = field(
+        default_factory=lambda: BuildInfo("Jan 22 2025", "12:00:00", "navlab0")
+    )
 
 
 def _indicators(r: DroneReadout) -> int:
@@ -105,7 +117,9 @@ class VirtualPluto:
     identity : PlutoIdentity, optional
     """
 
-    def __init__(self, backend: DroneBackend, index: int, identity: PlutoIdentity | None = None) -> None:
+    def __init__(
+        self, backend: DroneBackend, index: int, identity: PlutoIdentity | None = None
+    ) -> None:
         if not 0 <= index < backend.n:
             raise ValueError(f"drone index {index} outside 0..{backend.n - 1}")
         self.backend = backend
@@ -168,7 +182,9 @@ class VirtualPluto:
         if cmd == MspId.ALTITUDE:
             return Altitude(r.altitude_m, r.vario_m_s)
         if cmd == MspId.ANALOG:
-            return Analog(voltage_v=r.battery_v, drawn_mah=round(r.drawn_mah), rssi=1023, current_a=0.0)
+            return Analog(
+                voltage_v=r.battery_v, drawn_mah=round(r.drawn_mah), rssi=1023, current_a=0.0
+            )
         if cmd == MspId.RC:
             return RcChannels(r.rc, ident.variant)
         if cmd == MspId.RAW_IMU:
@@ -177,7 +193,11 @@ class VirtualPluto:
                 round(ACC_1G * math.sin(r.roll_rad)),
                 round(ACC_1G * math.cos(r.roll_rad) * math.cos(r.pitch_rad)),
             )
-            mag = (round(300 * math.cos(r.heading_rad)), round(-300 * math.sin(r.heading_rad)), -400)
+            mag = (
+                round(300 * math.cos(r.heading_rad)),
+                round(-300 * math.sin(r.heading_rad)),
+                -400,
+            )
             return RawImu(acc, (0, 0, 0), mag)
         if cmd == MspId.MOTOR:
             level = 1500 if r.armed else 1000
@@ -208,7 +228,9 @@ class VirtualPluto:
             backend.calibrate_acc(i)  # acknowledged even when ignored (armed)
         elif cmd == MspId.SET_ACC_TRIM:
             trim = SetAccTrim.from_payload(payload)
-            backend.set_acc_trim(i, round(math.degrees(trim.pitch_rad) * 10), round(math.degrees(trim.roll_rad) * 10))
+            backend.set_acc_trim(
+                i, round(math.degrees(trim.pitch_rad) * 10), round(math.degrees(trim.roll_rad) * 10)
+            )
         elif cmd == MspId.EEPROM_WRITE:
             if backend.readout(i).armed:
                 return self._error(cmd)
