@@ -1,0 +1,100 @@
+"""The command line: JSON contracts, exit codes and one-line errors."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+
+from typer.testing import CliRunner
+
+from navlab import __version__
+from navlab.cli import app
+from navlab.sim import Fleet, PlutoServer
+from tests.conftest import free_port
+
+runner = CliRunner()
+
+
+def test_version() -> None:
+    """`navlab --version` prints the version."""
+    result = runner.invoke(app, ["--version"])
+    assert result.exit_code == 0
+    assert __version__ in result.output
+
+
+def test_python_m_navlab_help() -> None:
+    """`python -m navlab --help` lists the command groups."""
+    out = subprocess.run([sys.executable, "-m", "navlab", "--help"], capture_output=True, text=True, check=True)
+    for group in ("demo", "sim", "drone", "bench"):
+        assert group in out.stdout
+
+
+def test_drone_status_json(served_fleet: tuple[Fleet, PlutoServer]) -> None:
+    """`navlab drone status --json` reports firmware, state and attitude of a virtual Pluto."""
+    fleet, server = served_fleet
+    result = runner.invoke(app, ["drone", "status", f"127.0.0.1:{server.ports[1]}", "--json"])
+    assert result.exit_code == 0, result.output
+    status = json.loads(result.stdout)
+    assert status["fc_variant"] == "MAGIS"
+    assert status["variant"] == "magis"
+    assert status["board"] == "PRIMUSX"
+    assert status["armed"] is False
+    assert 3.0 < status["battery_v"] <= 4.2
+    assert status["altitude_m"] == 0.0
+    assert set(status["modes"]) == {"angle", "alt_hold", "mag_hold", "headfree"}
+    with server.lock:
+        assert int(fleet.firmware.rc_frames[1]) == 0  # status never commands the drone
+
+
+def test_drone_status_refused_exits_2() -> None:
+    """A port with nothing listening: one message naming the address, exit code 2."""
+    port = free_port()
+    result = runner.invoke(app, ["drone", "status", f"127.0.0.1:{port}", "--timeout", "1"])
+    assert result.exit_code == 2
+    assert f"127.0.0.1:{port}" in result.output
+    assert "Traceback" not in result.output
+
+
+def test_drone_status_bad_address_exits_2() -> None:
+    """A malformed address is bad input."""
+    result = runner.invoke(app, ["drone", "status", "ftp://x"])
+    assert result.exit_code == 2
+    assert "scheme 'ftp'" in result.output
+
+
+def test_drone_status_non_msp_exits_2_within_timeout(silent_server: int) -> None:
+    """A device that speaks no MSP: exit 2 within the timeout."""
+    t0 = time.monotonic()
+    result = runner.invoke(app, ["drone", "status", f"127.0.0.1:{silent_server}", "--timeout", "0.5"])
+    assert result.exit_code == 2
+    assert "no MSP reply" in result.output
+    assert time.monotonic() - t0 < 3.0
+
+
+def test_drone_takeoff_and_land(served_fleet: tuple[Fleet, PlutoServer]) -> None:
+    """`navlab drone takeoff --seconds` hovers, then lands and disarms on exit."""
+    fleet, server = served_fleet
+    result = runner.invoke(app, ["drone", "takeoff", f"127.0.0.1:{server.ports[0]}", "--seconds", "1.5"])
+    assert result.exit_code == 0, result.output
+    with server.lock:
+        assert not fleet.readout(0).armed
+        assert fleet.state.pos[0, 2] < 0.05
+
+
+def test_bench_msp_json() -> None:
+    """`navlab bench msp --json` prints the contract fields."""
+    result = runner.invoke(app, ["bench", "msp", "--json", "--repeats", "1"])
+    assert result.exit_code == 0, result.output
+    figures = json.loads(result.stdout)
+    assert {"encode_us", "parse_mb_s"} <= set(figures)
+    assert figures["encode_us"] > 0.0
+    assert figures["parse_mb_s"] > 0.0
+
+
+def test_sim_serve_bad_port_exits_2() -> None:
+    """An out-of-range base port is bad input."""
+    result = runner.invoke(app, ["sim", "serve", "--base-port", "70000"])
+    assert result.exit_code == 2
+    assert "--base-port" in result.output
