@@ -26,7 +26,9 @@ def test_version() -> None:
 
 def test_python_m_navlab_help() -> None:
     """`python -m navlab --help` lists the command groups."""
-    out = subprocess.run([sys.executable, "-m", "navlab", "--help"], capture_output=True, text=True, check=True)
+    out = subprocess.run(
+        [sys.executable, "-m", "navlab", "--help"], capture_output=True, text=True, check=True
+    )
     for group in ("demo", "sim", "drone", "bench"):
         assert group in out.stdout
 
@@ -42,10 +44,10 @@ def test_drone_status_json(served_fleet: tuple[Fleet, PlutoServer]) -> None:
     assert status["board"] == "PRIMUSX"
     assert status["armed"] is False
     assert 3.0 < status["battery_v"] <= 4.2
-    assert status["altitude_m"] == 0.0
+    assert abs(status["altitude_m"]) < 0.3  # on the floor; the baro estimate has a bias
     assert set(status["modes"]) == {"angle", "alt_hold", "mag_hold", "headfree"}
     with server.lock:
-        assert int(fleet.firmware.rc_frames[1]) == 0  # status never commands the drone
+        assert int(fleet.rc_frames[1]) == 0  # status never commands the drone
 
 
 def test_drone_status_refused_exits_2() -> None:
@@ -67,7 +69,9 @@ def test_drone_status_bad_address_exits_2() -> None:
 def test_drone_status_non_msp_exits_2_within_timeout(silent_server: int) -> None:
     """A device that speaks no MSP: exit 2 within the timeout."""
     t0 = time.monotonic()
-    result = runner.invoke(app, ["drone", "status", f"127.0.0.1:{silent_server}", "--timeout", "0.5"])
+    result = runner.invoke(
+        app, ["drone", "status", f"127.0.0.1:{silent_server}", "--timeout", "0.5"]
+    )
     assert result.exit_code == 2
     assert "no MSP reply" in result.output
     assert time.monotonic() - t0 < 3.0
@@ -76,11 +80,13 @@ def test_drone_status_non_msp_exits_2_within_timeout(silent_server: int) -> None
 def test_drone_takeoff_and_land(served_fleet: tuple[Fleet, PlutoServer]) -> None:
     """`navlab drone takeoff --seconds` hovers, then lands and disarms on exit."""
     fleet, server = served_fleet
-    result = runner.invoke(app, ["drone", "takeoff", f"127.0.0.1:{server.ports[0]}", "--seconds", "1.5"])
+    result = runner.invoke(
+        app, ["drone", "takeoff", f"127.0.0.1:{server.ports[0]}", "--seconds", "1.5"]
+    )
     assert result.exit_code == 0, result.output
     with server.lock:
         assert not fleet.readout(0).armed
-        assert fleet.state.pos[0, 2] < 0.05
+        assert fleet.pos[0, 2] < 0.05
 
 
 def test_bench_msp_json() -> None:

@@ -23,13 +23,26 @@ def _low(t: Telemetry) -> bool:
 
 def _start_server(port: int, drones: int = 1) -> subprocess.Popen[bytes]:
     proc = subprocess.Popen(
-        [sys.executable, "-m", "navlab", "sim", "serve", "--drones", str(drones), "--base-port", str(port)],
+        [
+            sys.executable,
+            "-m",
+            "navlab",
+            "sim",
+            "serve",
+            "--drones",
+            str(drones),
+            "--base-port",
+            str(port),
+        ],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
     deadline = time.monotonic() + 20.0
     while time.monotonic() < deadline:
-        with contextlib.suppress(OSError), socket.create_connection(("127.0.0.1", port), timeout=0.2):
+        with (
+            contextlib.suppress(OSError),
+            socket.create_connection(("127.0.0.1", port), timeout=0.2),
+        ):
             return proc
         if proc.poll() is not None:
             raise RuntimeError(f"navlab sim serve exited with {proc.returncode}")
@@ -62,7 +75,9 @@ def test_link_survives_server_restart(server_port: int) -> None:
             assert link.takeoff(wait=True, timeout_s=5.0)
             assert link.wait_for(lambda t: (t.altitude_m or 0.0) > 1.0, 8.0)
             link.set_rc(pitch=1560)
-            assert link.wait_for(lambda t: t.rc is not None and t.rc.value.command().pitch == 1560, 2.0)
+            assert link.wait_for(
+                lambda t: t.rc is not None and t.rc.value.command().pitch == 1560, 2.0
+            )
 
             assert _stop(proc) == 0  # Ctrl-C stops the server cleanly
             deadline = time.monotonic() + 5.0
@@ -73,7 +88,9 @@ def test_link_survives_server_restart(server_port: int) -> None:
             proc = _start_server(server_port)  # the drone "reboots": on the floor, disarmed
             assert link.wait_for(lambda t: t.armed is False and _low(t), 10.0)
             assert link.health.reconnects >= 1
-            assert link.wait_for(lambda t: t.rc is not None and t.rc.value.command().pitch == 1560, 3.0)
+            assert link.wait_for(
+                lambda t: t.rc is not None and t.rc.value.command().pitch == 1560, 3.0
+            )
             link.set_rc(pitch=1500)
             assert link.takeoff(wait=True, timeout_s=5.0)
             assert link.wait_for(lambda t: (t.altitude_m or 0.0) > 1.0, 8.0)
@@ -97,7 +114,9 @@ def test_drone_lands_by_itself_when_stream_stops(server_port: int) -> None:
                 raw.sendall(neutral)
                 time.sleep(0.02)
             with DroneLink(f"127.0.0.1:{server_port}", LinkConfig(stream_rc=False)) as monitor:
-                assert monitor.wait_for(lambda t: t.armed is True and (t.altitude_m or 0.0) > 0.8, 2.0)
+                assert monitor.wait_for(
+                    lambda t: t.armed is True and (t.altitude_m or 0.0) > 0.8, 2.0
+                )
                 t_stop = time.monotonic()
                 assert monitor.wait_for(lambda t: t.armed is False, 10.0)
                 assert _low(monitor.telemetry)

@@ -6,7 +6,14 @@ import time
 
 import pytest
 
-from navlab.msp import DroneLink, FirmwareVariant, LinkConfig, LinkError, LinkUnreachableError, MspId
+from navlab.msp import (
+    DroneLink,
+    FirmwareVariant,
+    LinkConfig,
+    LinkError,
+    LinkUnreachableError,
+    MspId,
+)
 from navlab.msp.messages import Attitude
 from navlab.runtime.serve import grid_positions
 from navlab.sim import Fleet, PlutoIdentity, PlutoServer
@@ -58,7 +65,7 @@ def test_takeoff_and_close_lands_and_disarms(served_fleet: tuple[Fleet, PlutoSer
         assert link.wait_for(lambda t: (t.altitude_m or 0.0) > 1.0, 6.0)
     with server.lock:
         assert not fleet.readout(0).armed
-        assert fleet.state.pos[0, 2] < 0.05
+        assert fleet.pos[0, 2] < 0.05
 
 
 def test_exception_in_block_still_lands(served_fleet: tuple[Fleet, PlutoServer]) -> None:
@@ -70,7 +77,7 @@ def test_exception_in_block_still_lands(served_fleet: tuple[Fleet, PlutoServer])
         raise RuntimeError("boom")
     with server.lock:
         assert not fleet.readout(0).armed
-        assert fleet.state.pos[0, 2] < 0.05
+        assert fleet.pos[0, 2] < 0.05
 
 
 def test_stream_rate_is_about_45_hz(served_fleet: tuple[Fleet, PlutoServer]) -> None:
@@ -79,10 +86,10 @@ def test_stream_rate_is_about_45_hz(served_fleet: tuple[Fleet, PlutoServer]) -> 
     with DroneLink(_address(server), FAST) as link:
         link.wait_for(lambda t: t.status is not None, 2.0)
         with server.lock:
-            before = int(fleet.firmware.rc_frames[0])
+            before = int(fleet.rc_frames[0])
         time.sleep(1.0)
         with server.lock:
-            count = int(fleet.firmware.rc_frames[0]) - before
+            count = int(fleet.rc_frames[0]) - before
     assert 38 <= count <= 52
 
 
@@ -96,8 +103,8 @@ def test_ten_links_each_drone_gets_its_own_commands() -> None:
                 link.set_rc(pitch=1500 + 10 * i, roll=1500 - 10 * i)
             time.sleep(0.3)
             with server.lock:
-                pitches = fleet.firmware.rc[:, 1].tolist()
-                rolls = fleet.firmware.rc[:, 0].tolist()
+                pitches = fleet.rc[:, 1].tolist()
+                rolls = fleet.rc[:, 0].tolist()
         finally:
             for link in links:
                 link.close()
@@ -113,14 +120,17 @@ def test_monitor_never_commands(served_fleet: tuple[Fleet, PlutoServer]) -> None
         with pytest.raises(LinkError, match="read-only monitor"):
             link.set_rc(pitch=1600)
     with server.lock:
-        assert int(fleet.firmware.rc_frames[0]) == 0
+        assert int(fleet.rc_frames[0]) == 0
 
 
 def test_takeoff_needs_pluto_firmware() -> None:
     """On Betaflight-family firmware take-off is refused with a clear error."""
     fleet = Fleet([[0.0, 0.0, 0.0]])
     identity = PlutoIdentity(variant=FirmwareVariant.BETAFLIGHT)
-    with PlutoServer(fleet, base_port=0, identity=identity) as server, DroneLink(_address(server), FAST) as link:
+    with (
+        PlutoServer(fleet, base_port=0, identity=identity) as server,
+        DroneLink(_address(server), FAST) as link,
+    ):
         assert link.variant is FirmwareVariant.BETAFLIGHT
         with pytest.raises(LinkError, match="no take-off command"):
             link.takeoff()

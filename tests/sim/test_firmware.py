@@ -1,4 +1,8 @@
-"""Firmware emulation against the numbers in the Magis source (reference §5)."""
+"""Firmware emulation against the numbers in the Magis source (reference §5).
+
+The rules are checked on the readable numpy reference (tests/sim/reference_firmware.py),
+and the numba kernel is checked against that reference on random RC sequences.
+"""
 
 from __future__ import annotations
 
@@ -6,7 +10,11 @@ import numpy as np
 import pytest
 
 from navlab.msp.ids import PlutoCommand
-from navlab.sim.firmware import FirmwareParams, FirmwareState, pitch_roll_lookup, stick_to_tilt_rad
+from navlab.sim import Fleet, SimParams
+from navlab.sim import _dynamics_kernels as K
+from navlab.sim.firmware import FirmwareParams, pitch_roll_lookup, stick_to_tilt_rad
+from navlab.sim.fleet import _param_vector
+from tests.sim.reference_firmware import FirmwareState
 
 P = FirmwareParams()
 DISARMED = (1500, 1500, 1000, 1500, 1800, 1000, 1500, 1000)
@@ -19,13 +27,22 @@ def _update(fw: FirmwareState, t: float, z: float = 0.0, vz: float = 0.0, level:
 
 
 def test_expo_table_matches_cleanflight() -> None:
-    """rcRate 90 / rcExpo 65 give the table 0, 33, 81, 157, 275, 450."""
+    """RcRate 90 / rcExpo 65 give the table 0, 33, 81, 157, 275, 450."""
     assert pitch_roll_lookup(90, 65).tolist() == [0, 33, 81, 157, 275, 450]
 
 
 @pytest.mark.parametrize(
     ("rc", "deg"),
-    [(1500, 0.0), (1550, 3.2), (1600, 6.6), (1650, 11.4), (1700, 16.2), (1725, 20.0), (1800, 20.0), (1400, -6.6)],
+    [
+        (1500, 0.0),
+        (1550, 3.2),
+        (1600, 6.6),
+        (1650, 11.4),
+        (1700, 16.2),
+        (1725, 20.0),
+        (1800, 20.0),
+        (1400, -6.6),
+    ],
 )
 def test_stick_to_tilt(rc: int, deg: float) -> None:
     """Stick offsets map to the derived tilt table and saturate at 20°."""
@@ -39,7 +56,7 @@ def test_arming_needs_switch_off_first_and_low_throttle() -> None:
     assert not _update(fw, 0.01).armed[0]
     fw.receive_rc(0, DISARMED, 0.02)
     _update(fw, 0.03)
-    fw.receive_rc(0, ARMING[:2] + (1500,) + ARMING[3:], 0.04)  # throttle high: no switch arming
+    fw.receive_rc(0, (*ARMING[:2], 1500, *ARMING[3:]), 0.04)  # throttle high: no switch arming
     assert not _update(fw, 0.05).armed[0]
     fw.receive_rc(0, ARMING, 0.06)
     assert _update(fw, 0.07).armed[0]
@@ -124,3 +141,48 @@ def test_vectorised_drones_are_independent() -> None:
     fw.receive_rc(1, ARMING, 0.01)
     out = _update(fw, 0.02)
     assert out.armed.tolist() == [False, True, False]
+
+
+def test_kernel_matches_reference_firmware() -> None:
+    """The numba firmware pass equals the numpy reference on random RC sequences."""
+    rng = np.random.default_rng(7)
+    n = 6
+    ref = FirmwareState(n, P)
+    fleet = Fleet(np.zeros((n, 3)), SimParams().noise_free())
+    p = _param_vector(fleet.params)
+    choices = {
+        0: [1300, 1450, 1500, 1560, 1700, 1900],
+        1: [1250, 1500, 1540, 1620, 2000],
+        2: [1000, 1050, 1300, 1480, 1500, 1530, 1600, 1900],
+        3: [1400, 1500, 1503, 1650],
+        4: [1200, 1500, 1800],
+        5: [1000, 1500],
+        6: [1000, 1500],
+        7: [1000, 1000, 1500, 1500, 1500],
+    }
+    for step in range(400):
+        t = step * 0.01
+        z = rng.uniform(0.0, 2.0, n)
+        vz = rng.uniform(-0.5, 0.5, n)
+        level = rng.random(n) < 0.8
+        for i in range(n):
+            if rng.random() < 0.9:
+                channels = tuple(int(rng.choice(choices[c])) for c in range(8))
+                ref.receive_rc(i, channels, t)
+                fleet.rc[i] = channels
+                fleet.fx[i, K.RC_DEADLINE] = t + P.rx_timeout_s
+        out = ref.update(t, z, vz, level)
+        fleet.fx[:, K.Z_EST] = z
+        fleet.fx[:, K.VZ_EST] = vz
+        fleet.ix[:, K.ON_GROUND] = level
+        for i in range(n):
+            roll, pitch, _, climb, alt_mode, throttle = K._firmware(i, t, fleet.fx, fleet.ix, fleet.rc, p)
+            assert bool(fleet.ix[i, K.ARMED]) == bool(out.armed[i]), (step, i)
+            assert roll == pytest.approx(out.roll_rad[i])
+            assert pitch == pytest.approx(out.pitch_rad[i])
+            if out.armed[i]:
+                assert bool(alt_mode) == bool(out.alt_mode[i]), (step, i)
+                if out.alt_mode[i]:
+                    assert climb == pytest.approx(out.climb_m_s[i]), (step, i)
+                else:
+                    assert throttle == pytest.approx(out.throttle[i])

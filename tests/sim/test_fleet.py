@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 
 from navlab.msp.ids import PlutoCommand
-from navlab.sim import Fleet
+from navlab.sim import Fleet, SimParams
+
+QUIET = SimParams().noise_free()
 
 DISARMED = (1500, 1500, 1000, 1500, 1800, 1000, 1500, 1000)
 
@@ -27,10 +29,10 @@ def _airborne(fleet: Fleet) -> None:
 
 def test_takeoff_reaches_about_1_2_m_and_holds() -> None:
     """The take-off command lifts the drone to ≈ 1.2 m where alt-hold keeps it."""
-    fleet = Fleet([[0.0, 0.0, 0.0]])
+    fleet = Fleet([[0.0, 0.0, 0.0]], QUIET)
     _airborne(fleet)
     assert fleet.readout(0).armed
-    assert fleet.state.pos[0, 2] == pytest.approx(1.2, abs=0.08)
+    assert fleet.pos[0, 2] == pytest.approx(1.2, abs=0.08)
 
 
 def test_full_forward_stick_reaches_about_3_m_s() -> None:
@@ -38,7 +40,7 @@ def test_full_forward_stick_reaches_about_3_m_s() -> None:
     fleet = Fleet([[0.0, 0.0, 0.0]])
     _airborne(fleet)
     _fly(fleet, (1500, 2000, 1500, 1500, 1800, 1000, 1500, 1500), 8.0)
-    vx = fleet.state.vel[0, 0]
+    vx = fleet.vel[0, 0]
     assert 2.5 <= vx <= 3.5
 
 
@@ -49,7 +51,7 @@ def test_stopping_the_stream_lands_and_disarms() -> None:
     fleet.run_until(fleet.time_s + 8.0)
     r = fleet.readout(0)
     assert not r.armed
-    assert fleet.state.pos[0, 2] == pytest.approx(0.0, abs=1e-9)
+    assert fleet.pos[0, 2] == pytest.approx(0.0, abs=1e-9)
 
 
 def test_readout_reports_si_units() -> None:

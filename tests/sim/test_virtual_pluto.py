@@ -7,7 +7,15 @@ import struct
 import pytest
 
 from navlab.msp import Frame, MspId, Parser, RcCommand, encode
-from navlab.msp.messages import Analog, BoardInfo, FcVariant, SetCommand, Status, command_frame, rc_frame
+from navlab.msp.messages import (
+    Analog,
+    BoardInfo,
+    FcVariant,
+    SetCommand,
+    Status,
+    command_frame,
+    rc_frame,
+)
 from navlab.msp.variants import FirmwareVariant
 from navlab.sim import Fleet, VirtualPluto
 
@@ -52,8 +60,9 @@ def test_rc_reaches_only_its_drone(pluto: VirtualPluto) -> None:
     pluto.handle(rc_frame(rc))
     fleet = pluto.backend
     assert isinstance(fleet, Fleet)
-    assert fleet.firmware.rc[1].tolist() == list(rc.channels)
-    assert fleet.firmware.rc[0, 1] == 1500
+    fleet.step()
+    assert fleet.rc[1].tolist() == list(rc.channels)
+    assert fleet.rc[0, 1] == 1500
 
 
 def test_drops_v2_oversize_and_replies(pluto: VirtualPluto) -> None:

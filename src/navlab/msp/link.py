@@ -22,38 +22,19 @@ in one process.
 from __future__ import annotations
 
 import logging
-import statistics
 import threading
 import time
-from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from types import TracebackType
 from typing import Final, Self
 
-from navlab.msp.errors import LinkError, LinkUnreachableError, MspDecodeError
-from navlab.msp.framing import Frame, encode
+from navlab.msp.errors import LinkError, LinkUnreachableError
 from navlab.msp.ids import MspId, PlutoCommand
-from navlab.msp.messages import (
-    Altitude,
-    Analog,
-    ApiVersion,
-    Attitude,
-    CommandState,
-    FcVariant,
-    FlightStatus,
-    Message,
-    RawMessage,
-    RcChannels,
-    SetCommand,
-    Status,
-    command_frame,
-    decode,
-    rc_frame,
-)
-from navlab.msp.parser import Parser
+from navlab.msp.messages import ApiVersion, FcVariant, Message, RawMessage, SetCommand
 from navlab.msp.rc import HeadingMode, RcCommand
-from navlab.msp.telemetry import LinkHealth, Sample, Telemetry
+from navlab.msp.session import MspSession
+from navlab.msp.telemetry import LinkHealth, Telemetry
 from navlab.msp.transport import DroneAddress, TcpTransport, Transport, parse_address
 from navlab.msp.variants import FirmwareVariant
 
@@ -171,7 +152,7 @@ class DroneLink:
 
     Examples
     --------
-    >>> with DroneLink("127.0.0.1:5760") as link:  # doctest: +SKIP
+    >>> with DroneLink("127.0.0.1:2323") as link:  # doctest: +SKIP
     ...     link.takeoff()
     ...     link.set_rc(pitch=1550)
     """
@@ -193,26 +174,8 @@ class DroneLink:
         self._changed = threading.Condition(self._lock)
         self._stop = threading.Event()
         self._transport: Transport | None = None
-        self._parser = Parser()
-        self._rc = initial_rc or RcCommand.disarmed(
-            alt_hold=self.config.alt_hold, heading=self.config.heading
-        )
-        self._arm_requested = self._rc.arm_switch
-        self._oneshots: deque[tuple[bytes, int | None]] = deque()
-        self._schedule_pos = 0
-        self._telemetry = Telemetry()
-        self._replies: dict[int, tuple[int, Message | RawMessage | None]] = {}
-        self._reply_seq = 0
-        self._outstanding: dict[int, float] = {}
-        self._rtts: deque[float] = deque(maxlen=64)
-        self._variant = self.config.assume_variant
-        self._identified = False
-        self._frames_sent = 0
-        self._frames_received = 0
-        self._error_replies = 0
-        self._acks = 0
+        self._session = MspSession(self.config, initial_rc, name=str(self.address))
         self._reconnects = 0
-        self._last_rx: float | None = None
         self._opened = False
         self._closed = False
         self._writer: threading.Thread | None = None
@@ -222,7 +185,7 @@ class DroneLink:
 
     # -- lifecycle ------------------------------------------------------------------
     def open(self) -> Self:
-        """Connect, start streaming disarmed frames and identify the firmware.
+        """Connect, start streaming (disarmed frames by default) and identify the firmware.
 
         Raises
         ------
@@ -259,12 +222,8 @@ class DroneLink:
         exc: BaseException | None,
         tb: TracebackType | None,
     ) -> None:
-        if exc is not None:
-            _log.warning(
-                "leaving link to %s on %s: landing",
-                self.address,
-                exc_type.__name__ if exc_type else exc,
-            )
+        if exc_type is not None:
+            _log.warning("leaving link to %s on %s: landing", self.address, exc_type.__name__)
         self.close()
 
     def close(self, *, land: bool = True) -> None:
@@ -273,7 +232,7 @@ class DroneLink:
         With ``land`` (the default) an armed drone gets neutral sticks and the land
         command, and the link waits (up to ``land_timeout_s``) until it reports
         disarmed. Then disarm frames are streamed for ``disarm_hold_s`` before the
-        socket closes. Idempotent.
+        socket closes. A read-only monitor just closes. Idempotent.
         """
         if not self._opened or self._closed:
             return
@@ -283,9 +242,7 @@ class DroneLink:
         try:
             if land and self.connected and self._maybe_armed():
                 self._land_and_wait(self.config.land_timeout_s)
-            self.set_rc(
-                RcCommand.disarmed(alt_hold=self.config.alt_hold, heading=self.config.heading)
-            )
+            self.set_rc(self._disarmed())
             self._stop.wait(self.config.disarm_hold_s)
         finally:
             self._shutdown()
@@ -306,33 +263,35 @@ class DroneLink:
     def _identify(self) -> None:
         timeout = self.config.identify_timeout_s
         reply = self._request(MspId.FC_VARIANT, timeout)
-        if reply is None and self._last_rx is None:
+        if reply is None and self._session.last_rx_s is None:
             raise LinkUnreachableError(
                 f"{self.address} accepted the connection but sent no MSP reply within "
                 f"{timeout:g} s: is it a flight controller speaking MSP v1?"
             )
         if isinstance(reply, FcVariant):
             self.fc_variant = reply.identifier
-            variant = reply.variant
-            if variant is not FirmwareVariant.UNKNOWN:
-                self._variant = variant
+            if reply.variant is not FirmwareVariant.UNKNOWN:
+                with self._lock:
+                    self._session.set_variant(reply.variant)
         api = self._request(MspId.API_VERSION, timeout)
         if isinstance(api, ApiVersion):
             self.api_version = api
-        self._identified = True
-        _log.info("link %s: firmware %s (%s)", self.address, self.fc_variant, self._variant.name)
+        _log.info("link %s: firmware %s (%s)", self.address, self.fc_variant, self.variant.name)
 
     @property
     def variant(self) -> FirmwareVariant:
         """The firmware family, as identified at connection (or ``assume_variant``)."""
-        return self._variant
+        return self._session.variant
 
     # -- commands -------------------------------------------------------------------
+    def _disarmed(self) -> RcCommand:
+        return RcCommand.disarmed(alt_hold=self.config.alt_hold, heading=self.config.heading)
+
     @property
     def rc(self) -> RcCommand:
         """The command currently streamed."""
         with self._lock:
-            return self._rc
+            return self._session.rc
 
     def set_rc(
         self,
@@ -346,11 +305,9 @@ class DroneLink:
         """Replace the streamed command (whole, or just the given sticks); returns it."""
         self._require_stream()
         with self._lock:
-            base = self._rc if rc is None else rc
+            base = self._session.rc if rc is None else rc
             new = base.with_sticks(roll=roll, pitch=pitch, throttle=throttle, yaw=yaw)
-            self._rc = new
-            if new.arm_switch:
-                self._arm_requested = True
+            self._session.set_rc(new)
             return new
 
     def _require_stream(self) -> None:
@@ -360,9 +317,8 @@ class DroneLink:
     def send(self, message: Message) -> None:
         """Queue one message (sent once, in the next free writer slot)."""
         self._require_stream()
-        frame = command_frame(message, self._variant)
         with self._lock:
-            self._oneshots.append((frame, None))
+            self._session.queue_message(message)
 
     def query(self, cmd: MspId | int, timeout_s: float = 1.0) -> Message | RawMessage:
         """Request one message and wait for its reply.
@@ -381,13 +337,12 @@ class DroneLink:
 
     def _request(self, cmd: int, timeout_s: float) -> Message | RawMessage | None:
         with self._lock:
-            seq = self._replies.get(cmd, (0, None))[0]
-            self._oneshots.append((encode(cmd), cmd))
+            seq = self._session.queue_request(cmd)
             deadline = self._clock() + timeout_s
             while not self._stop.is_set():
-                got = self._replies.get(cmd)
-                if got is not None and got[0] > seq:
-                    return got[1]
+                done, value = self._session.reply_after(cmd, seq)
+                if done:
+                    return value
                 remaining = deadline - self._clock()
                 if remaining <= 0:
                     return None
@@ -401,11 +356,11 @@ class DroneLink:
 
     def disarm(self, *, wait: bool = True, timeout_s: float = 2.0) -> bool:
         """ARM box off (the firmware disarms at once). Returns whether STATUS confirms it."""
-        self.set_rc(RcCommand.disarmed(alt_hold=self.config.alt_hold, heading=self.config.heading))
+        self.set_rc(self._disarmed())
         ok = not wait or self.wait_for(lambda t: t.armed is False, timeout_s)
         if ok:
             with self._lock:
-                self._arm_requested = False
+                self._session.arm_requested = False
         return ok
 
     def takeoff(self, *, wait: bool = False, timeout_s: float = 5.0) -> bool:
@@ -419,9 +374,9 @@ class DroneLink:
         LinkError
             The firmware is not Pluto's (it has no take-off command).
         """
-        if not self._variant.is_pluto:
+        if not self.variant.is_pluto:
             raise LinkError(
-                f"{self.address} runs {self._variant.name}, which has no take-off command; "
+                f"{self.address} runs {self.variant.name}, which has no take-off command; "
                 "arm() and raise the throttle instead"
             )
         self.set_rc(RcCommand.armed_neutral(alt_hold=True, heading=self.config.heading))
@@ -442,7 +397,7 @@ class DroneLink:
 
     def _start_landing(self) -> None:
         neutral = RcCommand.armed_neutral(alt_hold=True, heading=self.config.heading)
-        if self._variant.is_pluto:
+        if self.variant.is_pluto:
             self.set_rc(neutral)
             self.send(SetCommand(PlutoCommand.LAND))
         else:
@@ -467,7 +422,7 @@ class DroneLink:
 
     def _maybe_armed(self) -> bool:
         with self._lock:
-            return self._arm_requested or self._telemetry.armed is True
+            return self._session.arm_requested or self._session.telemetry.armed is True
 
     # -- state ----------------------------------------------------------------------
     @property
@@ -480,14 +435,14 @@ class DroneLink:
     def telemetry(self) -> Telemetry:
         """The latest telemetry (a consistent snapshot)."""
         with self._lock:
-            return self._telemetry
+            return self._session.telemetry
 
     def wait_for(self, predicate: Callable[[Telemetry], bool], timeout_s: float) -> bool:
         """Block until ``predicate(telemetry)`` holds or ``timeout_s`` passes."""
         deadline = self._clock() + timeout_s
         with self._lock:
             while True:
-                if predicate(self._telemetry):
+                if predicate(self._session.telemetry):
                     return True
                 remaining = deadline - self._clock()
                 if remaining <= 0 or self._stop.is_set():
@@ -498,42 +453,22 @@ class DroneLink:
     def health(self) -> LinkHealth:
         """Connection state and counters."""
         with self._lock:
-            age = None if self._last_rx is None else self._clock() - self._last_rx
-            rtt = statistics.median(self._rtts) if self._rtts else None
-            stats = self._parser.stats
+            s = self._session
+            last = s.last_rx_s
             return LinkHealth(
                 connected=self._transport is not None,
-                variant=self._variant,
-                last_reply_age_s=age,
-                frames_sent=self._frames_sent,
-                frames_received=self._frames_received,
-                bad_frames=stats.bad_frames + self._error_replies,
-                acks=self._acks,
-                rtt_s=rtt,
+                variant=s.variant,
+                last_reply_age_s=None if last is None else self._clock() - last,
+                frames_sent=s.frames_sent,
+                frames_received=s.frames_received,
+                bad_frames=s.bad_frames,
+                acks=s.acks,
+                rtt_s=s.rtt_s,
                 reconnects=self._reconnects,
                 rc_rate_hz=self.config.rate_hz,
             )
 
     # -- threads --------------------------------------------------------------------
-    def _batch(self, now: float) -> bytes:
-        cfg = self.config
-        with self._lock:
-            parts = [rc_frame(self._rc)] if cfg.stream_rc else []
-            for _ in range(min(cfg.oneshot_per_cycle, len(self._oneshots))):
-                frame, cmd = self._oneshots.popleft()
-                parts.append(frame)
-                if cmd is not None:
-                    self._outstanding.setdefault(cmd, now)
-            for _ in range(cfg.telemetry_per_cycle):
-                cmd = int(cfg.telemetry[self._schedule_pos % len(cfg.telemetry)])
-                self._schedule_pos += 1
-                sent = self._outstanding.get(cmd)
-                if sent is None or now - sent > 1.0:
-                    self._outstanding[cmd] = now
-                parts.append(encode(cmd))
-            self._frames_sent += len(parts)
-        return b"".join(parts)
-
     def _write_loop(self) -> None:
         period = 1.0 / self.config.rate_hz
         next_tick = self._clock()
@@ -552,7 +487,9 @@ class DroneLink:
                     backoff = min(2.0 * backoff, self.config.backoff_max_s)
                 continue
             try:
-                transport.send(self._batch(self._clock()))
+                with self._lock:
+                    data = self._session.batch(self._clock())
+                transport.send(data)
             except OSError as err:
                 self._lost(transport, err)
                 continue
@@ -577,7 +514,6 @@ class DroneLink:
                 return False
             self._transport = transport
             self._reconnects += 1
-            self._outstanding.clear()
             self._changed.notify_all()
         _log.info("link %s: reconnected", self.address)
         return True
@@ -591,8 +527,7 @@ class DroneLink:
             if self._transport is not transport:
                 return
             self._transport = None
-            for frame in self._parser.flush():
-                self._handle(frame, self._clock())
+            self._session.connection_lost(self._clock())
             self._changed.notify_all()
         transport.close()
         if not self._stop.is_set():
@@ -612,55 +547,6 @@ class DroneLink:
                 continue
             if not data:
                 continue
-            now = self._clock()
             with self._lock:
-                for frame in self._parser.feed(data):
-                    try:
-                        self._handle(frame, now)
-                    except Exception:  # isolate one bad frame: log, count, go on
-                        self._error_replies += 1
-                        _log.exception("link %s: failed to handle %s", self.address, frame)
+                self._session.receive(data, self._clock())
                 self._changed.notify_all()
-
-    def _handle(self, frame: Frame, now: float) -> None:
-        if frame.direction == "<":
-            return  # an echo of a request: not from the flight controller
-        self._frames_received += 1
-        self._last_rx = now
-        sent = self._outstanding.pop(frame.cmd, None)
-        if sent is not None:
-            self._rtts.append(now - sent)
-        if frame.direction == "!":
-            self._error_replies += 1
-            self._reply_seq += 1
-            self._replies[frame.cmd] = (self._replies.get(frame.cmd, (0, None))[0] + 1, None)
-            return
-        if not frame.payload and frame.cmd >= 200:
-            self._acks += 1
-            return
-        try:
-            message = decode(frame.cmd, frame.payload, self._variant)
-        except MspDecodeError as err:
-            self._error_replies += 1
-            _log.debug("link %s: %s", self.address, err)
-            return
-        self._replies[frame.cmd] = (self._replies.get(frame.cmd, (0, None))[0] + 1, message)
-        self._telemetry = _updated(self._telemetry, message, now)
-
-
-def _updated(tel: Telemetry, message: Message | RawMessage, now: float) -> Telemetry:
-    if isinstance(message, Attitude):
-        return replace(tel, attitude=Sample(message, now))
-    if isinstance(message, Altitude):
-        return replace(tel, altitude=Sample(message, now))
-    if isinstance(message, Analog):
-        return replace(tel, analog=Sample(message, now))
-    if isinstance(message, RcChannels):
-        return replace(tel, rc=Sample(message, now))
-    if isinstance(message, Status):
-        return replace(tel, status=Sample(message, now))
-    if isinstance(message, CommandState):
-        return replace(tel, command=Sample(message, now))
-    if isinstance(message, FlightStatus):
-        return replace(tel, flight_status=Sample(message, now))
-    return tel

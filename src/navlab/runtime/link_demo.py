@@ -88,7 +88,7 @@ def run_link_demo(
         for link in links:
             link.wait_for(lambda t: (t.altitude_m or 0.0) > 1.0, 5.0)
         with server.lock:
-            before = fleet.state.pos.copy()
+            before = fleet.pos.copy()
         pitches = [1500 + 40 * (i % 3 + 1) for i in range(n)]
         for link, pitch in zip(links, pitches, strict=True):
             link.set_rc(pitch=pitch)
@@ -102,7 +102,7 @@ def run_link_demo(
         for link in links:
             link.set_rc(pitch=1500)
         with server.lock:
-            moved = np.linalg.norm(fleet.state.pos[:, :2] - before[:, :2], axis=1)
+            moved = np.linalg.norm(fleet.pos[:, :2] - before[:, :2], axis=1)
         say("landing")
         for link in links:
             link.land()

@@ -1,9 +1,16 @@
 """The simulator: firmware-level drones, virtual Plutos that speak MSP, and their server."""
 
 from navlab.sim.backend import DroneBackend, DroneReadout
-from navlab.sim.dynamics import DroneParams, VehicleState
-from navlab.sim.firmware import FirmwareOutput, FirmwareParams, FirmwareState, stick_to_tilt_rad
-from navlab.sim.fleet import BatteryParams, Fleet, FleetParams
+from navlab.sim.firmware import FirmwareParams, stick_to_tilt_rad
+from navlab.sim.fleet import Fleet
+from navlab.sim.params import (
+    BatteryParams,
+    DroneParams,
+    LinkModelParams,
+    SensorParams,
+    SimParams,
+    sim_params_from_dict,
+)
 from navlab.sim.server import DEFAULT_BASE_PORT, PlutoServer, SteppedBackend
 from navlab.sim.virtual_pluto import PlutoIdentity, VirtualPluto
 
@@ -13,15 +20,15 @@ __all__ = [
     "DroneBackend",
     "DroneParams",
     "DroneReadout",
-    "FirmwareOutput",
     "FirmwareParams",
-    "FirmwareState",
     "Fleet",
-    "FleetParams",
+    "LinkModelParams",
     "PlutoIdentity",
     "PlutoServer",
+    "SensorParams",
+    "SimParams",
     "SteppedBackend",
-    "VehicleState",
     "VirtualPluto",
+    "sim_params_from_dict",
     "stick_to_tilt_rad",
 ]

@@ -1,72 +1,68 @@
-"""N simulated Pluto drones: firmware emulation plus point-mass dynamics, stepped together.
+"""N simulated Pluto drones: the firmware loop and point-mass physics, stepped together.
 
-:class:`Fleet` owns the arrays of every drone and a simulation clock. It is
-single-threaded and deterministic; a server (:mod:`navlab.sim.server`) or a lockstep
-runner drives it, and virtual Plutos talk to it through the
-:class:`~navlab.sim.backend.DroneBackend` methods.
+:class:`Fleet` owns the state arrays of every drone (positions, velocities, attitude,
+sensor errors, firmware state, battery) and advances them with the numba kernel of
+:mod:`navlab.sim._dynamics_kernels` (no per-drone Python loop). RC frames reach a
+drone through a timed mailbox, so a link model can deliver them late; everything
+random is drawn from the :class:`numpy.random.Generator` passed in, so the same seed
+gives the same trajectory bit for bit.
+
+The per-drone MSP-facing methods (``receive_rc``, ``receive_command``, ``readout``, ...)
+make a fleet a :class:`~navlab.sim.backend.DroneBackend` for virtual Plutos.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import math
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
-from navlab.msp.ids import PlutoCommand
+from navlab.msp.ids import PlutoCommand, PlutoCommandStatus
+from navlab.sim import _dynamics_kernels as K  # noqa: N812 (K: the kernel's column names)
 from navlab.sim.backend import DroneReadout
-from navlab.sim.dynamics import DroneParams, VehicleState, step
-from navlab.sim.firmware import FirmwareOutput, FirmwareParams, FirmwareState
+from navlab.sim.params import SimParams
 
-__all__ = ["BatteryParams", "Fleet", "FleetParams"]
+__all__ = ["MAILBOX_SIZE", "Fleet"]
 
-
-@dataclass(frozen=True, slots=True)
-class BatteryParams:
-    """1S LiPo battery of a Pluto X.
-
-    Attributes
-    ----------
-    capacity_mah : float
-        600 mAh (specification).
-    v_full, v_empty : float
-        Open-circuit voltage full (4.2 V) and empty (3.0 V).
-    r_internal_ohm : float
-        Internal resistance, Ω (0.08, unverified).
-    flight_current_a : float
-        Average current while armed, A (600 mAh / 7 min ≈ 5 A, derived).
-    idle_current_a : float
-        Current while disarmed, A.
-    low_v : float
-        Warning threshold under load, V.
-    """
-
-    capacity_mah: float = 600.0
-    v_full: float = 4.2
-    v_empty: float = 3.0
-    r_internal_ohm: float = 0.08
-    flight_current_a: float = 5.0
-    idle_current_a: float = 0.1
-    low_v: float = 3.3
+MAILBOX_SIZE = 64
+"""RC frames that can be in flight to one drone."""
 
 
-@dataclass(frozen=True, slots=True)
-class FleetParams:
-    """Everything that defines a simulated fleet.
-
-    Attributes
-    ----------
-    firmware : FirmwareParams
-    drone : DroneParams
-    battery : BatteryParams
-    dt_s : float
-        Physics step, s (2 ms).
-    """
-
-    firmware: FirmwareParams = field(default_factory=FirmwareParams)
-    drone: DroneParams = field(default_factory=DroneParams)
-    battery: BatteryParams = field(default_factory=BatteryParams)
-    dt_s: float = 0.002
+def _param_vector(params: SimParams) -> NDArray[np.float64]:
+    fw, d, s, b = params.firmware, params.drone, params.sensors, params.battery
+    p = np.zeros(K.N_P)
+    values = {
+        K.P_RC_RATE: fw.rc_rate, K.P_RC_EXPO: fw.rc_expo, K.P_MAX_TILT: fw.max_tilt_rad,
+        K.P_YAW_RATE_PER_US: fw.yaw_rate_per_us, K.P_YAW_DEADBAND: fw.yaw_deadband_us,
+        K.P_ALT_DEADBAND: fw.alt_deadband_us, K.P_CLIMB_PER_US: fw.climb_per_us,
+        K.P_CLIMB_MIN: fw.climb_min_m_s, K.P_CLIMB_MAX: fw.climb_max_m_s,
+        K.P_ALT_HOLD_GAIN: fw.alt_hold_gain, K.P_ALT_HOLD_MAX: fw.alt_hold_max_m_s,
+        K.P_TAKEOFF_H: fw.takeoff_height_m, K.P_LAND_SPEED: fw.land_speed_m_s,
+        K.P_LAND_MIN: fw.land_min_s, K.P_LAND_MAX: fw.land_max_s, K.P_RX_TIMEOUT: fw.rx_timeout_s,
+        K.P_MINCHECK: fw.mincheck_us, K.P_ARM_MIN: fw.arm_min_us, K.P_ARM_MAX: fw.arm_max_us,
+        K.P_BARO_MIN: fw.baro_min_us, K.P_BARO_MAX: fw.baro_max_us, K.P_MAG_MAX: fw.mag_max_us,
+        K.P_HEADFREE_MAX: fw.headfree_max_us,
+        K.P_TAU_ATT: d.tau_att_s, K.P_DRAG_LIN: d.drag_linear, K.P_DRAG_QUAD: d.drag_quadratic,
+        K.P_DRAG_VERT: d.drag_vertical, K.P_TAU_Z: d.tau_z_s, K.P_TAU_VZ_INT: d.tau_vz_int_s,
+        K.P_TW: d.thrust_to_weight, K.P_TAU_MOTOR: d.tau_motor_s,
+        K.P_YAW_HOLD_GAIN: d.yaw_hold_gain,
+        K.P_PROP_R: d.prop_radius_m, K.P_GE_COEFF: d.ground_effect_coeff,
+        K.P_GE_CLIP: d.ground_effect_h_clip_m, K.P_DW_ACCEL: d.downwash_accel,
+        K.P_DW_DZ: d.downwash_dz_m, K.P_DW_WIDTH: d.downwash_width_m,
+        K.P_DW_SPREAD: d.downwash_spread,
+        K.P_RADIUS: d.radius_m, K.P_CRASH_TILT: d.crash_tilt_rad,
+        K.P_ACC_WALK: s.acc_level_walk_rad_sqrt_s, K.P_GYRO_WALK: s.gyro_drift_walk_rad_s_sqrt_s,
+        K.P_MAG_WALK: s.mag_error_walk_rad_sqrt_s, K.P_ALT_NOISE_SIGMA: s.alt_noise_sigma_m,
+        K.P_ALT_NOISE_TAU: s.alt_noise_tau_s, K.P_ALT_BIAS_WALK: s.alt_bias_walk_m_sqrt_s,
+        K.P_VZ_NOISE: s.vz_noise_sigma_m_s,
+        K.P_CAPACITY: b.capacity_mah, K.P_V_FULL: b.v_full, K.P_V_EMPTY: b.v_empty,
+        K.P_V_NOM: b.v_nominal, K.P_R_INT: b.r_internal_ohm, K.P_I_FLIGHT: b.flight_current_a,
+        K.P_I_IDLE: b.idle_current_a,
+    }  # fmt: skip
+    for index, value in values.items():
+        p[index] = float(value)
+    return p
 
 
 class Fleet:
@@ -75,120 +71,301 @@ class Fleet:
     Parameters
     ----------
     positions : array_like of shape (N, 3)
-        Start positions in the world frame, m (z = 0: on the floor).
-    params : FleetParams, optional
+        Start positions in the world frame, m (z = 0: standing on the floor).
+    params : SimParams, optional
     headings : array_like of shape (N,), optional
-        Start headings, rad, counter-clockwise from world x.
+        Start headings, rad, counter-clockwise from world +x.
+    rng : numpy.random.Generator, optional
+        Source of every random number (per-flight sensor errors, noise). Default:
+        ``numpy.random.default_rng(0)``.
     """
 
     def __init__(
         self,
-        positions: NDArray[np.float64] | list[list[float]],
-        params: FleetParams | None = None,
-        headings: NDArray[np.float64] | None = None,
+        positions: ArrayLike,
+        params: SimParams | None = None,
+        *,
+        headings: ArrayLike | None = None,
+        rng: np.random.Generator | None = None,
     ) -> None:
-        self.params = params or FleetParams()
-        self.state = VehicleState.at_rest(np.asarray(positions, dtype=np.float64), headings)
-        self.firmware = FirmwareState(len(self.state.pos), self.params.firmware)
-        self.drawn_mah = np.zeros(self.n)
+        pos = np.array(positions, dtype=np.float64).reshape(-1, 3)
+        n = len(pos)
+        self.params = params or SimParams()
+        self.rng = rng if rng is not None else np.random.default_rng(0)
+        self._p = _param_vector(self.params)
+        self.fx = np.zeros((n, K.N_FX))
+        self.ix = np.zeros((n, K.N_IX), dtype=np.int64)
+        self.rc = np.tile(
+            np.array([1500, 1500, 1000, 1500, 1800, 1000, 1000, 1000], np.int64), (n, 1)
+        )
+        self.fx[:, K.PX : K.PZ + 1] = pos
+        if headings is not None:
+            self.fx[:, K.PSI] = np.asarray(headings, dtype=np.float64).reshape(n)
+        self.fx[:, K.RC_DEADLINE] = -np.inf
+        sens = self.params.sensors
+        self.fx[:, K.ACC_ERR_R : K.ACC_ERR_P + 1] = (
+            self.rng.normal(0.0, 1.0, (n, 2)) * sens.acc_level_sigma_rad
+        )
+        self.fx[:, K.ALT_BIAS] = self.rng.normal(0.0, 1.0, n) * sens.alt_bias_sigma_m
+        self.fx[:, K.Z_EST] = pos[:, 2] + self.fx[:, K.ALT_BIAS]
+        self.ix[:, K.ON_GROUND] = pos[:, 2] <= 1e-9
+        self.mb_t = np.zeros((n, MAILBOX_SIZE))
+        self.mb_rc = np.zeros((n, MAILBOX_SIZE, 8), dtype=np.int64)
+        self.mb_head = np.zeros(n, dtype=np.int64)
+        self.mb_count = np.zeros(n, dtype=np.int64)
+        self.surfaces = np.zeros((0, 8))
+        self.max_alt_m = np.full(n, 5.0)
         self._t = 0.0
-        self._last: FirmwareOutput | None = None
+        self._steps = 0
 
+    # -- views ------------------------------------------------------------------------
     @property
     def n(self) -> int:
         """Number of drones."""
-        return len(self.state.pos)
+        return int(self.fx.shape[0])
 
     @property
     def time_s(self) -> float:
         """Simulation time, s."""
         return self._t
 
-    # -- stepping -------------------------------------------------------------------
+    @property
+    def pos(self) -> NDArray[np.float64]:
+        """True positions, world frame, m, shape (N, 3) (a view)."""
+        return self.fx[:, K.PX : K.PZ + 1]
+
+    @property
+    def vel(self) -> NDArray[np.float64]:
+        """True velocities, m/s, shape (N, 3) (a view)."""
+        return self.fx[:, K.VX : K.VZ + 1]
+
+    @property
+    def tilt(self) -> NDArray[np.float64]:
+        """The firmware's attitude estimate (roll, pitch), rad, shape (N, 2) (a view)."""
+        return self.fx[:, K.ROLL : K.PITCH + 1]
+
+    @property
+    def true_tilt(self) -> NDArray[np.float64]:
+        """True attitude (roll, pitch) including the accelerometer level error, rad, (N, 2)."""
+        armed = self.armed[:, None]
+        return self.tilt + np.where(armed, self.fx[:, K.ACC_ERR_R : K.ACC_ERR_P + 1], 0.0)
+
+    @property
+    def psi(self) -> NDArray[np.float64]:
+        """True headings, rad, counter-clockwise from world +x, shape (N,) (a view)."""
+        return self.fx[:, K.PSI]
+
+    @property
+    def armed(self) -> NDArray[np.bool_]:
+        """Armed drones, shape (N,)."""
+        out: NDArray[np.bool_] = self.ix[:, K.ARMED] == 1
+        return out
+
+    @property
+    def crashed(self) -> NDArray[np.bool_]:
+        """Drones marked crashed (collision or excessive tilt), shape (N,)."""
+        out: NDArray[np.bool_] = self.ix[:, K.CRASHED] == 1
+        return out
+
+    @property
+    def on_ground(self) -> NDArray[np.bool_]:
+        """Drones resting on the floor or a deck, shape (N,)."""
+        out: NDArray[np.bool_] = self.ix[:, K.ON_GROUND] == 1
+        return out
+
+    @property
     def altitude_estimate(self) -> NDArray[np.float64]:
-        """The firmwares' altitude estimates, m, shape (N,)."""
-        return self.state.pos[:, 2].copy()
+        """The firmwares' own altitude estimates (baro with bias and noise), m, shape (N,)."""
+        return self.fx[:, K.Z_EST]
+
+    @property
+    def rc_frames(self) -> NDArray[np.int64]:
+        """SET_RAW_RC frames each firmware has received, shape (N,)."""
+        return self.ix[:, K.RC_FRAMES]
+
+    def world_R_body(self) -> NDArray[np.float64]:
+        """True body orientation (yaw, then pitch nose-down, roll right-down), shape (N, 3, 3).
+
+        Body axes: x forward, y left, z up.
+        """
+        tilt = self.true_tilt
+        roll, pitch, psi = tilt[:, 0], tilt[:, 1], self.psi
+        cr, sr, cp, sp, cy, sy = (
+            np.cos(roll),
+            np.sin(roll),
+            np.cos(pitch),
+            np.sin(pitch),
+            np.cos(psi),
+            np.sin(psi),
+        )
+        n = self.n
+        rz = np.zeros((n, 3, 3))
+        rz[:, 0, 0], rz[:, 0, 1], rz[:, 1, 0], rz[:, 1, 1], rz[:, 2, 2] = cy, -sy, sy, cy, 1.0
+        # pitch > 0 is nose down: rotation about body y (left) by +pitch
+        ry = np.zeros((n, 3, 3))
+        ry[:, 0, 0], ry[:, 0, 2], ry[:, 1, 1], ry[:, 2, 0], ry[:, 2, 2] = cp, sp, 1.0, -sp, cp
+        # roll > 0 is right side down: rotation about body x (forward) by +roll
+        rx = np.zeros((n, 3, 3))
+        rx[:, 0, 0], rx[:, 1, 1], rx[:, 1, 2], rx[:, 2, 1], rx[:, 2, 2] = 1.0, cr, -sr, sr, cr
+        out: NDArray[np.float64] = rz @ ry @ rx
+        return out
+
+    # -- stepping ---------------------------------------------------------------------
+    def advance(self, n_steps: int) -> None:
+        """Advance every drone by ``n_steps`` physics steps."""
+        if n_steps <= 0:
+            return
+        dt = self.params.dt_s
+        noise = self.rng.standard_normal((n_steps, self.n, K.N_NOISE))
+        K.advance(
+            n_steps, dt, self._t, self.fx, self.ix, self.rc, self.mb_t, self.mb_rc,
+            self.mb_head, self.mb_count, self._p, noise, self.surfaces,
+        )  # fmt: skip
+        self._steps += n_steps
+        self._t = self._steps * dt
+        if len(self.surfaces):
+            self.surfaces[:, 0:2] += self.surfaces[:, 2:4] * n_steps * dt
 
     def step(self) -> None:
-        """Advance every drone by one physics step."""
-        dt = self.params.dt_s
-        z_est = self.altitude_estimate()
-        vz_est = self.state.vel[:, 2].copy()
-        level = self.state.on_ground & (np.abs(self.state.tilt).max(axis=1) < np.deg2rad(25.0))
-        out = self.firmware.update(self._t, z_est, vz_est, level)
-        step(self.state, out, self.params.drone, dt)
-        touchdown = self.state.on_ground & out.armed & (self.firmware.command == PlutoCommand.LAND)
-        if touchdown.any():
-            self.firmware.disarm(touchdown)
-        current = np.where(
-            out.armed, self.params.battery.flight_current_a, self.params.battery.idle_current_a
-        )
-        self.drawn_mah += current * dt / 3.6
-        self._last = out
-        self._t += dt
+        """Advance by one physics step."""
+        self.advance(1)
 
     def run_until(self, t_s: float) -> int:
         """Step until the clock reaches ``t_s`` (s); returns the number of steps taken."""
-        steps = 0
-        while self._t + 0.5 * self.params.dt_s < t_s:
-            self.step()
-            steps += 1
-        return steps
+        n_steps = max(0, math.ceil((t_s - self._t) / self.params.dt_s - 1e-9))
+        self.advance(n_steps)
+        return n_steps
+
+    def set_surfaces(self, surfaces: ArrayLike) -> None:
+        """Raised surfaces drones can stand on (robot decks).
+
+        Parameters
+        ----------
+        surfaces : array_like of shape (S, 8)
+            Rows ``x, y, vx, vy, yaw, half_x, half_y, z`` (m, m/s, rad) at the current time.
+        """
+        arr = np.array(surfaces, dtype=np.float64).reshape(-1, 8)
+        self.surfaces = arr
+
+    # -- RC delivery ------------------------------------------------------------------
+    def deliver_rc(self, index: int, channels: tuple[int, ...] | list[int], at_s: float) -> bool:
+        """Queue a SET_RAW_RC frame that reaches drone ``index`` at time ``at_s`` (s).
+
+        Frames must be queued in delivery order. Returns False (frame lost) if the
+        mailbox is full. Missing channels read 0, as in the firmware.
+        """
+        if self.mb_count[index] >= MAILBOX_SIZE:
+            return False
+        slot = (self.mb_head[index] + self.mb_count[index]) % MAILBOX_SIZE
+        row = np.zeros(8, np.int64)
+        values = list(channels)[:8]
+        row[: len(values)] = values
+        self.mb_rc[index, slot] = row
+        self.mb_t[index, slot] = max(at_s, self._t)
+        self.mb_count[index] += 1
+        return True
 
     # -- DroneBackend -----------------------------------------------------------------
     def receive_rc(self, index: int, channels: tuple[int, ...]) -> None:
-        """Deliver a SET_RAW_RC frame to drone ``index`` now."""
-        self.firmware.receive_rc(index, channels, self._t)
+        """A SET_RAW_RC frame reaching drone ``index`` now (applied at the next step)."""
+        self.deliver_rc(index, channels, self._t)
 
     def receive_command(self, index: int, code: int) -> bool:
-        """Deliver MSP_SET_COMMAND to drone ``index``; False if ignored."""
-        return self.firmware.receive_command(index, code, self._t, float(self.state.pos[index, 2]))
+        """MSP_SET_COMMAND for drone ``index`` now; False if the firmware ignores it."""
+        fx, ix, p = self.fx, self.ix, self.params.firmware
+        self._apply_pending_rc(index)
+        if (
+            ix[index, K.COMMAND] == PlutoCommand.LAND
+            and ix[index, K.COMMAND_STATUS] == PlutoCommandStatus.RUNNING
+        ):
+            return False
+        if code == PlutoCommand.TAKE_OFF:
+            aux4 = self.rc[index, 7]
+            if not p.arm_min_us <= aux4 <= p.arm_max_us or ix[index, K.CRASHED]:
+                return False
+            if not ix[index, K.ARMED]:
+                ix[index, K.ARMED] = 1
+                ix[index, K.SWITCH_SEEN_OFF] = 0
+                fx[index, K.PSI_HOLD] = fx[index, K.PSI]
+                fx[index, K.PSI_REF] = fx[index, K.PSI]
+            ix[index, K.THR_STICK_ARMED] = 1
+            fx[index, K.CMD_TARGET] = fx[index, K.Z_EST] + p.takeoff_height_m
+        elif code == PlutoCommand.LAND:
+            if not ix[index, K.ARMED]:
+                return False
+        elif code != PlutoCommand.NONE:
+            return False  # flips are not emulated
+        ix[index, K.COMMAND] = code
+        ix[index, K.COMMAND_STATUS] = (
+            PlutoCommandStatus.RUNNING if code else PlutoCommandStatus.FINISHED
+        )
+        fx[index, K.CMD_T0] = self._t
+        return True
+
+    def _apply_pending_rc(self, index: int) -> None:
+        """Apply mailbox frames already due (a command must see the latest sticks)."""
+        while self.mb_count[index] and self.mb_t[index, self.mb_head[index]] <= self._t:
+            head = self.mb_head[index]
+            self.rc[index] = self.mb_rc[index, head]
+            self.fx[index, K.RC_DEADLINE] = (
+                self.mb_t[index, head] + self.params.firmware.rx_timeout_s
+            )
+            self.ix[index, K.RC_FRAMES] += 1
+            self.mb_head[index] = (head + 1) % MAILBOX_SIZE
+            self.mb_count[index] -= 1
 
     def calibrate_acc(self, index: int) -> bool:
-        """Accelerometer calibration: accepted (and trims reset) only while disarmed."""
-        if self.firmware.armed[index]:
+        """Accelerometer calibration: accepted only while disarmed (levels out the error)."""
+        if self.ix[index, K.ARMED]:
             return False
-        self.firmware.acc_trim_dd[index] = 0
+        self.ix[index, K.TRIM_P : K.TRIM_R + 1] = 0
         return True
 
     def set_acc_trim(self, index: int, pitch_dd: int, roll_dd: int) -> None:
-        """Store accelerometer trims for drone ``index``, decidegrees."""
-        self.firmware.acc_trim_dd[index] = (pitch_dd, roll_dd)
+        """Store accelerometer trims for drone ``index``, decidegrees.
+
+        Trims shift the firmware's level reference, so they cancel the level error:
+        the change of trim since the last call is subtracted from the error.
+        """
+        old_p, old_r = self.ix[index, K.TRIM_P], self.ix[index, K.TRIM_R]
+        self.ix[index, K.TRIM_P], self.ix[index, K.TRIM_R] = pitch_dd, roll_dd
+        self.fx[index, K.ACC_ERR_P] -= math.radians((pitch_dd - old_p) / 10.0)
+        self.fx[index, K.ACC_ERR_R] -= math.radians((roll_dd - old_r) / 10.0)
 
     def battery_voltage(self) -> NDArray[np.float64]:
         """Terminal voltage under the present load, V, shape (N,)."""
         b = self.params.battery
-        soc = np.clip(1.0 - self.drawn_mah / b.capacity_mah, 0.0, 1.0)
+        soc = np.clip(1.0 - self.fx[:, K.DRAWN_MAH] / b.capacity_mah, 0.0, 1.0)
         v_oc = b.v_empty + (b.v_full - b.v_empty) * soc
-        current = np.where(self.firmware.armed, b.flight_current_a, b.idle_current_a)
-        return v_oc - current * b.r_internal_ohm
+        current = np.where(self.armed, b.flight_current_a, b.idle_current_a)
+        volts: NDArray[np.float64] = v_oc - current * b.r_internal_ohm
+        return volts
 
     def readout(self, index: int) -> DroneReadout:
-        """What drone ``index`` reports over MSP now."""
-        fw = self.firmware
-        st = self.state
+        """What drone ``index`` reports over MSP now (SI units)."""
+        fx, ix, fw = self.fx[index], self.ix[index], self.params.firmware
+        rc = self.rc[index]
         volts = float(self.battery_voltage()[index])
-        heading = float(np.mod(-st.psi[index], 2.0 * np.pi))  # north = world +x
         return DroneReadout(
-            armed=bool(fw.armed[index]),
-            alt_hold=bool(fw.alt_hold_box()[index]),
-            mag_hold=bool(fw.mag_mode()[index]),
-            headfree=bool(fw.headfree_mode()[index]),
-            developer=bool(fw.developer_mode()[index]),
-            roll_rad=float(st.tilt[index, 0]),
-            pitch_rad=float(st.tilt[index, 1]),
-            heading_rad=heading,
-            altitude_m=float(self.altitude_estimate()[index]),
-            vario_m_s=float(st.vel[index, 2]),
+            armed=bool(ix[K.ARMED]),
+            alt_hold=bool(fw.baro_min_us <= rc[6] <= fw.baro_max_us),
+            mag_hold=bool(rc[4] <= fw.mag_max_us),
+            headfree=bool(fw.mag_max_us < rc[4] <= fw.headfree_max_us),
+            developer=bool(fw.dev_min_us <= rc[5] <= fw.dev_max_us),
+            roll_rad=float(fx[K.ROLL]),
+            pitch_rad=float(fx[K.PITCH]),
+            heading_rad=float(np.mod(-fx[K.PSI], 2.0 * np.pi)),  # clockwise from north = world +x
+            altitude_m=float(fx[K.Z_EST]),
+            vario_m_s=float(fx[K.VZ_EST]),
             battery_v=volts,
-            drawn_mah=float(self.drawn_mah[index]),
-            rc=tuple(int(v) for v in fw.rc[index]),
-            command=int(fw.command[index]),
-            command_status=int(fw.command_status[index]),
-            signal_loss=bool(fw.signal_loss[index]),
-            crashed=bool(fw.crashed[index]),
+            drawn_mah=float(fx[K.DRAWN_MAH]),
+            rc=tuple(int(v) for v in rc),
+            command=int(ix[K.COMMAND]),
+            command_status=int(ix[K.COMMAND_STATUS]),
+            signal_loss=bool(ix[K.SIGNAL_LOSS]),
+            crashed=bool(ix[K.CRASHED]),
             low_battery=volts < self.params.battery.low_v,
-            ok_to_arm=bool(st.on_ground[index] and not fw.crashed[index]),
-            acc_trim=(int(fw.acc_trim_dd[index, 0]), int(fw.acc_trim_dd[index, 1])),
+            ok_to_arm=bool(ix[K.ON_GROUND] and not ix[K.CRASHED]),
+            acc_trim=(int(ix[K.TRIM_P]), int(ix[K.TRIM_R])),
             cycle_time_us=3500,
         )
