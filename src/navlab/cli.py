@@ -112,6 +112,7 @@ class DemoName(StrEnum):
     """Demos available in this version."""
 
     link = "link"
+    drift = "drift"
     all = "all"
 
 
@@ -120,63 +121,74 @@ def demo(
     name: Annotated[
         DemoName, typer.Argument(help="Which demo; 'all' runs every one.")
     ] = DemoName.all,
-    drones: Annotated[int, typer.Option("--drones", help="Number of drones.")] = 3,
-    seed: Annotated[int, typer.Option("--seed", help="Random seed.")] = 0,
-    out: Annotated[Path | None, typer.Option("--out", help="Directory for results.")] = None,
+    drones: Annotated[int, typer.Option("--drones", help="Number of drones (link demo).")] = 3,
+    seconds: Annotated[
+        float, typer.Option("--seconds", help="Length of the drift demo, s.")
+    ] = 10.0,
+    seed: Annotated[int, typer.Option("--seed", help="Random seed (lockstep demos).")] = 0,
+    out: Annotated[
+        Path, typer.Option("--out", help="Directory for figures and metrics.json.")
+    ] = Path("navlab-out"),
     as_json: JsonFlag = False,
 ) -> None:
-    """Run a demo against the built-in simulator (no hardware needed)."""
-    from navlab.runtime import run_link_demo
+    """Run demos against the built-in simulator (no hardware needed)."""
+    from navlab.runtime import run_drift_demo, run_link_demo
 
     def go() -> dict[str, Any]:
         results: dict[str, Any] = {}
         if name in (DemoName.link, DemoName.all):
             say = None if as_json else (lambda msg: err_console.print(f"[cyan]link demo:[/] {msg}"))
-            result = run_link_demo(drones, progress=say)
-            results["link"] = result.to_json()
+            link = run_link_demo(drones, progress=say)
+            results["link"] = link.to_json()
             if not as_json:
-                table = Table(
-                    title=f"link demo: {drones} virtual Plutos over TCP ({result.seconds:.1f} s)"
+                _print_link_table(link)
+        if name in (DemoName.drift, DemoName.all):
+            drift = run_drift_demo(seconds=seconds, seed=seed, out=out / "drift")
+            results["drift"] = drift.to_json()
+            if not as_json:
+                err_console.print(
+                    f"[cyan]drift demo:[/] neutral sticks for {seconds:g} s (seed {seed}): "
+                    f"max drift {drift.max_drift_m:.2f} m, left 0.5 m after "
+                    f"{'-' if drift.left_radius_s is None else f'{drift.left_radius_s:.1f} s'}; "
+                    f"figure {drift.figure}"
                 )
-                for col in (
-                    "port",
-                    "armed",
-                    "max alt m",
-                    "moved m",
-                    "pitch µs",
-                    "landed",
-                    "sent",
-                    "recv",
-                    "bad",
-                    "rtt ms",
-                ):
-                    table.add_column(col)
-                for d in result.drones:
-                    table.add_row(
-                        str(d.port),
-                        str(d.armed),
-                        f"{d.max_altitude_m:.2f}",
-                        f"{d.moved_m:.2f}",
-                        str(d.commanded_pitch_us),
-                        str(d.landed),
-                        str(d.frames_sent),
-                        str(d.frames_received),
-                        str(d.bad_frames),
-                        "-" if d.rtt_ms is None else f"{d.rtt_ms:.2f}",
-                    )
-                err_console.print(table)
-        if out is not None:
-            out.mkdir(parents=True, exist_ok=True)
-            tmp = out / "metrics.json.tmp"
-            tmp.write_text(json.dumps(results, indent=2))
-            tmp.replace(out / "metrics.json")
+        out.mkdir(parents=True, exist_ok=True)
+        tmp = out / "metrics.json.tmp"
+        tmp.write_text(json.dumps(results, indent=2))
+        tmp.replace(out / "metrics.json")
         return results
 
     results = _run(go)
     if as_json:
-        _emit(results)
+        _emit(results if len(results) > 1 else next(iter(results.values())))
     if not all(r.get("ok", True) for r in results.values()):
         raise typer.Exit(1)
+
+
+def _print_link_table(result: Any) -> None:
+    table = Table(
+        title=f"link demo: {len(result.drones)} virtual Plutos over TCP ({result.seconds:.1f} s)"
+    )
+    for col in (
+        "port",
+        "armed",
+        "max alt m",
+        "moved m",
+        "pitch µs",
+        "landed",
+        "sent",
+        "recv",
+        "bad",
+        "rtt ms",
+    ):
+        table.add_column(col)
+    for d in result.drones:
+        table.add_row(
+            str(d.port), str(d.armed), f"{d.max_altitude_m:.2f}", f"{d.moved_m:.2f}",
+            str(d.commanded_pitch_us), str(d.landed), str(d.frames_sent), str(d.frames_received),
+            str(d.bad_frames), "-" if d.rtt_ms is None else f"{d.rtt_ms:.2f}",
+        )  # fmt: skip
+    err_console.print(table)
 
 
 # -- sim ----------------------------------------------------------------------------------
@@ -304,6 +316,37 @@ def bench_msp(
     )
     table.add_row("parse telemetry", f"{result.parse_mb_s:.2f} MB/s", "≥ 2 MB/s")
     table.add_row("parse with 10% garbage", f"{result.parse_garbage_mb_s:.2f} MB/s", "")
+    err_console.print(table)
+
+
+@bench_app.command("sim")
+def bench_sim(
+    as_json: JsonFlag = False,
+    repeats: Annotated[int, typer.Option("--repeats", min=1, help="Repeats (median).")] = 5,
+    no_render: Annotated[bool, typer.Option("--no-render", help="Skip the render timing.")] = False,
+) -> None:
+    """Simulator steps per second for 1, 10, 50 drones, and render time."""
+    from navlab.bench.sim import bench_sim as run
+
+    result = _run(lambda: run(repeats=repeats, render=not no_render))
+    if as_json:
+        _emit(result.to_json())
+        return
+    table = Table(title=f"simulator (dt {result.dt_s * 1e3:g} ms, median of {result.repeats})")
+    table.add_column("figure")
+    table.add_column("value")
+    table.add_column("target")
+    for n, rate in result.steps_per_s.items():
+        target = "≥ 20× real time" if n == "50" else ""
+        table.add_row(
+            f"{n} drones",
+            f"{rate:,.0f} steps/s ({result.realtime_factor[n]:.0f}× real time)",
+            target,
+        )
+    for res, ms in result.render_ms.items():
+        table.add_row(
+            f"render {res}, 10 markers", f"{ms:.2f} ms", "≤ 5 ms" if res == "640x480" else "≤ 10 ms"
+        )
     err_console.print(table)
 
 

@@ -8,7 +8,8 @@ from collections.abc import Callable
 import numpy as np
 
 from navlab.errors import InputError
-from navlab.sim import Fleet, PlutoServer
+from navlab.sim import PlutoServer, SimParams
+from navlab.sim.world import World, WorldSpec
 
 __all__ = ["grid_positions", "serve_simulated_drones"]
 
@@ -29,8 +30,10 @@ def serve_simulated_drones(
     base_port: int,
     stop: threading.Event,
     on_ready: Callable[[PlutoServer], None] | None = None,
+    params: SimParams | None = None,
+    seed: int = 0,
 ) -> None:
-    """Serve ``n`` simulated drones until ``stop`` is set.
+    """Serve ``n`` simulated drones (the full world model) in real time until ``stop`` is set.
 
     Raises
     ------
@@ -41,8 +44,9 @@ def serve_simulated_drones(
         raise InputError(f"--drones must be within 1..100, got {n}")
     if not 0 <= base_port <= 65535 - n:
         raise InputError(f"--base-port must be within 0..{65535 - n}, got {base_port}")
-    fleet = Fleet(grid_positions(n))
-    with PlutoServer(fleet, host=host, base_port=base_port) as server:
+    starts = tuple((float(x), float(y), float(z)) for x, y, z in grid_positions(n))
+    world = World(WorldSpec(drone_starts_m=starts), params, seed=seed)
+    with PlutoServer(world, host=host, base_port=base_port) as server:
         if on_ready is not None:
             on_ready(server)
         stop.wait()

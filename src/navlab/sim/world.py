@@ -1,0 +1,342 @@
+"""The simulated arena: drones, a ground robot on its line, hoops, obstacles, floor markers.
+
+:class:`World` owns a :class:`~navlab.sim.fleet.Fleet` and the objects around it and
+advances them together in simulated time. Timed events (MSP frames crossing the
+modelled Wi-Fi link, see :mod:`navlab.sim.link_model`) run at their exact physics
+step: :meth:`World.run_until` advances the numba kernel in batches between events.
+A world is a :class:`~navlab.sim.server.SteppedBackend`, so virtual Plutos can serve
+it over TCP in real time as well.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from navlab.sim.backend import DroneReadout
+from navlab.sim.fleet import Fleet
+from navlab.sim.params import SimParams
+
+__all__ = [
+    "ClosedPath",
+    "GroundRobot",
+    "HoopSpec",
+    "MarkerSpec",
+    "ObstacleSpec",
+    "ReferenceMarkerSpec",
+    "RobotSpec",
+    "World",
+    "WorldSpec",
+]
+
+
+@dataclass(frozen=True, slots=True)
+class MarkerSpec:
+    """A circular WhyCon marker: black ring of ``outer_m`` with a white disc of ``inner_m``.
+
+    The paper used 55/20 mm; WhyCon's default is 122/50 mm.
+    """
+
+    outer_m: float = 0.055
+    inner_m: float = 0.020
+
+
+@dataclass(frozen=True, slots=True)
+class ClosedPath:
+    """A closed line printed on the floor, as a polyline in the world xy plane.
+
+    Attributes
+    ----------
+    points_m : tuple of (x, y)
+        Vertices, m; the last connects back to the first.
+    """
+
+    points_m: tuple[tuple[float, float], ...]
+
+    @classmethod
+    def circle(
+        cls, radius_m: float, centre: tuple[float, float] = (0.0, 0.0), n: int = 180
+    ) -> ClosedPath:
+        """A circle of ``radius_m`` around ``centre`` (counter-clockwise)."""
+        a = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
+        pts = np.column_stack((centre[0] + radius_m * np.cos(a), centre[1] + radius_m * np.sin(a)))
+        return cls(tuple((float(x), float(y)) for x, y in pts))
+
+    @classmethod
+    def rounded_rectangle(
+        cls, width_m: float, height_m: float, radius_m: float, n_arc: int = 24
+    ) -> ClosedPath:
+        """A rounded rectangle centred on the origin (a typical printed track)."""
+        hx, hy, r = width_m / 2 - radius_m, height_m / 2 - radius_m, radius_m
+        pts: list[tuple[float, float]] = []
+        for cx, cy, a0 in (
+            (hx, hy, 0.0),
+            (-hx, hy, 0.5 * np.pi),
+            (-hx, -hy, np.pi),
+            (hx, -hy, 1.5 * np.pi),
+        ):
+            for a in np.linspace(a0, a0 + 0.5 * np.pi, n_arc):
+                pts.append((float(cx + r * np.cos(a)), float(cy + r * np.sin(a))))
+        return cls(tuple(pts))
+
+    def _arrays(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        pts = np.asarray(self.points_m, dtype=np.float64)
+        seg = np.diff(np.vstack((pts, pts[:1])), axis=0)
+        cum = np.concatenate(([0.0], np.cumsum(np.hypot(seg[:, 0], seg[:, 1]))))
+        return pts, cum
+
+    @property
+    def length_m(self) -> float:
+        """Total length, m."""
+        return float(self._arrays()[1][-1])
+
+    def pose_at(self, s_m: float) -> tuple[float, float, float]:
+        """Position (x, y) and heading (rad) at arc length ``s_m`` (wraps around)."""
+        pts, cum = self._arrays()
+        s = s_m % cum[-1]
+        k = int(np.searchsorted(cum, s, side="right") - 1)
+        a, b = pts[k], pts[(k + 1) % len(pts)]
+        f = (s - cum[k]) / max(cum[k + 1] - cum[k], 1e-12)
+        p = a + f * (b - a)
+        return float(p[0]), float(p[1]), float(math.atan2(b[1] - a[1], b[0] - a[0]))
+
+
+@dataclass(frozen=True, slots=True)
+class RobotSpec:
+    """A ground robot that follows a printed closed line and carries a landing deck.
+
+    Attributes
+    ----------
+    path : ClosedPath
+    speed_m_s : float
+        Speed along the line, m/s.
+    deck_size_m : tuple of float
+        Deck length and width, m.
+    deck_height_m : float
+        Deck height above the floor, m.
+    marker : MarkerSpec
+        The robot's own marker, centred on the deck.
+    start_s_m : float
+        Start position along the line, m.
+    """
+
+    path: ClosedPath = field(default_factory=lambda: ClosedPath.circle(0.8))
+    speed_m_s: float = 0.1
+    deck_size_m: tuple[float, float] = (0.30, 0.25)
+    deck_height_m: float = 0.12
+    marker: MarkerSpec = field(default_factory=lambda: MarkerSpec(0.122, 0.050))
+    start_s_m: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class HoopSpec:
+    """A vertical hoop to fly through, with an ArUco tag on top of its stand.
+
+    Attributes
+    ----------
+    centre_m : tuple of float
+        Centre of the opening, world frame, m.
+    yaw_rad : float
+        Direction of the hoop's axis (the way through), rad from world +x.
+    inner_radius_m : float
+        Radius of the opening, m.
+    tube_m : float
+        Thickness of the frame, m.
+    aruco_id : int
+        Id of the tag (DICT_4X4_50) on the stand's top, facing up.
+    aruco_size_m : float
+        Side of the tag, m.
+    """
+
+    centre_m: tuple[float, float, float]
+    yaw_rad: float = 0.0
+    inner_radius_m: float = 0.25
+    tube_m: float = 0.02
+    aruco_id: int = 0
+    aruco_size_m: float = 0.10
+
+
+@dataclass(frozen=True, slots=True)
+class ObstacleSpec:
+    """A vertical cylinder obstacle (a pole, a box approximated by its circumscribed circle)."""
+
+    centre_m: tuple[float, float]
+    radius_m: float
+    height_m: float
+
+
+@dataclass(frozen=True, slots=True)
+class ReferenceMarkerSpec:
+    """A marker lying on the floor at a measured position (extrinsic calibration)."""
+
+    position_m: tuple[float, float]
+    marker: MarkerSpec = field(default_factory=lambda: MarkerSpec(0.122, 0.050))
+
+
+@dataclass(frozen=True, slots=True)
+class WorldSpec:
+    """What is in the arena.
+
+    Attributes
+    ----------
+    drone_starts_m : tuple of (x, y, z)
+        Start positions of the drones, m.
+    drone_headings_rad : tuple of float or None
+        Start headings (default: all facing world +x).
+    drone_marker : MarkerSpec
+        The marker every drone carries.
+    robot : RobotSpec or None
+    hoops, obstacles, reference_markers : tuples
+    """
+
+    drone_starts_m: tuple[tuple[float, float, float], ...] = ((0.0, 0.0, 0.0),)
+    drone_headings_rad: tuple[float, ...] | None = None
+    drone_marker: MarkerSpec = field(default_factory=MarkerSpec)
+    robot: RobotSpec | None = None
+    hoops: tuple[HoopSpec, ...] = ()
+    obstacles: tuple[ObstacleSpec, ...] = ()
+    reference_markers: tuple[ReferenceMarkerSpec, ...] = ()
+
+
+class GroundRobot:
+    """A robot moving at constant speed along its closed line."""
+
+    def __init__(self, spec: RobotSpec) -> None:
+        self.spec = spec
+        self.s_m = spec.start_s_m
+
+    def pose(self) -> tuple[float, float, float]:
+        """Current (x, y, heading) on the line, m and rad."""
+        return self.spec.path.pose_at(self.s_m)
+
+    def velocity(self) -> tuple[float, float]:
+        """Current velocity (vx, vy), m/s."""
+        _, _, yaw = self.pose()
+        return self.spec.speed_m_s * math.cos(yaw), self.spec.speed_m_s * math.sin(yaw)
+
+    def advance(self, dt_s: float) -> None:
+        """Move along the line by ``speed × dt``."""
+        self.s_m += self.spec.speed_m_s * dt_s
+
+    def deck_row(self) -> list[float]:
+        """The deck as a fleet surface row: x, y, vx, vy, yaw, half_x, half_y, z."""
+        x, y, yaw = self.pose()
+        vx, vy = self.velocity()
+        lx, ly = self.spec.deck_size_m
+        return [x, y, vx, vy, yaw, lx / 2, ly / 2, self.spec.deck_height_m]
+
+
+class World:
+    """Drones and their surroundings, advanced together in simulated time.
+
+    Parameters
+    ----------
+    spec : WorldSpec, optional
+    params : SimParams, optional
+    seed : int, optional
+        Seed of the world's random generator (sensor errors, noise, link model).
+    """
+
+    def __init__(
+        self, spec: WorldSpec | None = None, params: SimParams | None = None, *, seed: int = 0
+    ) -> None:
+        self.spec = spec or WorldSpec()
+        self.params = params or SimParams()
+        self.rng = np.random.default_rng(seed)
+        headings = (
+            None
+            if self.spec.drone_headings_rad is None
+            else np.asarray(self.spec.drone_headings_rad)
+        )
+        self.fleet = Fleet(
+            np.asarray(self.spec.drone_starts_m, dtype=np.float64).reshape(-1, 3),
+            self.params,
+            headings=headings,
+            rng=np.random.default_rng(self.rng.integers(2**63)),
+        )
+        self.link_rng = np.random.default_rng(self.rng.integers(2**63))
+        self.robot = GroundRobot(self.spec.robot) if self.spec.robot is not None else None
+        self._events: list[tuple[float, int, Callable[[], None]]] = []
+        self._seq = itertools.count()
+        self._update_surfaces()
+
+    # -- time ---------------------------------------------------------------------------
+    @property
+    def n(self) -> int:
+        """Number of drones."""
+        return self.fleet.n
+
+    @property
+    def time_s(self) -> float:
+        """Simulation time, s."""
+        return self.fleet.time_s
+
+    def schedule(self, at_s: float, action: Callable[[], None]) -> None:
+        """Run ``action`` when the simulation reaches ``at_s`` (s), at that physics step."""
+        heapq.heappush(self._events, (at_s, next(self._seq), action))
+
+    def _advance_fleet(self, n_steps: int) -> None:
+        if n_steps <= 0:
+            return
+        self.fleet.advance(n_steps)
+        if self.robot is not None:
+            self.robot.advance(n_steps * self.params.dt_s)
+            self._update_surfaces()
+
+    def _update_surfaces(self) -> None:
+        if self.robot is not None:
+            self.fleet.set_surfaces([self.robot.deck_row()])
+
+    def run_until(self, t_s: float) -> int:
+        """Advance to ``t_s`` (s), running scheduled events at their step; returns steps taken."""
+        dt = self.params.dt_s
+        steps = 0
+        while True:
+            due = self._events[0][0] if self._events else math.inf
+            target = min(due, t_s)
+            n = max(0, math.ceil((target - self.time_s) / dt - 1e-9))
+            self._advance_fleet(n)
+            steps += n
+            while self._events and self._events[0][0] <= self.time_s + 1e-12:
+                _, _, action = heapq.heappop(self._events)
+                action()
+            if due > t_s and self.time_s >= t_s - 1e-12:
+                return steps
+
+    def step(self, dt_s: float) -> int:
+        """Advance by ``dt_s`` seconds (the lockstep API); returns physics steps taken."""
+        return self.run_until(self.time_s + dt_s)
+
+    # -- truth ------------------------------------------------------------------------
+    def marker_positions(self) -> NDArray[np.float64]:
+        """True centres of the drones' markers (on top of each drone), world frame, m, (N, 3)."""
+        up = self.fleet.world_R_body()[:, :, 2]
+        out: NDArray[np.float64] = self.fleet.pos + self.params.marker_height_m * up
+        return out
+
+    # -- DroneBackend (delegated to the fleet) ------------------------------------------
+    def receive_rc(self, index: int, channels: tuple[int, ...]) -> None:
+        """A SET_RAW_RC frame reaching drone ``index`` now."""
+        self.fleet.receive_rc(index, channels)
+
+    def receive_command(self, index: int, code: int) -> bool:
+        """MSP_SET_COMMAND reaching drone ``index`` now."""
+        return self.fleet.receive_command(index, code)
+
+    def calibrate_acc(self, index: int) -> bool:
+        """MSP_ACC_CALIBRATION for drone ``index``."""
+        return self.fleet.calibrate_acc(index)
+
+    def set_acc_trim(self, index: int, pitch_dd: int, roll_dd: int) -> None:
+        """MSP_SET_ACC_TRIM for drone ``index``, decidegrees."""
+        self.fleet.set_acc_trim(index, pitch_dd, roll_dd)
+
+    def readout(self, index: int) -> DroneReadout:
+        """What drone ``index`` reports over MSP now."""
+        return self.fleet.readout(index)

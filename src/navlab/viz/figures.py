@@ -1,0 +1,62 @@
+"""Report figures like the paper's, as functions from data to a matplotlib Figure.
+
+Figures are built with :class:`matplotlib.figure.Figure` directly (no pyplot, no
+global state, no display needed) and written with :func:`save_figure`, which writes
+to a temporary file and renames it so no half-written image is left behind.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+from numpy.typing import NDArray
+
+__all__ = ["drift_figure", "save_figure"]
+
+
+def drift_figure(
+    t_s: NDArray[np.float64],
+    error_m: NDArray[np.float64],
+    *,
+    radius_m: float = 0.5,
+    title: str = "Internal control only: drift with neutral sticks in altitude hold",
+) -> Figure:
+    """Position error against time for a drone left without external control.
+
+    Parameters
+    ----------
+    t_s : ndarray of shape (T,)
+        Time since take-off completed, s.
+    error_m : ndarray of shape (T, 3)
+        Position minus the take-off hover point, world frame, m.
+    radius_m : float
+        Radius drawn as the "left the spot" threshold, m.
+    """
+    t = np.asarray(t_s, dtype=np.float64)
+    err = np.asarray(error_m, dtype=np.float64).reshape(-1, 3)
+    horizontal = np.hypot(err[:, 0], err[:, 1])
+    fig = Figure(figsize=(8.0, 4.5), layout="constrained")
+    ax = fig.add_subplot(1, 1, 1)
+    for k, name in enumerate("xyz"):
+        ax.plot(t, err[:, k], label=f"{name} error", linewidth=1.2)
+    ax.plot(t, horizontal, label="horizontal distance", color="black", linewidth=2.0)
+    ax.axhline(radius_m, color="tab:red", linestyle="--", linewidth=1.0, label=f"{radius_m:g} m")
+    ax.set_xlabel("time since take-off (s)")
+    ax.set_ylabel("error (m)")
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper left")
+    return fig
+
+
+def save_figure(fig: Figure, path: str | os.PathLike[str], *, dpi: int = 110) -> Path:
+    """Write ``fig`` to ``path`` (format from the suffix) atomically; returns the path."""
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = target.with_name(f".{target.name}.tmp")
+    fig.savefig(tmp, dpi=dpi, format=target.suffix.lstrip(".") or "png")
+    tmp.replace(target)
+    return target

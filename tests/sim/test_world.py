@@ -1,0 +1,131 @@
+"""The world: determinism, collisions, link loss, climb rate, the ground robot's deck."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from navlab.msp.ids import PlutoCommand
+from navlab.sim import SimParams
+from navlab.sim.world import ClosedPath, RobotSpec, World, WorldSpec
+
+NEUTRAL = (1500, 1500, 1500, 1500, 1800, 1000, 1500, 1500)
+DISARMED = (1500, 1500, 1000, 1500, 1800, 1000, 1500, 1000)
+QUIET = SimParams().noise_free()
+
+
+def _stream(
+    world: World, channels: tuple[int, ...] | list[tuple[int, ...]], seconds: float
+) -> None:
+    """Stream RC at 45 Hz to every drone for ``seconds``."""
+    per_drone = channels if isinstance(channels, list) else [channels] * world.n
+    end = world.time_s + seconds
+    while world.time_s < end - 1e-9:
+        for i, ch in enumerate(per_drone):
+            world.fleet.deliver_rc(i, ch, world.time_s)
+        world.step(1.0 / 45.0)
+
+
+def _take_off(world: World) -> None:
+    _stream(world, DISARMED, 0.1)
+    _stream(world, NEUTRAL, 0.05)
+    for i in range(world.n):
+        assert world.receive_command(i, PlutoCommand.TAKE_OFF)
+    _stream(world, NEUTRAL, 4.0)
+
+
+def test_same_seed_same_trajectory_bit_for_bit() -> None:
+    """Two worlds with one seed give identical state arrays; another seed differs."""
+
+    def run(seed: int) -> np.ndarray:
+        world = World(WorldSpec(drone_starts_m=((0.0, 0.0, 0.0), (1.0, 0.0, 0.0))), seed=seed)
+        _take_off(world)
+        _stream(world, (1600, 1450, 1550, 1500, 1800, 1000, 1500, 1500), 2.0)
+        return world.fleet.fx.copy()
+
+    a, b, c = run(3), run(3), run(4)
+    assert a.tobytes() == b.tobytes()
+    assert a.tobytes() != c.tobytes()
+
+
+def test_climb_rate_matches_firmware_formula() -> None:
+    """Throttle 1700 in alt-hold climbs at (1700 − 1500)/4 = 50 cm/s."""
+    world = World(params=QUIET)
+    _take_off(world)
+    _stream(world, (1500, 1500, 1700, 1500, 1800, 1000, 1500, 1500), 2.5)
+    assert world.fleet.vel[0, 2] == pytest.approx(0.5, abs=0.01)
+    _stream(world, (1500, 1500, 1300, 1500, 1800, 1000, 1500, 1500), 2.5)
+    assert world.fleet.vel[0, 2] == pytest.approx(-0.5, abs=0.01)
+
+
+def test_deadband_holds_altitude() -> None:
+    """Throttle inside ±40 µs holds the altitude (noise-free sensors)."""
+    world = World(params=QUIET)
+    _take_off(world)
+    _stream(world, NEUTRAL, 3.0)
+    z0 = world.fleet.pos[0, 2]
+    _stream(world, (1500, 1500, 1530, 1500, 1800, 1000, 1500, 1500), 4.0)
+    assert world.fleet.pos[0, 2] == pytest.approx(z0, abs=0.03)
+
+
+def test_link_loss_lands_and_disarms() -> None:
+    """Stopping the RC stream mid-air: failsafe landing, then disarmed on the floor."""
+    world = World(params=QUIET)
+    _take_off(world)
+    assert world.readout(0).armed
+    world.step(0.4)
+    assert not world.readout(0).signal_loss
+    world.step(0.3)
+    r = world.readout(0)
+    assert r.signal_loss
+    assert r.command == PlutoCommand.LAND
+    world.step(6.0)
+    assert not world.readout(0).armed
+    assert world.fleet.pos[0, 2] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_drones_flying_into_each_other_crash() -> None:
+    """Two drones flown head-on are marked crashed, disarm and fall."""
+    world = World(
+        WorldSpec(
+            drone_starts_m=((-0.6, 0.0, 0.0), (0.6, 0.0, 0.0)), drone_headings_rad=(0.0, np.pi)
+        ),
+        params=QUIET,
+    )
+    _take_off(world)
+    forward = (1500, 1650, 1500, 1500, 1800, 1000, 1500, 1500)
+    _stream(world, forward, 3.0)
+    assert world.fleet.crashed.all()
+    assert not world.fleet.armed.any()
+    _stream(world, forward, 1.0)
+    assert (world.fleet.pos[:, 2] < 1e-6).all()
+
+
+def test_drone_on_robot_deck_rides_along() -> None:
+    """A drone landed on the moving robot's deck stands at deck height and moves with it."""
+    robot = RobotSpec(path=ClosedPath.circle(1.0), speed_m_s=0.2, deck_height_m=0.12)
+    world = World(WorldSpec(drone_starts_m=((1.0, 0.0, 0.3),), robot=robot), params=QUIET)
+    world.step(1.0)  # disarmed: falls onto the deck
+    assert world.fleet.pos[0, 2] == pytest.approx(0.12, abs=1e-9)
+    x0 = world.fleet.pos[0, :2].copy()
+    world.step(0.5)
+    assert np.linalg.norm(world.fleet.pos[0, :2] - x0) == pytest.approx(0.1, abs=0.01)
+
+
+def test_neutral_sticks_drift_with_level_error() -> None:
+    """With the default 1° level error the drone drifts away from where it took off."""
+    world = World(seed=1)
+    _take_off(world)
+    start = world.fleet.pos[0, :2].copy()
+    _stream(world, NEUTRAL, 5.0)
+    assert np.linalg.norm(world.fleet.pos[0, :2] - start) > 0.3
+
+
+def test_closed_path_wraps() -> None:
+    """Arc-length poses on a closed path wrap around its length."""
+    path = ClosedPath.circle(1.0, n=360)
+    assert path.length_m == pytest.approx(2 * np.pi, rel=1e-3)
+    x, y, heading = path.pose_at(path.length_m / 4)
+    assert (x, y) == pytest.approx((0.0, 1.0), abs=1e-2)
+    assert np.cos(heading) == pytest.approx(-1.0, abs=1e-3)
+    assert path.pose_at(path.length_m + 0.1)[:2] == pytest.approx(path.pose_at(0.1)[:2])
