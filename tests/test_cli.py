@@ -6,6 +6,7 @@ import json
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 from typer.testing import CliRunner
 
@@ -104,3 +105,47 @@ def test_sim_serve_bad_port_exits_2() -> None:
     result = runner.invoke(app, ["sim", "serve", "--base-port", "70000"])
     assert result.exit_code == 2
     assert "--base-port" in result.output
+
+
+def test_demo_drift_json(tmp_path: Path) -> None:
+    """`navlab demo drift --json` reports max_drift_m and writes the figure."""
+    result = runner.invoke(
+        app, ["demo", "drift", "--seconds", "5", "--seed", "2", "--json", "--out", str(tmp_path)]
+    )
+    assert result.exit_code == 0, result.output
+    figures = json.loads(result.stdout)
+    assert figures["max_drift_m"] > 0.5
+    assert (tmp_path / "drift" / "drift.png").stat().st_size > 10_000
+    assert json.loads((tmp_path / "metrics.json").read_text())["drift"]["seed"] == 2
+
+
+def test_sim_render_json(tmp_path: Path) -> None:
+    """`navlab sim render --json` writes the frame and lists every marker's truth."""
+    out = tmp_path / "frame.png"
+    result = runner.invoke(app, ["sim", "render", "--out", str(out), "--json"])
+    assert result.exit_code == 0, result.output
+    truth = json.loads(result.stdout)
+    assert out.stat().st_size > 10_000
+    ids = [m["id"] for m in truth["markers"]]
+    assert ids[:3] == [0, 1, 2]
+    for m in truth["markers"]:
+        assert len(m["center_px"]) == 2
+        assert len(m["position_m"]) == 3
+
+
+def test_sim_render_bad_config_exits_2(tmp_path: Path) -> None:
+    """A config with an unknown field: one message naming it, exit 2."""
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("cameras:\n  - bogus: 1\n")
+    result = runner.invoke(app, ["sim", "render", "--config", str(bad)])
+    assert result.exit_code == 2
+    assert "cameras.0.bogus" in result.output
+
+
+def test_bench_sim_json() -> None:
+    """`navlab bench sim --json --no-render` prints steps_per_s for 1, 10 and 50 drones."""
+    result = runner.invoke(app, ["bench", "sim", "--json", "--no-render", "--repeats", "1"])
+    assert result.exit_code == 0, result.output
+    figures = json.loads(result.stdout)
+    assert set(figures["steps_per_s"]) == {"1", "10", "50"}
+    assert all(v > 0 for v in figures["steps_per_s"].values())

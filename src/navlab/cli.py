@@ -223,6 +223,48 @@ def sim_serve(
     err_console.print("stopped")
 
 
+@sim_app.command("render")
+def sim_render(
+    config: Annotated[
+        Path | None, typer.Option("--config", help="Arena YAML (default: a demo arena).")
+    ] = None,
+    out: Annotated[
+        Path | None, typer.Option("--out", help="Image to write (PNG, JPEG...).")
+    ] = Path("frame.png"),
+    seed: Annotated[int, typer.Option("--seed", help="Random seed (noise, floor).")] = 0,
+    camera: Annotated[int, typer.Option("--camera", help="Which camera of the arena.")] = 0,
+    as_json: JsonFlag = False,
+) -> None:
+    """Render one frame from the virtual overhead camera and print its ground truth."""
+    from navlab.config import load_arena
+    from navlab.runtime.render_frame import render_arena
+
+    def go() -> Any:
+        arena = None if config is None else load_arena(config)
+        return render_arena(
+            arena, out=out, seed=seed, camera_index=camera, source=str(config or "demo arena")
+        )
+
+    result = _run(go)
+    if as_json:
+        _emit(result.to_json())
+        return
+    table = Table(
+        title=f"rendered {result.camera['width']}×{result.camera['height']} → {result.image_path}"
+    )
+    for col in ("id", "center px", "position m", "visible"):
+        table.add_column(col)
+    for m in result.markers:
+        u, v = m["center_px"]
+        table.add_row(
+            str(m["id"]),
+            f"{u:.2f}, {v:.2f}",
+            ", ".join(f"{x:.3f}" for x in m["position_m"]),
+            str(m["visible"]),
+        )
+    err_console.print(table)
+
+
 # -- drone --------------------------------------------------------------------------------
 Address = Annotated[
     str, typer.Argument(help="HOST[:PORT] or tcp://HOST:PORT (port 23 by default).")

@@ -22,8 +22,20 @@ from numpy.typing import NDArray
 from navlab.sim.backend import DroneReadout
 from navlab.sim.fleet import Fleet
 from navlab.sim.params import SimParams
+from navlab.sim.scene import (
+    DiscMarker,
+    FloorParams,
+    Hoop,
+    MarkerKind,
+    Scene,
+    TexturedPatch,
+    aruco_patch,
+    rotation_from_normal,
+)
 
 __all__ = [
+    "REFERENCE_MARKER_ID0",
+    "ROBOT_MARKER_ID",
     "ClosedPath",
     "GroundRobot",
     "HoopSpec",
@@ -34,6 +46,26 @@ __all__ = [
     "World",
     "WorldSpec",
 ]
+
+
+ROBOT_MARKER_ID = 100
+"""Marker id of the ground robot's deck marker in scenes and render truth."""
+REFERENCE_MARKER_ID0 = 200
+"""Marker id of the first floor reference marker."""
+
+
+def _deck_texture() -> NDArray[np.uint8]:
+    """A mid-grey deck with a darker rim, 64 × 64."""
+    tex = np.full((64, 64), 150, np.uint8)
+    tex[:4, :] = tex[-4:, :] = tex[:, :4] = tex[:, -4:] = 60
+    return tex
+
+
+def _disc_texture() -> NDArray[np.uint8]:
+    """A dark disc on a transparent-looking floor-grey square (the top of a pole), 64 × 64."""
+    yy, xx = np.mgrid[0:64, 0:64]
+    inside = (xx - 31.5) ** 2 + (yy - 31.5) ** 2 <= 31.5**2
+    return np.where(inside, 40, 115).astype(np.uint8)
 
 
 @dataclass(frozen=True, slots=True)
@@ -319,6 +351,100 @@ class World:
         up = self.fleet.world_R_body()[:, :, 2]
         out: NDArray[np.float64] = self.fleet.pos + self.params.marker_height_m * up
         return out
+
+    def scene(self, *, floor_seed: int = 0) -> Scene:
+        """What a camera sees now: markers, robot deck, hoops with their tags, obstacles.
+
+        Marker ids: drones 0..N−1, the robot :data:`ROBOT_MARKER_ID`, floor references
+        :data:`REFERENCE_MARKER_ID0` + k.
+        """
+        spec = self.spec
+        rot = self.fleet.world_R_body()
+        centres = self.marker_positions()
+        vel = self.fleet.vel
+        markers = [
+            DiscMarker(
+                id=i,
+                position_m=centres[i],
+                world_R_marker=rot[i],
+                outer_m=spec.drone_marker.outer_m,
+                inner_m=spec.drone_marker.inner_m,
+                velocity_m_s=vel[i],
+                kind=MarkerKind.DRONE,
+            )
+            for i in range(self.n)
+        ]
+        patches: list[TexturedPatch] = []
+        if self.robot is not None:
+            x, y, yaw = self.robot.pose()
+            vx, vy = self.robot.velocity()
+            r = self.robot.spec
+            up = rotation_from_normal((0.0, 0.0, 1.0), yaw_rad=yaw)
+            patches.append(
+                TexturedPatch(
+                    texture=_deck_texture(),
+                    centre_m=np.array([x, y, r.deck_height_m]),
+                    size_m=r.deck_size_m,
+                    world_R_patch=up,
+                    velocity_m_s=np.array([vx, vy, 0.0]),
+                    name="robot deck",
+                )
+            )
+            markers.append(
+                DiscMarker(
+                    id=ROBOT_MARKER_ID,
+                    position_m=np.array([x, y, r.deck_height_m + 0.001]),
+                    world_R_marker=up,
+                    outer_m=r.marker.outer_m,
+                    inner_m=r.marker.inner_m,
+                    velocity_m_s=np.array([vx, vy, 0.0]),
+                    kind=MarkerKind.ROBOT,
+                )
+            )
+        for k, ref in enumerate(spec.reference_markers):
+            markers.append(
+                DiscMarker(
+                    id=REFERENCE_MARKER_ID0 + k,
+                    position_m=np.array([ref.position_m[0], ref.position_m[1], 0.0005]),
+                    outer_m=ref.marker.outer_m,
+                    inner_m=ref.marker.inner_m,
+                    kind=MarkerKind.REFERENCE,
+                )
+            )
+        hoops = []
+        for k, hoop in enumerate(spec.hoops):
+            axis = (math.cos(hoop.yaw_rad), math.sin(hoop.yaw_rad), 0.0)
+            centre = np.asarray(hoop.centre_m, dtype=np.float64)
+            hoops.append(
+                Hoop(
+                    centre_m=centre,
+                    inner_radius_m=hoop.inner_radius_m,
+                    tube_m=hoop.tube_m,
+                    world_R_hoop=rotation_from_normal(axis),
+                    id=k,
+                )
+            )
+            top = centre + np.array([0.0, 0.0, hoop.inner_radius_m + hoop.tube_m + 0.01])
+            patches.append(
+                aruco_patch(
+                    "DICT_4X4_50",
+                    hoop.aruco_id,
+                    hoop.aruco_size_m,
+                    top,
+                    rotation_from_normal((0.0, 0.0, 1.0), yaw_rad=hoop.yaw_rad),
+                )
+            )
+        for obstacle in spec.obstacles:
+            side = 2.0 * obstacle.radius_m
+            patches.append(
+                TexturedPatch(
+                    texture=_disc_texture(),
+                    centre_m=np.array([*obstacle.centre_m, obstacle.height_m]),
+                    size_m=(side, side),
+                    name="obstacle",
+                )
+            )
+        return Scene(tuple(markers), tuple(patches), tuple(hoops), FloorParams(seed=floor_seed))
 
     # -- DroneBackend (delegated to the fleet) ------------------------------------------
     def receive_rc(self, index: int, channels: tuple[int, ...]) -> None:

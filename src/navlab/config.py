@@ -1,0 +1,276 @@
+"""Arena configuration files (YAML): drones, cameras, the world around them, simulator settings.
+
+One file describes an arena for both the simulator and the hardware: where the
+drones start (and their addresses when real), which markers they carry, the
+overhead cameras, the ground robot, hoops, obstacles and floor reference markers,
+plus ``sim:`` (any :class:`~navlab.sim.params.SimParams` field) and ``render:`` (any
+:class:`~navlab.sim.render.RenderOptions` field). Bad files fail with one message
+naming the file and the field (:class:`~navlab.errors.InputError`, exit code 2).
+
+Defaults that also exist in the domain dataclasses are taken from them, so each
+default has one home.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from navlab.errors import InputError
+from navlab.sim.camera import CameraModel, DistortionModel
+from navlab.sim.params import SimParams, dataclass_from_dict, sim_params_from_dict
+from navlab.sim.render import RenderOptions
+from navlab.sim.world import (
+    ClosedPath,
+    HoopSpec,
+    MarkerSpec,
+    ObstacleSpec,
+    ReferenceMarkerSpec,
+    RobotSpec,
+    WorldSpec,
+)
+
+__all__ = [
+    "ArenaConfig",
+    "CameraConfig",
+    "DroneConfig",
+    "load_arena",
+]
+
+_MARKER = MarkerSpec()
+_ROBOT = RobotSpec()
+_HOOP = HoopSpec((0.0, 0.0, 1.0))
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class MarkerConfig(_Model):
+    """A WhyCon marker's diameters, m."""
+
+    outer_m: float = Field(default=_MARKER.outer_m, gt=0.0)
+    inner_m: float = Field(default=_MARKER.inner_m, ge=0.0)
+
+    @model_validator(mode="after")
+    def _inner_smaller(self) -> MarkerConfig:
+        if self.inner_m >= self.outer_m:
+            raise ValueError(
+                f"inner_m ({self.inner_m}) must be smaller than outer_m ({self.outer_m})"
+            )
+        return self
+
+    def spec(self) -> MarkerSpec:
+        """As a :class:`MarkerSpec`."""
+        return MarkerSpec(self.outer_m, self.inner_m)
+
+
+class DroneConfig(_Model):
+    """One drone: where it starts and, on hardware, where it is reached."""
+
+    start_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    heading_deg: float = 0.0
+    address: str | None = Field(default=None, description="HOST[:PORT] of the real drone")
+
+
+class CameraConfig(_Model):
+    """An overhead camera: image size, lens, frame rate and mounting."""
+
+    width: int = Field(default=640, ge=16, le=1920)
+    height: int = Field(default=480, ge=16, le=1080)
+    fps: float = Field(default=120.0, gt=0.0, le=1000.0)
+    height_m: float = Field(default=3.0, gt=0.0, description="optical centre above the floor")
+    position_m: tuple[float, float] = (0.0, 0.0)
+    yaw_deg: float = 0.0
+    hfov_deg: float = Field(default=95.0, gt=1.0, lt=179.0)
+    distortion: Literal["plumb_bob", "rational_polynomial", "equidistant"] = "plumb_bob"
+    coefficients: tuple[float, ...] | None = None
+
+    def model(self) -> CameraModel:
+        """The :class:`CameraModel` this describes."""
+        distortion = DistortionModel(self.distortion)
+        cam = CameraModel.overhead(
+            self.height_m,
+            self.width,
+            self.height,
+            hfov_rad=math.radians(self.hfov_deg),
+            distortion=distortion,
+            coefficients=self.coefficients,
+            fps=self.fps,
+        )
+        yaw = math.radians(self.yaw_deg)
+        rz = np.array(
+            [
+                [math.cos(yaw), -math.sin(yaw), 0.0],
+                [math.sin(yaw), math.cos(yaw), 0.0],
+                [0.0, 0.0, 1.0],
+            ]
+        )
+        pose = cam.world_T_camera.copy()
+        pose[:3, :3] = rz @ pose[:3, :3]
+        pose[:3, 3] = (self.position_m[0], self.position_m[1], self.height_m)
+        return cam.with_pose(pose)
+
+
+class PathConfig(_Model):
+    """The robot's printed line: a circle, a rounded rectangle or explicit points."""
+
+    circle_radius_m: float | None = Field(default=None, gt=0.0)
+    rectangle_m: tuple[float, float] | None = None
+    corner_radius_m: float = Field(default=0.3, gt=0.0)
+    points_m: tuple[tuple[float, float], ...] | None = None
+
+    def path(self) -> ClosedPath:
+        """As a :class:`ClosedPath` (default: the robot default's circle)."""
+        if self.points_m is not None:
+            if len(self.points_m) < 3:
+                raise ValueError("points_m needs at least 3 points")
+            return ClosedPath(self.points_m)
+        if self.rectangle_m is not None:
+            return ClosedPath.rounded_rectangle(*self.rectangle_m, self.corner_radius_m)
+        if self.circle_radius_m is not None:
+            return ClosedPath.circle(self.circle_radius_m)
+        return _ROBOT.path
+
+
+class RobotConfig(_Model):
+    """The ground robot that carries a landing deck along its line."""
+
+    path: PathConfig = Field(default_factory=PathConfig)
+    speed_m_s: float = Field(default=_ROBOT.speed_m_s, ge=0.0, le=3.0)
+    deck_size_m: tuple[float, float] = _ROBOT.deck_size_m
+    deck_height_m: float = Field(default=_ROBOT.deck_height_m, ge=0.0)
+    marker: MarkerConfig = Field(default_factory=lambda: MarkerConfig(outer_m=0.122, inner_m=0.050))
+    start_s_m: float = 0.0
+
+    def spec(self) -> RobotSpec:
+        """As a :class:`RobotSpec`."""
+        return RobotSpec(
+            self.path.path(),
+            self.speed_m_s,
+            self.deck_size_m,
+            self.deck_height_m,
+            self.marker.spec(),
+            self.start_s_m,
+        )
+
+
+class HoopConfig(_Model):
+    """A hoop to fly through."""
+
+    centre_m: tuple[float, float, float]
+    yaw_deg: float = 0.0
+    inner_radius_m: float = Field(default=_HOOP.inner_radius_m, gt=0.0)
+    tube_m: float = Field(default=_HOOP.tube_m, gt=0.0)
+    aruco_id: int = Field(default=0, ge=0, lt=50)
+    aruco_size_m: float = Field(default=_HOOP.aruco_size_m, gt=0.0)
+
+
+class ObstacleConfig(_Model):
+    """A vertical cylinder obstacle."""
+
+    centre_m: tuple[float, float]
+    radius_m: float = Field(gt=0.0)
+    height_m: float = Field(gt=0.0)
+
+
+class ReferenceMarkerConfig(_Model):
+    """A marker on the floor at a measured position."""
+
+    position_m: tuple[float, float]
+    marker: MarkerConfig = Field(default_factory=lambda: MarkerConfig(outer_m=0.122, inner_m=0.050))
+
+
+class ArenaConfig(_Model):
+    """An arena file."""
+
+    name: str = "arena"
+    marker: MarkerConfig = Field(default_factory=MarkerConfig)
+    drones: tuple[DroneConfig, ...] = (DroneConfig(),)
+    cameras: tuple[CameraConfig, ...] = (CameraConfig(),)
+    robot: RobotConfig | None = None
+    hoops: tuple[HoopConfig, ...] = ()
+    obstacles: tuple[ObstacleConfig, ...] = ()
+    reference_markers: tuple[ReferenceMarkerConfig, ...] = ()
+    sim: dict[str, Any] = Field(default_factory=dict)
+    render: dict[str, Any] = Field(default_factory=dict)
+
+    def world_spec(self) -> WorldSpec:
+        """The :class:`WorldSpec` of this arena."""
+        return WorldSpec(
+            drone_starts_m=tuple(d.start_m for d in self.drones),
+            drone_headings_rad=tuple(math.radians(d.heading_deg) for d in self.drones),
+            drone_marker=self.marker.spec(),
+            robot=None if self.robot is None else self.robot.spec(),
+            hoops=tuple(
+                HoopSpec(
+                    h.centre_m,
+                    math.radians(h.yaw_deg),
+                    h.inner_radius_m,
+                    h.tube_m,
+                    h.aruco_id,
+                    h.aruco_size_m,
+                )
+                for h in self.hoops
+            ),
+            obstacles=tuple(
+                ObstacleSpec(o.centre_m, o.radius_m, o.height_m) for o in self.obstacles
+            ),
+            reference_markers=tuple(
+                ReferenceMarkerSpec(r.position_m, r.marker.spec()) for r in self.reference_markers
+            ),
+        )
+
+    def sim_params(self, source: str = "arena") -> SimParams:
+        """The :class:`SimParams` of the ``sim:`` section."""
+        return sim_params_from_dict(self.sim, source=f"{source}: sim")
+
+    def render_options(self, source: str = "arena") -> RenderOptions:
+        """The :class:`RenderOptions` of the ``render:`` section."""
+        return dataclass_from_dict(RenderOptions, self.render, source=f"{source}: render")
+
+    def camera_models(self) -> list[CameraModel]:
+        """One :class:`CameraModel` per configured camera."""
+        return [c.model() for c in self.cameras]
+
+
+def load_arena(path: str | Path) -> ArenaConfig:
+    """Read and validate an arena YAML file.
+
+    Raises
+    ------
+    InputError
+        Missing or unreadable file, bad YAML, or a bad field (the message names it).
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as err:
+        raise InputError(f"cannot read arena file {p}: {err.strerror or err}") from err
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as err:
+        raise InputError(f"{p} is not valid YAML: {err}") from err
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise InputError(f"{p}: the top level must be a mapping of sections")
+    try:
+        config = ArenaConfig.model_validate(data)
+    except ValidationError as err:
+        first = err.errors()[0]
+        where = ".".join(str(x) for x in first["loc"]) or "(top level)"
+        raise InputError(f"{p}: field '{where}': {first['msg']}") from err
+    try:
+        config.sim_params(str(p))
+        config.render_options(str(p))
+        config.camera_models()
+        config.world_spec()
+    except ValueError as err:
+        raise InputError(f"{p}: {err}") from err
+    return config

@@ -1,0 +1,52 @@
+"""Arena files: loading, validation messages, and what they build."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from navlab.config import load_arena
+from navlab.errors import InputError
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+def test_example_arena_loads_and_builds() -> None:
+    """The shipped simulator arena loads and builds its world, params and cameras."""
+    cfg = load_arena(EXAMPLES / "arena_sim.yaml")
+    spec = cfg.world_spec()
+    assert len(spec.drone_starts_m) == 3
+    assert spec.robot is not None
+    assert len(spec.reference_markers) == 4
+    assert cfg.sim_params().sensors.acc_level_sigma_rad == pytest.approx(0.01745)
+    (camera,) = cfg.camera_models()
+    assert (camera.width, camera.height) == (640, 480)
+    assert camera.world_T_camera[2, 3] == pytest.approx(3.0)
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("drones:\n  - start_m: [0, 0]\n", "drones.0.start_m"),
+        ("cameras:\n  - widht: 640\n", "cameras.0.widht"),
+        ("sim:\n  sensors:\n    bogus: 1\n", "sim.*sensors.bogus"),
+        ("render:\n  noise_sigma_dn: loud\n", "render.*noise_sigma_dn"),
+        ("marker: {outer_m: 0.02, inner_m: 0.05}\n", "inner_m"),
+        ("- just\n- a list\n", "top level must be a mapping"),
+        ("drones: [\n", "not valid YAML"),
+    ],
+)
+def test_bad_files_name_the_field(tmp_path: Path, text: str, message: str) -> None:
+    """Every bad file gives one InputError that names the file and the field."""
+    path = tmp_path / "arena.yaml"
+    path.write_text(text)
+    with pytest.raises(InputError, match=message) as info:
+        load_arena(path)
+    assert str(path) in str(info.value)
+
+
+def test_missing_file() -> None:
+    """A missing file is an InputError naming it."""
+    with pytest.raises(InputError, match="cannot read arena file .*nope.yaml"):
+        load_arena("nope.yaml")
