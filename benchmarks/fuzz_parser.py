@@ -12,13 +12,16 @@ random chunk sizes (1 byte to 4 KiB):
    (flipped bits, truncated, spliced). In each run every ``$`` whose candidate
    frame is not rejected within the run itself (it would reach into the next
    intact frame, or is valid by chance) is overwritten, so no run can hide a
-   frame. Every intact frame must come back, in order, and the parser's
-   checksum/oversize/garbage counters must match an independent count.
+   frame. The stream is cut into connections, each ending with an unfinished
+   header that hides one more frame until the flush. Every intact frame must
+   come back, in order, and the checksum/oversize/truncated/garbage counters
+   must match an independent count.
 2. *Raw*: the same kinds of segments without that precaution, plus pure random
    bytes, cut into connections that each end with a flush (so frames are also
    truncated). The parser must not raise and must give the same frames and
-   counters as a second parser fed each connection at once. Intact frames that a bogus
-   frame (valid by chance) swallowed are reported as ``lost``, not asserted.
+   counters as a second parser fed each connection at once. Intact frames that
+   a bogus frame (valid by chance) swallowed are reported as ``lost_raw``, not
+   asserted.
 
 Prints one summary line and exits 0; a failed check raises (non-zero exit).
 """
@@ -43,6 +46,8 @@ MEDIUM_CHUNK: Final = 300
 RUN_SEGMENTS: Final = 6
 RAW_BLOCK: Final = 2048
 CONNECTION_SEGMENTS: Final = 40
+TAIL_PAYLOAD: Final = 100
+DANGLING: Final = b"$M"
 DUPLICATE_P: Final = 0.1
 JUMBO_SIZE_BYTE: Final = 0xFF
 DOLLAR: Final = ord("$")
@@ -172,37 +177,63 @@ def check(condition: bool, message: str) -> None:
         raise AssertionError(message)
 
 
+def hiding_tail(rng: random.Random) -> tuple[bytes, Frame]:
+    """A connection's last bytes: an unfinished v1 header, a short frame it hides, then ``$M``.
+
+    Until the flush the header waits for bytes that never come; the flush must count it
+    as truncated, recover the hidden frame and count the dangling ``$M`` as garbage.
+    """
+    hidden = Frame(rng.randrange(256), rng.randbytes(rng.randrange(TAIL_PAYLOAD)), "<")
+    wire = hidden.encode()
+    size = rng.choice([s for s in range(len(wire) + len(DANGLING), 255) if s != DOLLAR])
+    cmd = rng.choice([c for c in range(256) if c != DOLLAR])
+    head = b"$M" + rng.choice(DIRECTIONS).encode() + bytes((size, cmd))
+    return head + wire + DANGLING, hidden
+
+
 def closed_phase(rng: random.Random, budget: int) -> tuple[ParserStats, int, int]:
-    """Intact frames between closed runs: all must be recovered. Returns stats, intact, chunks."""
-    parts: list[bytes] = []
-    intact: list[Frame] = []
-    kinds: Counter[str] = Counter()
-    garbage = size = 0
-    while size < budget:
-        run, run_kinds = close_run(
-            b"".join(mutated_segment(rng) for _ in range(rng.randrange(RUN_SEGMENTS + 1)))
-        )
-        kinds += run_kinds
-        frame = random_frame(rng)
-        copies = 2 if rng.random() < DUPLICATE_P else 1
-        parts += [run, *(frame.encode() for _ in range(copies))]
-        intact += [frame] * copies
-        garbage += len(run)
-        size += len(run) + copies * len(frame.encode())
-    stream = b"".join(parts)
-    pieces = chunks(rng, stream)
+    """Intact frames between closed runs, over connections that end in a hiding tail.
+
+    Every intact frame must be recovered and every counter must match. Returns the
+    stats, the number of intact frames and the number of chunks fed.
+    """
     parser = Parser(max_payload=MAX_PAYLOAD)
-    recovered = parse(parser, pieces)
+    kinds: Counter[str] = Counter()
+    n_intact = n_chunks = garbage = size = connections = 0
+    while size < budget:
+        parts: list[bytes] = []
+        intact: list[Frame] = []
+        for _ in range(rng.randrange(1, CONNECTION_SEGMENTS)):
+            run, run_kinds = close_run(
+                b"".join(mutated_segment(rng) for _ in range(rng.randrange(RUN_SEGMENTS + 1)))
+            )
+            kinds += run_kinds
+            frame = random_frame(rng)
+            copies = 2 if rng.random() < DUPLICATE_P else 1
+            parts += [run, *(frame.encode() for _ in range(copies))]
+            intact += [frame] * copies
+            garbage += len(run)
+        tail, hidden = hiding_tail(rng)
+        parts.append(tail)
+        intact.append(hidden)
+        garbage += len(tail) - len(hidden.encode())
+        stream = b"".join(parts)
+        pieces = chunks(rng, stream)
+        recovered = parse(parser, pieces)
+        check(recovered == intact, f"closed phase: {len(recovered)} frames out, {len(intact)} in")
+        check(parser.pending == 0, "closed phase: bytes left after flush")
+        connections += 1
+        n_intact += len(intact)
+        n_chunks += len(pieces)
+        size += len(stream)
     stats = parser.stats
-    check(recovered == intact, f"closed phase: {len(recovered)} frames out, {len(intact)} in")
-    check(stats.bytes_in == len(stream), "closed phase: bytes_in")
-    check(
-        stats.garbage_bytes == garbage, f"closed phase: garbage {stats.garbage_bytes} != {garbage}"
-    )
+    check(stats.bytes_in == size, "closed phase: bytes_in")
+    check(stats.frames == n_intact, "closed phase: frames")
+    check(stats.garbage_bytes == garbage, f"closed phase: garbage {stats.garbage_bytes}/{garbage}")
     check(stats.checksum_errors == kinds["checksum"], "closed phase: checksum_errors")
     check(stats.oversize == kinds["oversize"], "closed phase: oversize")
-    check(stats.truncated == 0, "closed phase: truncated")
-    return stats, len(intact), len(pieces)
+    check(stats.truncated == connections, "closed phase: truncated")
+    return stats, n_intact, n_chunks
 
 
 def raw_phase(rng: random.Random, budget: int) -> tuple[ParserStats, int, int, int]:
@@ -259,7 +290,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(
         f"fuzz_parser: seed={args.seed} bytes={a.bytes_in + b.bytes_in} "
         f"chunks={chunks_a + chunks_b} intact={intact_a + intact_b} "
-        f"recovered_closed={intact_a}/{intact_a} lost_raw={lost}/{intact_b} "
+        f"intact_closed={intact_a} lost_raw={lost}/{intact_b} "
         f"frames={a.frames + b.frames} checksum_errors={a.checksum_errors + b.checksum_errors} "
         f"oversize={a.oversize + b.oversize} truncated={a.truncated + b.truncated} "
         f"garbage_bytes={a.garbage_bytes + b.garbage_bytes}"

@@ -48,5 +48,5 @@ def test_bad_files_name_the_field(tmp_path: Path, text: str, message: str) -> No
 
 def test_missing_file() -> None:
     """A missing file is an InputError naming it."""
-    with pytest.raises(InputError, match="cannot read arena file .*nope.yaml"):
+    with pytest.raises(InputError, match=r"cannot read arena file .*nope\.yaml"):
         load_arena("nope.yaml")

@@ -176,7 +176,9 @@ def test_kernel_matches_reference_firmware() -> None:
         fleet.fx[:, K.VZ_EST] = vz
         fleet.ix[:, K.ON_GROUND] = level
         for i in range(n):
-            roll, pitch, _, climb, alt_mode, throttle = K._firmware(i, t, fleet.fx, fleet.ix, fleet.rc, p)
+            roll, pitch, _, climb, alt_mode, throttle = K._firmware(
+                i, t, fleet.fx, fleet.ix, fleet.rc, p
+            )
             assert bool(fleet.ix[i, K.ARMED]) == bool(out.armed[i]), (step, i)
             assert roll == pytest.approx(out.roll_rad[i])
             assert pitch == pytest.approx(out.pitch_rad[i])

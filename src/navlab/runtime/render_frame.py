@@ -25,9 +25,11 @@ __all__ = ["RenderResult", "demo_arena", "render_arena"]
 
 
 def demo_arena() -> ArenaConfig:
-    """The arena rendered when no config is given: three drones hovering, the ground robot,
-    a hoop with its tag, a pole, and four floor reference markers, under a 640×480 camera
-    3 m up (the paper's geometry)."""
+    """The arena rendered when no config is given.
+
+    Three drones hovering, the ground robot, a hoop with its tag, a pole, and four
+    floor reference markers, under a 640×480 camera 3 m up (the paper's geometry).
+    """
     return ArenaConfig(
         name="demo",
         drones=(

@@ -205,7 +205,9 @@ class CameraModel:
         for name in ("fx", "fy"):
             value = float(getattr(self, name))
             if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f"{name} must be a finite positive focal length in px, got {value}")
+                raise ValueError(
+                    f"{name} must be a finite positive focal length in px, got {value}"
+                )
             object.__setattr__(self, name, value)
         for name in ("cx", "cy"):
             value = float(getattr(self, name))
@@ -215,7 +217,9 @@ class CameraModel:
         if not isinstance(self.distortion, DistortionModel):
             raise ValueError(f"distortion must be a DistortionModel, got {self.distortion!r}")
         n = self.distortion.n_coefficients
-        coeffs = tuple(float(c) for c in self.coefficients) if len(self.coefficients) else (0.0,) * n
+        coeffs = (
+            tuple(float(c) for c in self.coefficients) if len(self.coefficients) else (0.0,) * n
+        )
         if len(coeffs) != n:
             raise ValueError(
                 f"coefficients must have {n} values for {self.distortion.value}, got {len(coeffs)}"
@@ -306,7 +310,7 @@ class CameraModel:
             _overhead_pose(height_m),
         )
 
-    def with_pose(self, world_T_camera: ArrayLike) -> CameraModel:  # noqa: N803
+    def with_pose(self, world_T_camera: ArrayLike) -> CameraModel:
         """The same camera moved to a new pose.
 
         Parameters
@@ -322,13 +326,13 @@ class CameraModel:
         return replace(self, pose=_pose_from_matrix(world_T_camera, "world_T_camera"))
 
     @property
-    def world_T_camera(self) -> FloatArray:  # noqa: N802
-        """ndarray of shape (4, 4): the pose, camera → world (a new array each call)."""
+    def world_T_camera(self) -> FloatArray:
+        """Ndarray of shape (4, 4): the pose, camera → world (a new array each call)."""
         return np.array(self.pose, dtype=np.float64)
 
     @property
-    def camera_T_world(self) -> FloatArray:  # noqa: N802
-        """ndarray of shape (4, 4): the inverse pose, world → camera."""
+    def camera_T_world(self) -> FloatArray:
+        """Ndarray of shape (4, 4): the inverse pose, world → camera."""
         t = self.world_T_camera
         inv = np.eye(4)
         inv[:3, :3] = t[:3, :3].T
@@ -337,17 +341,17 @@ class CameraModel:
 
     @property
     def position_m(self) -> FloatArray:
-        """ndarray of shape (3,): the optical centre in the world frame, m."""
+        """Ndarray of shape (3,): the optical centre in the world frame, m."""
         return np.array(self.pose, dtype=np.float64)[:3, 3]
 
     @property
     def camera_matrix(self) -> FloatArray:
-        """ndarray of shape (3, 3): the intrinsic matrix K, px."""
+        """Ndarray of shape (3, 3): the intrinsic matrix K, px."""
         return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
 
     @property
     def dist_coeffs(self) -> FloatArray:
-        """ndarray of shape (n,): the distortion coefficients as OpenCV takes them."""
+        """Ndarray of shape (n,): the distortion coefficients as OpenCV takes them."""
         return np.array(self.coefficients, dtype=np.float64)
 
     def opencv_extrinsics(self) -> tuple[FloatArray, FloatArray]:
@@ -368,7 +372,11 @@ class CameraModel:
 def _model_code(camera: CameraModel) -> tuple[int, FloatArray]:
     k = np.zeros(8)
     k[: len(camera.coefficients)] = camera.coefficients
-    code = _k.MODEL_EQUIDISTANT if camera.distortion is DistortionModel.EQUIDISTANT else _k.MODEL_RATIONAL
+    code = (
+        _k.MODEL_EQUIDISTANT
+        if camera.distortion is DistortionModel.EQUIDISTANT
+        else _k.MODEL_RATIONAL
+    )
     return code, k
 
 
@@ -413,7 +421,16 @@ def project_points(camera: CameraModel, points_world: ArrayLike) -> FloatArray:
     code, k = _model_code(camera)
     out = np.empty((len(pts), 2))
     _k.project_world(
-        pts, t[:3, :3].copy(), t[:3, 3].copy(), camera.fx, camera.fy, camera.cx, camera.cy, code, k, out
+        pts,
+        t[:3, :3].copy(),
+        t[:3, 3].copy(),
+        camera.fx,
+        camera.fy,
+        camera.cx,
+        camera.cy,
+        code,
+        k,
+        out,
     )
     return out
 
