@@ -129,3 +129,42 @@ def test_closed_path_wraps() -> None:
     assert (x, y) == pytest.approx((0.0, 1.0), abs=1e-2)
     assert np.cos(heading) == pytest.approx(-1.0, abs=1e-3)
     assert path.pose_at(path.length_m + 0.1)[:2] == pytest.approx(path.pose_at(0.1)[:2])
+
+
+def test_downwash_pushes_the_lower_drone_down() -> None:
+    """A drone hovering 0.4 m under another sinks below its twin that has open sky above."""
+    starts = ((0.0, 0.0, 0.0), (0.0, 0.15, 0.0), (2.0, 0.0, 0.0))
+    world = World(WorldSpec(drone_starts_m=starts), params=QUIET)
+    _take_off(world)
+    # drone 1 climbs 0.4 m above drone 0; drone 2 is the reference far away
+    climb = (1500, 1500, 1700, 1500, 1800, 1000, 1500, 1500)
+    _stream(world, [NEUTRAL, NEUTRAL, NEUTRAL], 0.1)
+    _stream(world, [NEUTRAL, climb, NEUTRAL], 0.8)
+    _stream(world, NEUTRAL, 0.5)
+    dz = world.fleet.pos[1, 2] - world.fleet.pos[0, 2]
+    assert dz > 0.3
+    assert world.fleet.pos[0, 2] < world.fleet.pos[2, 2] - 0.01
+
+
+def test_battery_sags_over_a_flight() -> None:
+    """The battery voltage falls as charge is drawn in flight."""
+    world = World(params=QUIET)
+    _take_off(world)
+    v0 = world.readout(0).battery_v
+    _stream(world, NEUTRAL, 60.0)
+    r = world.readout(0)
+    assert r.battery_v < v0 - 0.05
+    assert r.drawn_mah > 60.0 * 5.0 / 3.6 * 0.9
+
+
+def test_manual_throttle_hovers_near_mid_stick() -> None:
+    """Without alt-hold, about 1/(T/W) of full thrust holds the drone up (motor lag included)."""
+    manual_arm = (1500, 1500, 1000, 1500, 1800, 1000, 1000, 1500)
+    world = World(WorldSpec(drone_starts_m=((0.0, 0.0, 0.0),)), params=QUIET)
+    _stream(world, (1500, 1500, 1000, 1500, 1800, 1000, 1000, 1000), 0.1)
+    _stream(world, manual_arm, 0.1)
+    assert world.readout(0).armed
+    _stream(world, (1500, 1500, 1650, 1500, 1800, 1000, 1000, 1500), 0.6)
+    assert world.fleet.pos[0, 2] > 0.2  # above hover throttle it climbs
+    _stream(world, (1500, 1500, 1400, 1500, 1800, 1000, 1000, 1500), 1.5)
+    assert world.fleet.vel[0, 2] < 0.0  # below hover throttle it sinks
