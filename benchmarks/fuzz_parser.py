@@ -181,7 +181,8 @@ def hiding_tail(rng: random.Random) -> tuple[bytes, Frame]:
     """A connection's last bytes: an unfinished v1 header, a short frame it hides, then ``$M``.
 
     Until the flush the header waits for bytes that never come; the flush must count it
-    as truncated, recover the hidden frame and count the dangling ``$M`` as garbage.
+    as truncated, recover the hidden frame, and count the dangling ``$M`` (a header cut
+    short) as truncated too.
     """
     hidden = Frame(rng.randrange(256), rng.randbytes(rng.randrange(TAIL_PAYLOAD)), "<")
     wire = hidden.encode()
@@ -232,7 +233,7 @@ def closed_phase(rng: random.Random, budget: int) -> tuple[ParserStats, int, int
     check(stats.garbage_bytes == garbage, f"closed phase: garbage {stats.garbage_bytes}/{garbage}")
     check(stats.checksum_errors == kinds["checksum"], "closed phase: checksum_errors")
     check(stats.oversize == kinds["oversize"], "closed phase: oversize")
-    check(stats.truncated == connections, "closed phase: truncated")
+    check(stats.truncated == 2 * connections, "closed phase: truncated")
     return stats, n_intact, n_chunks
 
 

@@ -63,7 +63,7 @@ def _stop(proc: subprocess.Popen[bytes]) -> int:
 @pytest.fixture
 def server_port() -> Iterator[int]:
     """A port for the server under test; the processes are stopped afterwards."""
-    yield free_port()
+    return free_port()
 
 
 def test_link_survives_server_restart(server_port: int) -> None:

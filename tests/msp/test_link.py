@@ -37,12 +37,14 @@ def test_identifies_and_reads_telemetry(served_fleet: tuple[Fleet, PlutoServer])
         )
         tel = link.telemetry
         assert tel.armed is False
-        assert tel.battery_v is not None and 3.0 < tel.battery_v <= 4.2
+        assert tel.battery_v is not None
+        assert 3.0 < tel.battery_v <= 4.2
         assert isinstance(link.query(MspId.ATTITUDE), Attitude)
         health = link.health
         assert health.connected
         assert health.bad_frames == 0
-        assert health.rtt_s is not None and health.rtt_s < 0.5
+        assert health.rtt_s is not None
+        assert health.rtt_s < 0.5
 
 
 def test_arm_disarm(served_fleet: tuple[Fleet, PlutoServer]) -> None:
@@ -71,10 +73,15 @@ def test_takeoff_and_close_lands_and_disarms(served_fleet: tuple[Fleet, PlutoSer
 def test_exception_in_block_still_lands(served_fleet: tuple[Fleet, PlutoServer]) -> None:
     """An exception inside the with block lands and disarms the drone, then propagates."""
     fleet, server = served_fleet
-    with pytest.raises(RuntimeError, match="boom"), DroneLink(_address(server), FAST) as link:
-        link.takeoff(wait=True)
-        link.wait_for(lambda t: (t.altitude_m or 0.0) > 0.8, 6.0)
-        raise RuntimeError("boom")
+
+    def fly_and_fail() -> None:
+        with DroneLink(_address(server), FAST) as link:
+            link.takeoff(wait=True)
+            link.wait_for(lambda t: (t.altitude_m or 0.0) > 0.8, 6.0)
+            raise RuntimeError("boom")
+
+    with pytest.raises(RuntimeError, match="boom"):
+        fly_and_fail()
     with server.lock:
         assert not fleet.readout(0).armed
         assert fleet.pos[0, 2] < 0.05
@@ -147,7 +154,7 @@ def test_non_msp_device_is_unreachable(silent_server: int) -> None:
     """A device that does not answer MSP fails within the identify timeout."""
     config = LinkConfig(identify_timeout_s=0.5)
     t0 = time.monotonic()
-    with pytest.raises(LinkUnreachableError, match="no MSP reply within 0.5 s"):
+    with pytest.raises(LinkUnreachableError, match=r"no MSP reply within 0\.5 s"):
         DroneLink(f"127.0.0.1:{silent_server}", config).open()
     assert time.monotonic() - t0 < 3.0
 

@@ -11,7 +11,7 @@ import pytest
 
 from navlab.msp.ids import PlutoCommand
 from navlab.sim import Fleet, SimParams
-from navlab.sim import _dynamics_kernels as K
+from navlab.sim import _dynamics_kernels as K  # noqa: N812
 from navlab.sim.firmware import FirmwareParams, pitch_roll_lookup, stick_to_tilt_rad
 from navlab.sim.fleet import _param_vector
 from tests.sim.reference_firmware import FirmwareState

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-import pytest
-
 from navlab.msp import LinkConfig, MspId, RcCommand
 from navlab.msp.messages import rc_frame
 from navlab.runtime.lockstep import SimTimeLink
@@ -71,4 +69,5 @@ def test_takeoff_through_the_link() -> None:
         client.pump()
         world.step(0.01)
     assert client.telemetry.armed is True
-    assert client.telemetry.altitude_m is not None and client.telemetry.altitude_m > 1.0
+    assert client.telemetry.altitude_m is not None
+    assert client.telemetry.altitude_m > 1.0

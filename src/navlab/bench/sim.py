@@ -18,6 +18,7 @@ from navlab.msp.ids import PlutoCommand
 from navlab.runtime.serve import grid_positions
 from navlab.sim.fleet import Fleet
 from navlab.sim.params import SimParams
+from navlab.sim.render import bench_render
 
 __all__ = ["SimBench", "bench_sim", "fleet_steps_per_s"]
 
@@ -96,8 +97,6 @@ def bench_sim(*, repeats: int = 5, render: bool = True) -> SimBench:
     factors = {k: round(v * dt, 2) for k, v in rates.items()}
     render_ms: dict[str, float] = {}
     if render:
-        from navlab.sim.render import bench_render
-
         for width, height in ((640, 480), (1280, 720)):
             render_ms[f"{width}x{height}"] = round(
                 bench_render(width, height, 10, repeats=max(repeats * 4, 20)), 3

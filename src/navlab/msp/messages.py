@@ -92,6 +92,13 @@ def _u(value: float, bits: int, name: str) -> int:
     return iv
 
 
+def _ascii(text: str, name: str) -> bytes:
+    try:
+        return text.encode("ascii")
+    except UnicodeEncodeError as err:
+        raise MspEncodeError(f"{name}={text!r} is not ASCII, as MSP strings must be") from err
+
+
 class Message:
     """Base of catalogue messages: an id and a payload codec."""
 
@@ -157,7 +164,7 @@ class FcVariant(Message):
         return cls(payload.decode("ascii", errors="replace"))
 
     def to_payload(self, variant: FirmwareVariant = V.MAGIS) -> bytes:
-        return self.identifier.encode("ascii")
+        return _ascii(self.identifier, "identifier")
 
     @property
     def variant(self) -> FirmwareVariant:
@@ -215,7 +222,7 @@ class BoardInfo(Message):
         return cls(payload[:4].decode("ascii", errors="replace"), rev, payload[6:])
 
     def to_payload(self, variant: FirmwareVariant = V.MAGIS) -> bytes:
-        name = self.identifier.encode("ascii")
+        name = _ascii(self.identifier, "identifier")
         rev = struct.pack("<H", _u(self.hardware_revision, 16, "hardware_revision"))
         if variant.is_pluto:
             return struct.pack("<H", len(name)) + name + rev + self.extra
@@ -243,8 +250,8 @@ class BuildInfo(Message):
         return cls(text(payload[:11]), text(payload[11:19]), text(payload[19:26]))
 
     def to_payload(self, variant: FirmwareVariant = V.MAGIS) -> bytes:
-        parts = [(self.date, 11), (self.time, 8), (self.git, 7)]
-        return b"".join(s.encode("ascii")[:n].ljust(n, b"\x00") for s, n in parts)
+        parts = [("date", self.date, 11), ("time", self.time, 8), ("git", self.git, 7)]
+        return b"".join(_ascii(text, name)[:n].ljust(n, b"\x00") for name, text, n in parts)
 
 
 # -- state -----------------------------------------------------------------------------
@@ -399,8 +406,12 @@ class Motor(Message):
         return cls(struct.unpack(f"<{len(payload) // 2}{fmt}", payload))
 
     def to_payload(self, variant: FirmwareVariant = V.MAGIS) -> bytes:
-        fmt = "h" if variant.is_pluto else "H"
-        return struct.pack(f"<{len(self.motors_us)}{fmt}", *self.motors_us)
+        if variant.is_pluto:
+            values = [_i16(m, "motors_us") for m in self.motors_us]
+            return struct.pack(f"<{len(values)}h", *values)
+        return struct.pack(
+            f"<{len(self.motors_us)}H", *(_u(m, 16, "motors_us") for m in self.motors_us)
+        )
 
 
 @dataclass(frozen=True, slots=True)
@@ -432,11 +443,9 @@ class RcChannels(Message):
 
     def command(self) -> RcCommand:
         """The first eight channels as an :class:`RcCommand` (wire order), clipped to 1000..2000."""
-        named = self.named()
-        order = ["roll", "pitch", "throttle", "yaw", "aux1", "aux2", "aux3", "aux4"]
-        return RcCommand.from_channels(
-            [min(max(named[k], 1000), 2000) for k in order if k in named]
-        )
+        order = ("roll", "pitch", "throttle", "yaw", "aux1", "aux2", "aux3", "aux4")
+        values = {k: min(max(v, 1000), 2000) for k, v in self.named().items() if k in order}
+        return RcCommand(**values)
 
 
 @dataclass(frozen=True, slots=True)
@@ -499,7 +508,10 @@ class Altitude(Message):
         head = struct.pack("<ih", cm, _i16(self.vario_m_s * 100.0, "vario"))
         if self.baro_altitude_m is None:
             return head
-        return head + struct.pack("<i", round(self.baro_altitude_m * 100.0))
+        baro_cm = round(self.baro_altitude_m * 100.0)
+        if not -(2**31) <= baro_cm < 2**31:
+            raise MspEncodeError(f"baro_altitude_m={self.baro_altitude_m} does not fit int32 cm")
+        return head + struct.pack("<i", baro_cm)
 
 
 @dataclass(frozen=True, slots=True)
@@ -557,9 +569,13 @@ class Analog(Message):
                 _u((self.state_of_charge or 0.0) * 100.0, 8, "state_of_charge"),
                 _u(self.battery_warning or 0, 8, "battery_warning"),
             )
+        if variant is V.BETAFLIGHT:  # msp.c: (centivolts + 5) / 10
+            decivolts = (_u(self.voltage_v * 100.0, 16, "voltage_cv") + 5) // 10
+        else:
+            decivolts = _u(self.voltage_v * 10.0, 16, "voltage_dv")
         head = struct.pack(
             "<BHHh",
-            min(_u(self.voltage_v * 10.0, 16, "voltage_dv"), 255),
+            min(decivolts, 255),
             _u(self.drawn_mah or 0, 16, "drawn_mah"),
             _u(self.rssi or 0, 16, "rssi"),
             _i16((self.current_a or 0.0) * 100.0, "current_ca"),

@@ -145,6 +145,12 @@ class Parser:
         """Drop buffered bytes without counting them (for example on a new connection)."""
         self._buf.clear()
 
+    def _give_up_header(self) -> bool:
+        """At end of stream, a header cut short counts as a truncated frame."""
+        self._truncated += 1
+        self._garbage += 1
+        return True
+
     def _scan(self, out: list[Frame], *, give_up: bool) -> None:
         buf = self._buf
         n = len(buf)
@@ -159,6 +165,12 @@ class Parser:
             self._garbage += start - pos
             pos = start
             if n - pos < 3:
+                if give_up:  # "$M"/"$X" cut short is a truncated frame; a lone "$" is garbage
+                    if n - pos == 2 and buf[pos + 1] in (_M, _X):
+                        self._truncated += 1
+                    self._garbage += 1
+                    pos += 1
+                    continue
                 break
             proto = buf[pos + 1]
             direction = _DIRS.get(buf[pos + 2])
@@ -168,18 +180,27 @@ class Parser:
                 continue
             if proto == _M:
                 if n - pos < 5:
+                    if give_up and self._give_up_header():
+                        pos += 1
+                        continue
                     break
                 size = buf[pos + 3]
                 cmd = buf[pos + 4]
                 body = pos + 5
                 if size == JUMBO_SIZE:
                     if n - pos < 7:
+                        if give_up and self._give_up_header():
+                            pos += 1
+                            continue
                         break
                     size = _U16.unpack_from(buf, pos + 5)[0]
                     body = pos + 7
                 flag = 0
             else:
                 if n - pos < 8:
+                    if give_up and self._give_up_header():
+                        pos += 1
+                        continue
                     break
                 flag, cmd, size = _V2_HEAD.unpack_from(buf, pos + 3)
                 body = pos + 8

@@ -15,6 +15,7 @@ AUX4    1300–2100 ARM box; below 1300 disarms       armed 1500, disarmed 1000
 
 from __future__ import annotations
 
+import operator
 from collections.abc import Sequence
 from dataclasses import dataclass, fields, replace
 from enum import IntEnum
@@ -149,7 +150,13 @@ class RcCommand:
         if len(channels) > 8:
             raise MspEncodeError(f"RcCommand has 8 channels, got {len(channels)}")
         names = [f.name for f in fields(cls)]
-        return cls(**{name: int(v) for name, v in zip(names, channels, strict=False)})
+        try:
+            values = {name: operator.index(v) for name, v in zip(names, channels, strict=False)}
+        except TypeError as err:
+            raise MspEncodeError(
+                f"RC channels must be integers (µs), got {list(channels)!r}"
+            ) from err
+        return cls(**values)
 
     @property
     def channels(self) -> tuple[int, int, int, int, int, int, int, int]:
