@@ -7,6 +7,7 @@ target is 50 drones at ≥ 20× real time with a 2 ms step (≥ 10 000 steps/s).
 
 from __future__ import annotations
 
+import math
 import statistics
 import time
 from dataclasses import dataclass, field
@@ -16,11 +17,13 @@ import numpy as np
 
 from navlab.msp.ids import PlutoCommand
 from navlab.runtime.serve import grid_positions
+from navlab.sim.camera import CameraModel
 from navlab.sim.fleet import Fleet
 from navlab.sim.params import SimParams
-from navlab.sim.render import bench_render
+from navlab.sim.render import Renderer
+from navlab.sim.scene import DiscMarker, Scene
 
-__all__ = ["SimBench", "bench_sim", "fleet_steps_per_s"]
+__all__ = ["SimBench", "bench_render", "bench_sim", "fleet_steps_per_s"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -102,3 +105,65 @@ def bench_sim(*, repeats: int = 5, render: bool = True) -> SimBench:
                 bench_render(width, height, 10, repeats=max(repeats * 4, 20)), 3
             )
     return SimBench(rates, factors, render_ms, dt, repeats)
+
+
+def bench_render(
+    width: int = 640, height: int = 480, n_markers: int = 10, repeats: int = 50
+) -> float:
+    """Median time to render one frame of ``n_markers`` 55 mm markers, ms.
+
+    The camera is :meth:`CameraModel.overhead` at 3 m (95°, barrel distortion);
+    markers fly 0–1 m above the floor (2–3 m below the camera) at 0.5 m/s, inside
+    the central part of the view. Default :class:`RenderOptions` (noise, floor
+    texture, lighting, vignetting, 8 ms motion blur, no JPEG). Warm-up renders (and
+    numba compilation) are excluded.
+
+    Parameters
+    ----------
+    width, height : int
+        Image size, px.
+    n_markers : int
+        Number of markers.
+    repeats : int
+        Timed renders (>= 1).
+
+    Returns
+    -------
+    float
+        Median wall time of :meth:`Renderer.render`, ms.
+
+    Raises
+    ------
+    ValueError
+        If ``repeats`` or ``n_markers`` is out of range.
+    """
+    if repeats < 1:
+        raise ValueError(f"repeats must be >= 1, got {repeats}")
+    if n_markers < 0:
+        raise ValueError(f"n_markers must be >= 0, got {n_markers}")
+    camera = CameraModel.overhead(3.0, width, height)
+    renderer = Renderer(camera)
+    rng = np.random.default_rng(1)
+    half_w = 3.0 * math.tan(0.5 * 1.3) * 0.6
+    half_h = half_w * height / width
+    markers = []
+    for i in range(n_markers):
+        heading = rng.uniform(0.0, 2.0 * np.pi)
+        markers.append(
+            DiscMarker(
+                id=i,
+                position_m=np.array(
+                    [rng.uniform(-half_w, half_w), rng.uniform(-half_h, half_h), rng.uniform(0, 1)]
+                ),
+                velocity_m_s=np.array([0.5 * math.cos(heading), 0.5 * math.sin(heading), 0.0]),
+            )
+        )
+    scene = Scene(markers=tuple(markers))
+    for _ in range(3):
+        renderer.render(scene, rng)
+    samples = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        renderer.render(scene, rng)
+        samples.append(time.perf_counter() - t0)
+    return 1000.0 * statistics.median(samples)

@@ -327,12 +327,12 @@ class CameraModel:
 
     @property
     def world_T_camera(self) -> FloatArray:
-        """Ndarray of shape (4, 4): the pose, camera → world (a new array each call)."""
+        """The pose camera → world, ndarray of shape (4, 4) (a new array each call)."""
         return np.array(self.pose, dtype=np.float64)
 
     @property
     def camera_T_world(self) -> FloatArray:
-        """Ndarray of shape (4, 4): the inverse pose, world → camera."""
+        """The inverse pose world → camera, ndarray of shape (4, 4)."""
         t = self.world_T_camera
         inv = np.eye(4)
         inv[:3, :3] = t[:3, :3].T
@@ -341,17 +341,17 @@ class CameraModel:
 
     @property
     def position_m(self) -> FloatArray:
-        """Ndarray of shape (3,): the optical centre in the world frame, m."""
+        """The optical centre in the world frame, ndarray of shape (3,), m."""
         return np.array(self.pose, dtype=np.float64)[:3, 3]
 
     @property
     def camera_matrix(self) -> FloatArray:
-        """Ndarray of shape (3, 3): the intrinsic matrix K, px."""
+        """The intrinsic matrix K, ndarray of shape (3, 3), px."""
         return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
 
     @property
     def dist_coeffs(self) -> FloatArray:
-        """Ndarray of shape (n,): the distortion coefficients as OpenCV takes them."""
+        """The distortion coefficients as OpenCV takes them, ndarray of shape (n,)."""
         return np.array(self.coefficients, dtype=np.float64)
 
     def opencv_extrinsics(self) -> tuple[FloatArray, FloatArray]:
@@ -468,7 +468,9 @@ def undistort_points(camera: CameraModel, points_px: ArrayLike) -> FloatArray:
     Runs OpenCV's iterative undistortion (``cv2.undistortPoints`` or
     ``cv2.fisheye.undistortPoints``) to convergence (up to 100 iterations, 1e-12),
     not OpenCV's default of 5 fixed iterations, which leaves errors of tenths of a
-    pixel in the corners of a wide-angle image.
+    pixel in the corners of a wide-angle image; then polishes each point with damped
+    Newton steps on the same distortion equations, because OpenCV's fixed-point
+    iteration stalls for strong (e.g. rational) distortion.
 
     Parameters
     ----------
@@ -499,7 +501,16 @@ def undistort_points(camera: CameraModel, points_px: ArrayLike) -> FloatArray:
         dst = cv2.undistortPoints(
             src, camera.camera_matrix, camera.dist_coeffs, criteria=_UNDISTORT_CRITERIA
         )
-    return np.asarray(dst, dtype=np.float64).reshape(-1, 2)
+    guess = np.ascontiguousarray(np.asarray(dst, dtype=np.float64).reshape(-1, 2))
+    # OpenCV's fixed-point iteration can stall for strong distortion; a few Newton
+    # steps on the same equations make the result exact wherever the model is invertible.
+    targets = np.column_stack(
+        ((pts[:, 0] - camera.cx) / camera.fx, (pts[:, 1] - camera.cy) / camera.fy)
+    )
+    code, k = _model_code(camera)
+    out = np.empty_like(guess)
+    _k.undistort_newton(np.ascontiguousarray(targets), guess, code, k, out)
+    return out
 
 
 def pixel_rays(camera: CameraModel) -> NDArray[np.float32]:

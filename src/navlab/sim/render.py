@@ -1,0 +1,683 @@
+"""The virtual overhead camera: renders a :class:`~navlab.sim.scene.Scene` into a grey frame.
+
+One :class:`Renderer` per camera. At construction it caches what depends only on
+the camera and the options: the per-pixel ray table (:func:`~navlab.sim.camera.pixel_rays`),
+the illumination gain (uneven lighting × vignetting), a bank of sensor-noise frames,
+and, per floor pattern, the static floor background. :meth:`Renderer.render` then
+only touches the pixels of each object's projected bounding box, adds noise from the
+bank (a random window, index and sign per frame) and optionally round-trips the
+frame through JPEG.
+
+Objects are exact perspective projections through the full lens model: every
+pixel of a marker's box is split into S × S sub-pixel samples, each sample's ray is
+interpolated bilinearly from the ray table and intersected with the marker plane,
+and the radius in that plane decides ink (``inner/2 ≤ r < outer/2``), paper (inside
+the white square of side ``paper_scale × outer``) or background. Motion blur
+averages the object at several positions along ``velocity × exposure``, centred on
+the scene position (so the truth is the mid-exposure position): the exposure is
+cut into time slots dealt out over the sub-pixel samples, so blur costs no extra
+rays. Textured patches work the same way with a texture lookup; hoops are thick
+anti-aliased polylines of the projected torus centre line. Objects are painted far
+to near (painter's order by camera-frame depth); pixels of a marker far from every
+edge skip the sub-sampling (same value, less work).
+
+Image model, per pixel, in DN: ``black_dn + white_dn · albedo · gain`` plus noise
+of variance ``noise_sigma_dn² + shot_noise_dn · (I − black_dn)``, rounded and clipped
+to 0..255.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from navlab.sim import _render_kernels as _k
+from navlab.sim.camera import CameraModel, DistortionModel, pixel_rays, project_points, valid_radius
+from navlab.sim.scene import DiscMarker, FloorParams, Hoop, Scene, TexturedPatch, TextureFilter
+
+__all__ = ["MarkerTruth", "RenderOptions", "RenderedFrame", "Renderer"]
+
+FloatArray = NDArray[np.float64]
+Box = tuple[int, int, int, int]
+
+_TILE_PX = 16
+_NOISE_PAD_PX = 32
+_NOISE_SCALE = 32.0  # bank value = N(0, 1) × 32, stored as int8 (±3.97 σ)
+_HOOP_POINTS = 180
+
+
+@dataclass(frozen=True, slots=True)
+class RenderOptions:
+    """How a camera turns light into DN.
+
+    Parameters
+    ----------
+    noise_sigma_dn : float
+        Signal-independent (read) noise, DN 1σ (2.0).
+    shot_noise_dn : float
+        Signal-dependent noise variance per DN of signal above black, DN (0.02: 2.8 DN
+        1σ total on white paper at 200 DN).
+    floor_texture : bool
+        Draw the floor's tiles and mottling; False gives a uniform floor.
+    lighting_amplitude : float
+        Peak relative deviation of the smooth uneven illumination, 0..1 (0.15); an
+        image-space pattern, fixed per renderer by ``bank_seed``.
+    vignetting : float
+        Relative darkening at the farthest image corner, 0..1 (0.3), falling off as r².
+    exposure_s : float
+        Exposure time for motion blur, s (0.008; 0 disables blur).
+    jpeg_quality : int or None
+        JPEG round-trip quality 1..100 (MJPEG webcams), or None for none.
+    supersampling : int
+        Sub-pixel samples per pixel side for objects, 1..16 (4 → 16 rays per pixel).
+    white_dn : float
+        DN of a perfect white surface at unit gain, above ``black_dn`` (235).
+    black_dn : float
+        Sensor black level, DN (4).
+    max_blur_steps : int
+        Cap on the sub-exposure positions per ray sample (4). The exposure is cut into
+        ``supersampling² × steps`` slots spread over the sub-pixel samples, with
+        enough steps to keep positions ≤ 0.5 px apart (one step up to 7.5 px of blur
+        at the default supersampling).
+    bank_seed : int
+        Seed of the noise bank and of the lighting pattern (fixed per renderer).
+    bank_size : int
+        Frames in the noise bank (4).
+
+    Raises
+    ------
+    ValueError
+        If a parameter is out of range (named in the message).
+    """
+
+    noise_sigma_dn: float = 2.0
+    shot_noise_dn: float = 0.02
+    floor_texture: bool = True
+    lighting_amplitude: float = 0.15
+    vignetting: float = 0.3
+    exposure_s: float = 0.008
+    jpeg_quality: int | None = None
+    supersampling: int = 4
+    white_dn: float = 235.0
+    black_dn: float = 4.0
+    max_blur_steps: int = 4
+    bank_seed: int = 0
+    bank_size: int = 4
+
+    def __post_init__(self) -> None:
+        for name in ("noise_sigma_dn", "shot_noise_dn", "exposure_s", "black_dn"):
+            value = float(getattr(self, name))
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"{name} must be finite and >= 0, got {value}")
+            object.__setattr__(self, name, value)
+        for name in ("lighting_amplitude", "vignetting"):
+            value = float(getattr(self, name))
+            if not (math.isfinite(value) and 0.0 <= value < 1.0):
+                raise ValueError(f"{name} must be in [0, 1), got {value}")
+            object.__setattr__(self, name, value)
+        white = float(self.white_dn)
+        if not (math.isfinite(white) and white > 0.0):
+            raise ValueError(f"white_dn must be finite and > 0, got {self.white_dn}")
+        object.__setattr__(self, "white_dn", white)
+        object.__setattr__(self, "floor_texture", bool(self.floor_texture))
+        if self.jpeg_quality is not None:
+            _check_int(self.jpeg_quality, "jpeg_quality", 1, 100)
+        _check_int(self.supersampling, "supersampling", 1, 16)
+        _check_int(self.max_blur_steps, "max_blur_steps", 1, 256)
+        _check_int(self.bank_size, "bank_size", 1, 64)
+        _check_int(self.bank_seed, "bank_seed", 0, 2**63 - 1)
+
+
+def _check_int(value: object, name: str, lo: int, hi: int) -> None:
+    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+        raise ValueError(f"{name} must be an integer in {lo}..{hi}, got {value!r}")
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class MarkerTruth:
+    """Where a marker really is, in the world and in the image.
+
+    Attributes
+    ----------
+    id : int
+        The marker's id.
+    center_px : ndarray of shape (2,)
+        Projection of the marker's 3-D centre through the full lens model, px (not the
+        centroid of its ellipse, which perspective shifts); NaN behind the camera.
+    position_m : ndarray of shape (3,)
+        Centre in the world frame, m.
+    world_R_marker : ndarray of shape (3, 3)
+        Orientation.
+    visible : bool
+        The centre is in front of the camera, inside the lens model's valid range,
+        inside the image, and the printed side faces the camera. Occlusion by other
+        objects is not considered.
+    """
+
+    id: int
+    center_px: FloatArray
+    position_m: FloatArray
+    world_R_marker: FloatArray  # noqa: N815
+    visible: bool
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class RenderedFrame:
+    """One rendered image with its ground truth.
+
+    Attributes
+    ----------
+    image : ndarray of shape (H, W), uint8
+        The grey frame (a new array, owned by the caller).
+    truth : tuple of MarkerTruth
+        One entry per scene marker, in scene order.
+    """
+
+    image: NDArray[np.uint8]
+    truth: tuple[MarkerTruth, ...]
+
+
+class Renderer:
+    """Renders scenes as seen by one camera.
+
+    Parameters
+    ----------
+    camera : CameraModel
+        The camera (intrinsics, distortion, pose).
+    options : RenderOptions
+        Sensor and quality options.
+
+    Raises
+    ------
+    ValueError
+        If the camera's distortion cannot be inverted over its image.
+
+    Notes
+    -----
+    Construction costs about 0.3–0.5 s at 640×480 and 2 s at 1920×1080 (ray table,
+    noise bank, after numba compilation); keep one renderer per camera. A renderer
+    keeps a working buffer, so one instance must not render from two threads at
+    once. Memory is about 20 bytes per pixel plus ``bank_size`` bytes per pixel.
+    """
+
+    def __init__(self, camera: CameraModel, options: RenderOptions | None = None) -> None:
+        if not isinstance(camera, CameraModel):
+            raise ValueError(f"camera must be a CameraModel, got {type(camera).__name__}")
+        opts = RenderOptions() if options is None else options
+        if not isinstance(opts, RenderOptions):
+            raise ValueError(f"options must be RenderOptions, got {type(opts).__name__}")
+        self._camera = camera
+        self._options = opts
+        h, w = camera.height, camera.width
+        self._rays = pixel_rays(camera)
+        self._rays.setflags(write=False)
+        r_lut = float(np.sqrt(np.max(np.sum(self._rays.astype(np.float64) ** 2, axis=2))))
+        self._r_valid = max(valid_radius(camera), r_lut * 1.05)
+        self._tiles = _k.tile_extents(self._rays, _TILE_PX)
+        pose = camera.camera_T_world
+        self._rot_cw = np.ascontiguousarray(pose[:3, :3])
+        self._t_cw = np.ascontiguousarray(pose[:3, 3])
+        self._code = (
+            _k.MODEL_EQUIDISTANT
+            if camera.distortion is DistortionModel.EQUIDISTANT
+            else _k.MODEL_RATIONAL
+        )
+        self._kcoef = np.zeros(8)
+        self._kcoef[: len(camera.coefficients)] = camera.coefficients
+        bank_rng = np.random.default_rng(opts.bank_seed)
+        self._gain = self._gain_map(bank_rng)
+        self._noisy = opts.noise_sigma_dn > 0.0 or opts.shot_noise_dn > 0.0
+        if self._noisy:
+            shape = (opts.bank_size, h + _NOISE_PAD_PX, w + _NOISE_PAD_PX)
+            normal = bank_rng.standard_normal(shape, dtype=np.float32)
+            self._bank = np.clip(np.rint(normal * _NOISE_SCALE), -127, 127).astype(np.int8)
+        else:
+            self._bank = np.zeros((1, h + _NOISE_PAD_PX, w + _NOISE_PAD_PX), dtype=np.int8)
+        self._var0 = opts.noise_sigma_dn**2 / _NOISE_SCALE**2
+        self._var_gain = opts.shot_noise_dn / _NOISE_SCALE**2
+        self._floor: FloorParams | None = None
+        self._background = np.zeros((h, w), dtype=np.float32)
+        self._work = np.zeros((h, w), dtype=np.float32)
+
+    @property
+    def camera(self) -> CameraModel:
+        """The camera this renderer draws for."""
+        return self._camera
+
+    @property
+    def options(self) -> RenderOptions:
+        """The render options."""
+        return self._options
+
+    @property
+    def rays(self) -> NDArray[np.float32]:
+        """The cached ray table, read-only float32 ndarray of shape (H, W, 2)."""
+        return self._rays
+
+    @property
+    def gain(self) -> NDArray[np.float32]:
+        """Illumination × vignetting gain, float32 ndarray of shape (H, W) (a copy)."""
+        return self._gain.copy()
+
+    def background(self, floor: FloorParams) -> NDArray[np.float32]:
+        """The noise-free floor image for ``floor``, DN (shape (H, W), float32, a copy).
+
+        Parameters
+        ----------
+        floor : FloorParams
+            The floor pattern.
+
+        Returns
+        -------
+        ndarray of shape (H, W), float32
+            ``black_dn + white_dn · albedo · gain`` per pixel.
+        """
+        self._ensure_background(floor)
+        return self._background.copy()
+
+    def render(self, scene: Scene, rng: np.random.Generator) -> RenderedFrame:
+        """Render one frame of ``scene``.
+
+        Parameters
+        ----------
+        scene : Scene
+            What to draw (world frame, m).
+        rng : numpy.random.Generator
+            Source of this frame's randomness (noise-bank window); the same seed and
+            scene give the same bytes.
+
+        Returns
+        -------
+        RenderedFrame
+            The uint8 image (H, W) and one :class:`MarkerTruth` per marker.
+
+        Raises
+        ------
+        ValueError
+            If ``scene`` or ``rng`` has the wrong type.
+        """
+        if not isinstance(scene, Scene):
+            raise ValueError(f"scene must be a Scene, got {type(scene).__name__}")
+        if not isinstance(rng, np.random.Generator):
+            raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+        self._ensure_background(scene.floor)
+        dirty: list[Box] = []
+        try:
+            image = self._draw(scene, rng, dirty)
+        finally:
+            for x0, y0, x1, y1 in dirty:
+                self._work[y0:y1, x0:x1] = self._background[y0:y1, x0:x1]
+        if self._options.jpeg_quality is not None:
+            image = _jpeg_roundtrip(image, self._options.jpeg_quality)
+        return RenderedFrame(image=image, truth=self._truth(scene.markers))
+
+    def _draw(self, scene: Scene, rng: np.random.Generator, dirty: list[Box]) -> NDArray[np.uint8]:
+        """Paint every object into the working buffer (boxes into ``dirty``), then finish."""
+        work = self._work
+        draw: list[tuple[float, int, int]] = []  # (depth, kind 0 marker / 1 patch / 2 hoop, index)
+        disc_geo, disc_boxes, disc_steps, disc_ok = self._disc_geometry(scene.markers)
+        draw += [(float(disc_geo[i, 2]), 0, i) for i in range(len(scene.markers)) if disc_ok[i]]
+        patch_geo, patch_boxes, patch_steps, patch_ok = self._patch_geometry(scene.patches)
+        draw += [(float(patch_geo[i, 2]), 1, i) for i in range(len(scene.patches)) if patch_ok[i]]
+        for i, hoop in enumerate(scene.hoops):
+            depth = float(self._rot_cw[2] @ hoop.centre_m + self._t_cw[2])
+            draw.append((depth, 2, i))
+        draw.sort(key=lambda item: -item[0])
+        opts = self._options
+        run: list[int] = []
+        for pos, (_, kind, index) in enumerate(draw):
+            if kind == 0:
+                run.append(index)
+                if pos + 1 < len(draw) and draw[pos + 1][1] == 0:
+                    continue
+                sel = np.array(run, dtype=np.int64)
+                _k.render_discs(
+                    work,
+                    self._gain,
+                    self._rays,
+                    np.ascontiguousarray(disc_boxes[sel]),
+                    np.ascontiguousarray(disc_geo[sel]),
+                    np.ascontiguousarray(disc_steps[sel]),
+                    opts.supersampling,
+                    opts.white_dn,
+                    opts.black_dn,
+                )
+                dirty += [_box(disc_boxes[i]) for i in run]
+                run = []
+            elif kind == 1:
+                patch = scene.patches[index]
+                _k.render_patch(
+                    work,
+                    self._gain,
+                    self._rays,
+                    patch_boxes[index],
+                    patch_geo[index : index + 1],
+                    int(patch_steps[index]),
+                    opts.supersampling,
+                    opts.white_dn,
+                    opts.black_dn,
+                    patch.texture,
+                    patch.texture_filter is TextureFilter.BILINEAR,
+                )
+                dirty.append(_box(patch_boxes[index]))
+            else:
+                box = self._draw_hoop(scene.hoops[index])
+                if box is not None:
+                    dirty.append(box)
+        return self._finish(rng)
+
+    # -- construction helpers -------------------------------------------------------
+
+    def _gain_map(self, rng: np.random.Generator) -> NDArray[np.float32]:
+        cam, opts = self._camera, self._options
+        u = np.arange(cam.width, dtype=np.float64)[None, :]
+        v = np.arange(cam.height, dtype=np.float64)[:, None]
+        phase_u, phase_v = rng.uniform(0.0, 1.0, 2)
+        light = 1.0 + opts.lighting_amplitude * np.cos(
+            2.0 * np.pi * (0.7 * u / cam.width + phase_u)
+        ) * np.cos(2.0 * np.pi * (0.6 * v / cam.height + phase_v))
+        corners = np.array(
+            [[0.0, 0.0], [cam.width, 0.0], [0.0, cam.height], [cam.width, cam.height]]
+        )
+        r_corner = float(np.max(np.hypot(corners[:, 0] - cam.cx, corners[:, 1] - cam.cy)))
+        r2 = ((u - cam.cx) ** 2 + (v - cam.cy) ** 2) / r_corner**2
+        vignette = 1.0 - opts.vignetting * r2
+        return np.ascontiguousarray(light * vignette, dtype=np.float32)
+
+    def _ensure_background(self, floor: FloorParams) -> None:
+        if not isinstance(floor, FloorParams):
+            raise ValueError(f"floor must be FloorParams, got {type(floor).__name__}")
+        if self._floor == floor:
+            return
+        opts = self._options
+        albedo = np.empty((self._camera.height, self._camera.width), dtype=np.float32)
+        pose = self._camera.world_T_camera
+        _k.floor_albedo(
+            self._rays,
+            np.ascontiguousarray(pose[:3, :3]),
+            np.ascontiguousarray(pose[:3, 3]),
+            opts.floor_texture,
+            floor.seed,
+            floor.albedo,
+            floor.contrast,
+            floor.feature_m,
+            floor.tile_m,
+            floor.grout_m,
+            floor.grout_albedo,
+            floor.wall_albedo,
+            albedo,
+        )
+        self._background = (opts.black_dn + opts.white_dn * albedo * self._gain).astype(np.float32)
+        self._work = self._background.copy()
+        self._floor = floor
+
+    # -- per-frame helpers ----------------------------------------------------------
+
+    def _truth(self, markers: tuple[DiscMarker, ...]) -> tuple[MarkerTruth, ...]:
+        if not markers:
+            return ()
+        cam = self._camera
+        pos = np.array([m.position_m for m in markers])
+        centres = project_points(cam, pos)
+        pc = pos @ self._rot_cw.T + self._t_cw
+        normals = np.array([m.world_R_marker[:, 2] for m in markers]) @ self._rot_cw.T
+        out = []
+        for i, marker in enumerate(markers):
+            z = pc[i, 2]
+            u, v = centres[i]
+            visible = bool(
+                z > 0.0
+                and math.hypot(pc[i, 0] / z, pc[i, 1] / z) < self._r_valid
+                and -0.5 <= u <= cam.width - 0.5
+                and -0.5 <= v <= cam.height - 0.5
+                and float(normals[i] @ pc[i]) < 0.0
+            )
+            center = centres[i].copy()
+            center.setflags(write=False)
+            out.append(
+                MarkerTruth(
+                    id=marker.id,
+                    center_px=center,
+                    position_m=marker.position_m,
+                    world_R_marker=marker.world_R_marker,
+                    visible=visible,
+                )
+            )
+        return tuple(out)
+
+    def _plane_geometry(
+        self,
+        *,
+        centres: FloatArray,
+        rotations: FloatArray,
+        velocities: FloatArray,
+        half_a: FloatArray,
+        half_b: FloatArray,
+        extra: FloatArray,
+    ) -> tuple[FloatArray, NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]:
+        n = len(centres)
+        rot = self._rot_cw
+        geo = np.empty((n, _k.GEO_COLS + extra.shape[1]))
+        geo[:, 0:3] = centres @ rot.T + self._t_cw
+        geo[:, 3:6] = (velocities * self._options.exposure_s) @ rot.T
+        cam_rot = np.einsum("ij,njk->nik", rot, rotations)
+        geo[:, 6:9] = cam_rot[:, :, 0]
+        geo[:, 9:12] = cam_rot[:, :, 1]
+        geo[:, 12:15] = cam_rot[:, :, 2]
+        geo[:, _k.GEO_COLS :] = extra
+        facing = np.einsum("ni,ni->n", geo[:, 12:15], geo[:, 0:3]) < 0.0
+        boxes = np.zeros((n, 4), dtype=np.int64)
+        cam = self._camera
+        _k.plane_boxes(
+            geo,
+            np.ascontiguousarray(half_a),
+            np.ascontiguousarray(half_b),
+            cam.fx,
+            cam.fy,
+            cam.cx,
+            cam.cy,
+            self._code,
+            self._kcoef,
+            self._r_valid,
+            cam.width,
+            cam.height,
+            self._tiles,
+            _TILE_PX,
+            boxes,
+        )
+        steps = self._blur_steps(geo)
+        ok = facing & (boxes[:, 2] > boxes[:, 0]) & (boxes[:, 3] > boxes[:, 1])
+        return geo, boxes, steps, ok
+
+    def _blur_steps(self, geo: FloatArray) -> NDArray[np.int64]:
+        opts, cam = self._options, self._camera
+        n = len(geo)
+        steps = np.ones(n, dtype=np.int64)
+        moving = np.linalg.norm(geo[:, 3:6], axis=1) > 0.0
+        if not np.any(moving):
+            return steps
+        ends = np.concatenate((geo[:, 0:3] - 0.5 * geo[:, 3:6], geo[:, 0:3] + 0.5 * geo[:, 3:6]))
+        z = ends[:, 2]
+        ok = z > 1e-9
+        xy = np.where(ok[:, None], ends[:, :2] / np.where(ok, z, 1.0)[:, None], 0.0)
+        r_ok = np.hypot(xy[:, 0], xy[:, 1]) < self._r_valid
+        px = np.empty_like(xy)
+        _k.distort_normalized(
+            np.ascontiguousarray(xy), cam.fx, cam.fy, cam.cx, cam.cy, self._code, self._kcoef, px
+        )
+        length = np.linalg.norm(px[:n] - px[n:], axis=1)
+        good = ok[:n] & ok[n:] & r_ok[:n] & r_ok[n:]
+        # Enough exposure slots (S² per step) to space the positions <= 0.5 px apart.
+        slots = opts.supersampling**2
+        wanted = np.where(good, np.ceil((length / 0.5 + 1.0) / slots), opts.max_blur_steps)
+        steps[moving] = np.clip(wanted[moving], 1, opts.max_blur_steps).astype(np.int64)
+        return steps
+
+    def _disc_geometry(
+        self, markers: tuple[DiscMarker, ...]
+    ) -> tuple[FloatArray, NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]:
+        if not markers:
+            return _empty_geometry(_k.DISC_COLS)
+        half = np.array([0.5 * m.paper_scale * m.outer_m for m in markers])
+        extra = np.array(
+            [
+                [
+                    (0.5 * m.inner_m) ** 2,
+                    (0.5 * m.outer_m) ** 2,
+                    0.5 * m.paper_scale * m.outer_m,
+                    m.ink_albedo,
+                    m.paper_albedo,
+                ]
+                for m in markers
+            ]
+        )
+        return self._plane_geometry(
+            centres=np.array([m.position_m for m in markers]),
+            rotations=np.array([m.world_R_marker for m in markers]),
+            velocities=np.array([m.velocity_m_s for m in markers]),
+            half_a=half,
+            half_b=half,
+            extra=extra,
+        )
+
+    def _patch_geometry(
+        self, patches: tuple[TexturedPatch, ...]
+    ) -> tuple[FloatArray, NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]:
+        if not patches:
+            return _empty_geometry(_k.PATCH_COLS)
+        half_a = np.array([0.5 * p.size_m[0] for p in patches])
+        half_b = np.array([0.5 * p.size_m[1] for p in patches])
+        extra = np.array(
+            [
+                [0.5 * p.size_m[0], 0.5 * p.size_m[1], p.black_albedo, p.white_albedo]
+                for p in patches
+            ]
+        )
+        return self._plane_geometry(
+            centres=np.array([p.centre_m for p in patches]),
+            rotations=np.array([p.world_R_patch for p in patches]),
+            velocities=np.array([p.velocity_m_s for p in patches]),
+            half_a=half_a,
+            half_b=half_b,
+            extra=extra,
+        )
+
+    def _draw_hoop(self, hoop: Hoop) -> Box | None:
+        cam, opts = self._camera, self._options
+        t = np.linspace(0.0, 2.0 * np.pi, _HOOP_POINTS + 1)
+        rot = hoop.world_R_hoop
+        radius = hoop.inner_radius_m + 0.5 * hoop.tube_m
+        radial = np.cos(t)[:, None] * rot[:, 0] + np.sin(t)[:, None] * rot[:, 1]
+        centre_line = hoop.centre_m + radius * radial
+        tangent = -np.sin(t)[:, None] * rot[:, 0] + np.cos(t)[:, None] * rot[:, 1]
+        # The tube's apparent width lies across both the tangent and the viewing ray.
+        view = centre_line - cam.position_m
+        across = np.cross(tangent, view)
+        norm = np.linalg.norm(across, axis=1, keepdims=True)
+        across = across / np.where(norm > 0.0, norm, 1.0)
+        pts = np.concatenate(
+            (
+                centre_line,
+                centre_line - 0.5 * hoop.tube_m * across,
+                centre_line + 0.5 * hoop.tube_m * across,
+            )
+        )
+        pc = pts @ self._rot_cw.T + self._t_cw
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xy = pc[:, :2] / pc[:, 2:3]
+        ok = (pc[:, 2] > 1e-6) & (np.hypot(xy[:, 0], xy[:, 1]) < self._r_valid)
+        uv = np.full_like(xy, np.nan)
+        if np.any(ok):
+            tmp = np.empty((int(ok.sum()), 2))
+            _k.distort_normalized(
+                np.ascontiguousarray(xy[ok]),
+                cam.fx,
+                cam.fy,
+                cam.cx,
+                cam.cy,
+                self._code,
+                self._kcoef,
+                tmp,
+            )
+            uv[ok] = tmp
+        n = _HOOP_POINTS + 1
+        line, lo, hi = uv[:n], uv[n : 2 * n], uv[2 * n :]
+        valid = ok[:n] & ok[n : 2 * n] & ok[2 * n :]
+        if not np.any(valid):
+            return None
+        width_px = np.linalg.norm(hi - lo, axis=1)
+        pad = float(np.nanmax(np.where(valid, width_px, np.nan))) + 2.0
+        good = line[valid]
+        x0 = max(math.floor(float(good[:, 0].min()) - pad), 0)
+        y0 = max(math.floor(float(good[:, 1].min()) - pad), 0)
+        x1 = min(math.ceil(float(good[:, 0].max()) + pad) + 1, cam.width)
+        y1 = min(math.ceil(float(good[:, 1].max()) + pad) + 1, cam.height)
+        if x1 <= x0 or y1 <= y0:
+            return None
+        mask = np.zeros((y1 - y0, x1 - x0), dtype=np.uint8)
+        fixed = np.rint(np.nan_to_num(line - (x0, y0)) * 16.0).astype(np.int64)
+        thick = np.maximum(np.rint(width_px), 1.0)
+        seg_ok = valid[:-1] & valid[1:]
+        seg_thick = np.maximum(thick[:-1], thick[1:])
+        start = 0
+        for i in range(1, n):
+            # A polyline is a run of valid segments of one integer thickness.
+            if i < n - 1 and seg_ok[i] == seg_ok[start] and seg_thick[i] == seg_thick[start]:
+                continue
+            if seg_ok[start]:
+                poly = np.clip(fixed[start : i + 1], -(2**24), 2**24).astype(np.int32)
+                cv2.polylines(mask, [poly], False, 255, int(seg_thick[start]), cv2.LINE_AA, 4)
+            start = i
+        alpha = float(min(1.0, np.nanmedian(np.where(valid, width_px, np.nan))))
+        _k.blend_mask(
+            self._work, self._gain, mask, x0, y0, alpha, hoop.albedo, opts.white_dn, opts.black_dn
+        )
+        return (x0, y0, x1, y1)
+
+    def _finish(self, rng: np.random.Generator) -> NDArray[np.uint8]:
+        cam = self._camera
+        out = np.empty((cam.height, cam.width), dtype=np.uint8)
+        index = int(rng.integers(self._bank.shape[0]))
+        oy, ox = (int(v) for v in rng.integers(0, _NOISE_PAD_PX + 1, 2))
+        sign = 1.0 if rng.random() < 0.5 else -1.0
+        _k.finish(
+            self._work,
+            self._bank,
+            index,
+            oy,
+            ox,
+            sign,
+            self._var0,
+            self._var_gain,
+            self._options.black_dn,
+            out,
+        )
+        return out
+
+
+def _box(row: NDArray[np.int64]) -> Box:
+    return (int(row[0]), int(row[1]), int(row[2]), int(row[3]))
+
+
+def _empty_geometry(
+    cols: int,
+) -> tuple[FloatArray, NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]:
+    return (
+        np.zeros((0, cols)),
+        np.zeros((0, 4), dtype=np.int64),
+        np.zeros(0, dtype=np.int64),
+        np.zeros(0, dtype=bool),
+    )
+
+
+def _jpeg_roundtrip(image: NDArray[np.uint8], quality: int) -> NDArray[np.uint8]:
+    ok, buf = cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, int(quality)])
+    if not ok:  # pragma: no cover - OpenCV always encodes a valid uint8 image
+        raise RuntimeError("cv2.imencode failed to encode the frame as JPEG")
+    decoded: Any = cv2.imdecode(buf, cv2.IMREAD_GRAYSCALE)
+    return np.asarray(decoded, dtype=np.uint8)
