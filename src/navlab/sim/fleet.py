@@ -117,6 +117,18 @@ class Fleet:
         self.max_alt_m = np.full(n, 5.0)
         self._t = 0.0
         self._steps = 0
+        self._compile()
+
+    def _compile(self) -> None:
+        """Run the kernel for zero steps: numba compiles (or loads its cache) now, not mid-flight.
+
+        The first run after installation compiles for several seconds; a server must not
+        hold its lock that long while clients wait for replies.
+        """
+        K.advance(
+            0, self.params.dt_s, self._t, self.fx, self.ix, self.rc, self.mb_t, self.mb_rc,
+            self.mb_head, self.mb_count, self._p, np.zeros((0, self.n, K.N_NOISE)), self.surfaces,
+        )  # fmt: skip
 
     # -- views ------------------------------------------------------------------------
     @property
