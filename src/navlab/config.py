@@ -22,7 +22,6 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from navlab.errors import InputError
-from navlab.sim.camera import CameraModel, DistortionModel
 from navlab.sim.params import SimParams, dataclass_from_dict, sim_params_from_dict
 from navlab.sim.render import RenderOptions
 from navlab.sim.world import (
@@ -34,6 +33,7 @@ from navlab.sim.world import (
     RobotSpec,
     WorldSpec,
 )
+from navlab.vision.camera import CameraModel, DistortionModel
 
 __all__ = [
     "ArenaConfig",

@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 from numpy.typing import NDArray
 
-from navlab.sim.camera import CameraModel, DistortionModel
 from navlab.sim.render import RenderedFrame, Renderer, RenderOptions
 from navlab.sim.scene import (
     DiscMarker,
@@ -20,6 +19,7 @@ from navlab.sim.scene import (
     aruco_patch,
     rotation_from_normal,
 )
+from navlab.vision.camera import CameraModel, DistortionModel
 
 F_PX = 600.0
 CAMERA_HEIGHT_M = 2.0

@@ -17,11 +17,11 @@ import numpy as np
 
 from navlab.msp.ids import PlutoCommand
 from navlab.runtime.serve import grid_positions
-from navlab.sim.camera import CameraModel
 from navlab.sim.fleet import Fleet
 from navlab.sim.params import SimParams
 from navlab.sim.render import Renderer
 from navlab.sim.scene import DiscMarker, Scene
+from navlab.vision.camera import CameraModel
 
 __all__ = ["SimBench", "bench_render", "bench_sim", "fleet_steps_per_s"]
 

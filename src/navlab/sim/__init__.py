@@ -1,17 +1,6 @@
 """The simulator: firmware-level drones, virtual Plutos that speak MSP, and their server."""
 
 from navlab.sim.backend import DroneBackend, DroneReadout
-from navlab.sim.camera import (
-    DEFAULT_HFOV_RAD,
-    CameraModel,
-    DistortionModel,
-    default_coefficients,
-    distort_points,
-    pixel_rays,
-    project_points,
-    undistort_points,
-    valid_radius,
-)
 from navlab.sim.firmware import FirmwareParams, stick_to_tilt_rad
 from navlab.sim.fleet import Fleet
 from navlab.sim.params import (
@@ -38,6 +27,17 @@ from navlab.sim.scene import (
 from navlab.sim.server import DEFAULT_BASE_PORT, PlutoServer, SteppedBackend
 from navlab.sim.virtual_pluto import PlutoIdentity, VirtualPluto
 from navlab.sim.world import World, WorldSpec
+from navlab.vision.camera import (
+    DEFAULT_HFOV_RAD,
+    CameraModel,
+    DistortionModel,
+    default_coefficients,
+    distort_points,
+    pixel_rays,
+    project_points,
+    undistort_points,
+    valid_radius,
+)
 
 __all__ = [
     "DEFAULT_BASE_PORT",

@@ -1,7 +1,7 @@
 """The virtual overhead camera: renders a :class:`~navlab.sim.scene.Scene` into a grey frame.
 
 One :class:`Renderer` per camera. At construction it caches what depends only on
-the camera and the options: the per-pixel ray table (:func:`~navlab.sim.camera.pixel_rays`),
+the camera and the options: the per-pixel ray table (:func:`~navlab.vision.camera.pixel_rays`),
 the illumination gain (uneven lighting × vignetting), a bank of sensor-noise frames,
 and, per floor pattern, the static floor background. :meth:`Renderer.render` then
 only touches the pixels of each object's projected bounding box, adds noise from the
@@ -37,8 +37,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from navlab.sim import _render_kernels as _k
-from navlab.sim.camera import CameraModel, DistortionModel, pixel_rays, project_points, valid_radius
 from navlab.sim.scene import DiscMarker, FloorParams, Hoop, Scene, TexturedPatch, TextureFilter
+from navlab.vision import _camera_kernels as _ck
+from navlab.vision.camera import (
+    CameraModel,
+    DistortionModel,
+    pixel_rays,
+    project_points,
+    valid_radius,
+)
 
 __all__ = ["MarkerTruth", "RenderOptions", "RenderedFrame", "Renderer"]
 
@@ -162,7 +169,7 @@ class MarkerTruth:
     id: int
     center_px: FloatArray
     position_m: FloatArray
-    world_R_marker: FloatArray  # noqa: N815
+    world_R_marker: FloatArray
     visible: bool
 
 
@@ -223,9 +230,9 @@ class Renderer:
         self._rot_cw = np.ascontiguousarray(pose[:3, :3])
         self._t_cw = np.ascontiguousarray(pose[:3, 3])
         self._code = (
-            _k.MODEL_EQUIDISTANT
+            _ck.MODEL_EQUIDISTANT
             if camera.distortion is DistortionModel.EQUIDISTANT
-            else _k.MODEL_RATIONAL
+            else _ck.MODEL_RATIONAL
         )
         self._kcoef = np.zeros(8)
         self._kcoef[: len(camera.coefficients)] = camera.coefficients
@@ -507,7 +514,7 @@ class Renderer:
         xy = np.where(ok[:, None], ends[:, :2] / np.where(ok, z, 1.0)[:, None], 0.0)
         r_ok = np.hypot(xy[:, 0], xy[:, 1]) < self._r_valid
         px = np.empty_like(xy)
-        _k.distort_normalized(
+        _ck.distort_normalized(
             np.ascontiguousarray(xy), cam.fx, cam.fy, cam.cx, cam.cy, self._code, self._kcoef, px
         )
         length = np.linalg.norm(px[:n] - px[n:], axis=1)
@@ -594,7 +601,7 @@ class Renderer:
         uv = np.full_like(xy, np.nan)
         if np.any(ok):
             tmp = np.empty((int(ok.sum()), 2))
-            _k.distort_normalized(
+            _ck.distort_normalized(
                 np.ascontiguousarray(xy[ok]),
                 cam.fx,
                 cam.fy,

@@ -181,7 +181,7 @@ class DiscMarker:
 
     id: int
     position_m: FloatArray
-    world_R_marker: FloatArray = field(default_factory=_eye)  # noqa: N815
+    world_R_marker: FloatArray = field(default_factory=_eye)
     outer_m: float = 0.055
     inner_m: float = 0.055 * WHYCON_RATIO
     velocity_m_s: FloatArray = field(default_factory=_zeros3)
@@ -244,7 +244,7 @@ class TexturedPatch:
     texture: NDArray[np.uint8]
     centre_m: FloatArray
     size_m: tuple[float, float]
-    world_R_patch: FloatArray = field(default_factory=_eye)  # noqa: N815
+    world_R_patch: FloatArray = field(default_factory=_eye)
     velocity_m_s: FloatArray = field(default_factory=_zeros3)
     texture_filter: TextureFilter = TextureFilter.BILINEAR
     black_albedo: float = 0.05
@@ -300,7 +300,7 @@ class Hoop:
     """
 
     centre_m: FloatArray
-    world_R_hoop: FloatArray = field(default_factory=_eye)  # noqa: N815
+    world_R_hoop: FloatArray = field(default_factory=_eye)
     inner_radius_m: float = 0.3
     tube_m: float = 0.02
     albedo: float = 0.08

@@ -33,7 +33,7 @@ import cv2
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from navlab.sim import _render_kernels as _k
+from navlab.vision import _camera_kernels as _k
 
 __all__ = [
     "DEFAULT_HFOV_RAD",

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from numpy.typing import NDArray
 
-from navlab.sim.camera import (
+from navlab.vision.camera import (
     DEFAULT_HFOV_RAD,
     CameraModel,
     DistortionModel,
