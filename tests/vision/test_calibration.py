@@ -153,7 +153,7 @@ def test_fit_rigid_recovers_transform() -> None:
     )
     r = r @ np.diag([1.0, -1.0, -1.0])  # a camera looking down
     t = np.array([0.2, -0.1, 3.0])
-    cam = rng.uniform(-1, 1, (6, 3)) + [0, 0, 3]
+    cam = rng.uniform(-1, 1, (6, 3)) + np.array([0.0, 0.0, 3.0])
     world = cam @ r.T + t
     fit = fit_rigid(cam, world)
     assert fit.world_T_camera[:3, :3] == pytest.approx(r, abs=1e-12)

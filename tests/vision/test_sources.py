@@ -57,7 +57,7 @@ def test_missing_sources_name_themselves(tmp_path: Path) -> None:
         open_source(str(tmp_path))
     with pytest.raises(InputError, match="no image files match"):
         open_source(str(tmp_path / "*.png"))
-    with pytest.raises(InputError, match="video file .* does not exist"):
+    with pytest.raises(InputError, match=r"video file .* does not exist"):
         open_source(str(tmp_path / "clip.mp4"))
 
 
