@@ -8,6 +8,7 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
 from typer.testing import CliRunner
 
 from navlab import __version__
@@ -149,3 +150,63 @@ def test_bench_sim_json() -> None:
     figures = json.loads(result.stdout)
     assert set(figures["steps_per_s"]) == {"1", "10", "50"}
     assert all(v > 0 for v in figures["steps_per_s"].values())
+
+
+def test_markers_make(tmp_path: Path) -> None:
+    """`navlab markers make` writes plain and WhyCode markers; --id without --bits is refused."""
+    assert runner.invoke(app, ["markers", "make", "-o", str(tmp_path / "a.pdf")]).exit_code == 0
+    result = runner.invoke(
+        app, ["markers", "make", "-o", str(tmp_path / "b.png"), "--id", "2", "--bits", "6"]
+    )
+    assert result.exit_code == 0, result.output
+    assert (tmp_path / "b.png").stat().st_size > 1000
+    result = runner.invoke(app, ["markers", "make", "-o", str(tmp_path / "c.png"), "--id", "2"])
+    assert result.exit_code == 2
+    assert "--bits" in result.output
+
+
+def test_calibrate_intrinsics_from_rendered_views(tmp_path: Path) -> None:
+    """`navlab calibrate intrinsics` on rendered board views writes a camera_info file."""
+    import cv2
+
+    from navlab.vision.calibration import read_camera_info
+    from tests.vision.test_calibration import render_board_views
+
+    truth, images = render_board_views(10)
+    for i, image in enumerate(images):
+        cv2.imwrite(str(tmp_path / f"view_{i:02d}.png"), image)
+    out = tmp_path / "camera.yaml"
+    result = runner.invoke(
+        app,
+        [
+            "calibrate",
+            "intrinsics",
+            str(tmp_path),
+            "--board",
+            "8x5",
+            "--square",
+            "0.04",
+            "-o",
+            str(out),
+            "--json",
+        ],
+    )
+    assert result.exit_code == 0, result.output
+    camera, _ = read_camera_info(out)
+    assert camera.fx == pytest.approx(truth.fx, rel=0.01)
+    bad = runner.invoke(
+        app,
+        [
+            "calibrate",
+            "intrinsics",
+            str(tmp_path),
+            "--board",
+            "9",
+            "--square",
+            "0.04",
+            "-o",
+            str(out),
+        ],
+    )
+    assert bad.exit_code == 2
+    assert "COLSxROWS" in bad.output

@@ -7,6 +7,7 @@ stdout; everything for humans goes to stderr.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import signal
@@ -44,6 +45,12 @@ bench_app = typer.Typer(help="Measure speed figures (medians over repeats).", no
 app.add_typer(sim_app, name="sim")
 app.add_typer(drone_app, name="drone")
 app.add_typer(bench_app, name="bench")
+markers_app = typer.Typer(help="Printable markers.", no_args_is_help=True)
+calibrate_app = typer.Typer(
+    help="Camera calibration: intrinsics, extrinsics, z correction.", no_args_is_help=True
+)
+app.add_typer(markers_app, name="markers")
+app.add_typer(calibrate_app, name="calibrate")
 
 JsonFlag = Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout.")]
 
@@ -334,6 +341,114 @@ def drone_land(address: Address, timeout: Timeout = 2.0) -> None:
 
     if not _run(lambda: land_drone(address, timeout_s=timeout)):
         _fail(f"drone at {address} did not report disarmed after landing", 1)
+
+
+# -- markers and calibration ------------------------------------------------------------
+@markers_app.command("make")
+def markers_make(
+    output: Annotated[Path, typer.Option("-o", "--output", help="FILE.pdf or FILE.png")],
+    outer: Annotated[float, typer.Option("--outer", help="Outer diameter of the ring, m.")] = 0.122,
+    inner: Annotated[
+        float, typer.Option("--inner", help="Diameter of the white centre, m.")
+    ] = 0.050,
+    marker_id: Annotated[
+        int | None, typer.Option("--id", help="WhyCode identity (needs --bits).")
+    ] = None,
+    bits: Annotated[int | None, typer.Option("--bits", help="WhyCode bits (2..16).")] = None,
+    dpi: Annotated[int, typer.Option("--dpi", min=72, max=2400, help="PNG resolution.")] = 600,
+) -> None:
+    """Write a printable WhyCon (or WhyCode) marker at true size: print at 100 %."""
+    from navlab.vision.printing import save_marker
+    from navlab.vision.whycode import whycode_texture
+
+    def go() -> Path:
+        texture = None
+        if (marker_id is None) != (bits is None):
+            raise InputError("--id and --bits go together (a WhyCode marker needs both)")
+        if marker_id is not None and bits is not None:
+            texture = whycode_texture(marker_id, bits, 1024, paper_scale=1.0)
+        caption = (
+            None
+            if texture is None
+            else f"WhyCode id {marker_id} ({bits} bits), outer {outer * 1000:.0f} mm"
+        )
+        return save_marker(
+            output, outer_m=outer, inner_m=inner, code_texture=texture, caption=caption, dpi=dpi
+        )
+
+    path = _run(go)
+    err_console.print(f"wrote {path}: print it at 100 % (actual size) and check the 50 mm bar")
+
+
+def _board(board: str) -> tuple[int, int]:
+    try:
+        cols_text, rows_text = board.lower().split("x")
+        cols, rows = int(cols_text), int(rows_text)
+    except ValueError:
+        raise InputError(
+            f"--board must be COLSxROWS (inner corners), e.g. 9x6; got {board!r}"
+        ) from None
+    if cols < 2 or rows < 2:
+        raise InputError(f"--board {board}: need at least 2x2")
+    return cols, rows
+
+
+@calibrate_app.command("intrinsics")
+def calibrate_intrinsics_cmd(
+    source: Annotated[str, typer.Argument(help="Images (file, folder, glob) or a video file.")],
+    board: Annotated[
+        str, typer.Option("--board", help="COLSxROWS inner corners (ChArUco: squares).")
+    ],
+    square: Annotated[float, typer.Option("--square", help="Square side, m.")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="camera.yaml (ROS camera_info)")],
+    fisheye: Annotated[bool, typer.Option("--fisheye", help="Fit the equidistant model.")] = False,
+    charuco: Annotated[
+        bool, typer.Option("--charuco", help="The board is a ChArUco board.")
+    ] = False,
+    name: Annotated[str, typer.Option("--name", help="camera_name in the file.")] = "navlab_camera",
+    as_json: JsonFlag = False,
+) -> None:
+    """Calibrate intrinsics from checkerboard or ChArUco views; write ROS camera_info YAML."""
+    from navlab.vision.calibration import (
+        BoardKind,
+        BoardSpec,
+        calibrate_intrinsics,
+        write_camera_info,
+    )
+    from navlab.vision.sources import open_source
+
+    def go() -> dict[str, Any]:
+        cols, rows = _board(board)
+        if not square > 0.0:
+            raise InputError(f"--square must be positive, got {square}")
+        spec = BoardSpec(
+            cols, rows, square, BoardKind.CHARUCO if charuco else BoardKind.CHECKERBOARD
+        )
+        with contextlib.closing(open_source(source)) as frames:
+            result = calibrate_intrinsics((f.image for f in frames), spec, fisheye=fisheye)
+        write_camera_info(result.camera, output, name=name)
+        cam = result.camera
+        return {
+            "output": str(output),
+            "rms_px": round(result.rms_px, 4),
+            "views_used": result.views_used,
+            "views_rejected": result.views_rejected,
+            "fx": cam.fx,
+            "fy": cam.fy,
+            "cx": cam.cx,
+            "cy": cam.cy,
+            "distortion_model": cam.distortion.value,
+            "coefficients": list(cam.coefficients),
+        }
+
+    summary = _run(go)
+    if as_json:
+        _emit(summary)
+    else:
+        err_console.print(
+            f"wrote {summary['output']}: fx {summary['fx']:.1f} fy {summary['fy']:.1f} px, "
+            f"rms {summary['rms_px']:.3f} px over {summary['views_used']} views"
+        )
 
 
 # -- bench --------------------------------------------------------------------------------

@@ -105,18 +105,17 @@ def _checkerboard(cols: int, rows: int, px: int = 40) -> np.ndarray:
     return np.pad(tex, px, constant_values=255).astype(np.uint8)
 
 
-def test_synthetic_checkerboard_recovers_intrinsics() -> None:
-    """Checkerboard views rendered from a known camera recover fx within 1 %."""
+def render_board_views(n: int, seed: int = 3) -> tuple[CameraModel, list[np.ndarray]]:
+    """Views of an 8×5 checkerboard (4 cm squares) rendered by a known camera."""
     truth = CameraModel.overhead(1.0, 640, 480, coefficients=(-0.2, 0.05, 0.0, 0.0, 0.0))
     renderer = Renderer(
         truth, RenderOptions(noise_sigma_dn=1.0, floor_texture=False, exposure_s=0.0)
     )
-    board = BoardSpec(cols=8, rows=5, square_m=0.04)
     tex = _checkerboard(8, 5)
     side = 0.04 * (8 + 1 + 2), 0.04 * (5 + 1 + 2)
-    rng = np.random.default_rng(3)
+    rng = np.random.default_rng(seed)
     images = []
-    for k in range(14):
+    for k in range(n):
         tilt = math.radians(rng.uniform(10, 40))
         az = rng.uniform(0, 2 * math.pi)
         normal = (math.sin(tilt) * math.cos(az), math.sin(tilt) * math.sin(az), math.cos(tilt))
@@ -130,7 +129,13 @@ def test_synthetic_checkerboard_recovers_intrinsics() -> None:
             ),
         )
         images.append(renderer.render(Scene(patches=(patch,)), rng).image)
-    result = calibrate_intrinsics(images, board)
+    return truth, images
+
+
+def test_synthetic_checkerboard_recovers_intrinsics() -> None:
+    """Checkerboard views rendered from a known camera recover fx within 1 %."""
+    truth, images = render_board_views(14)
+    result = calibrate_intrinsics(images, BoardSpec(cols=8, rows=5, square_m=0.04))
     assert result.views_used >= 8
     assert result.camera.fx == pytest.approx(truth.fx, rel=0.01)
     assert result.camera.fy == pytest.approx(truth.fy, rel=0.01)

@@ -79,6 +79,10 @@ class FrameSource(Protocol):
         """Release the device or file."""
         ...
 
+    def __iter__(self) -> Iterator[Frame]:
+        """Frames until the end."""
+        ...
+
 
 def _gray(image: Any) -> NDArray[np.uint8]:
     arr = np.asarray(image)
