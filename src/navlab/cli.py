@@ -343,6 +343,64 @@ def drone_land(address: Address, timeout: Timeout = 2.0) -> None:
         _fail(f"drone at {address} did not report disarmed after landing", 1)
 
 
+# -- detect -------------------------------------------------------------------------------
+@app.command()
+def detect(
+    source: Annotated[
+        str, typer.Argument(help="Camera index or /dev/videoN, video, image, folder or glob.")
+    ],
+    calib: Annotated[
+        Path | None, typer.Option("--calib", help="ROS camera_info YAML: adds position_m.")
+    ] = None,
+    outer: Annotated[
+        float, typer.Option("--outer", help="Outer diameter of the markers, m.")
+    ] = 0.122,
+    inner: Annotated[float, typer.Option("--inner", help="Inner (white) diameter, m.")] = 0.050,
+    bits: Annotated[
+        int, typer.Option("--bits", help="WhyCode bits to decode ids (0: plain WhyCon).")
+    ] = 0,
+    frames: Annotated[
+        int | None, typer.Option("--frames", help="Stop after this many frames.")
+    ] = None,
+    annotate: Annotated[
+        Path | None, typer.Option("--annotate", help="Write the last frame, annotated.")
+    ] = None,
+    as_json: JsonFlag = False,
+) -> None:
+    """Detect WhyCon markers in frames; with --calib, also their 3D position in the camera frame."""
+    from navlab.runtime.detect import run_detect
+
+    def go() -> Any:
+        return run_detect(
+            source,
+            calib=calib,
+            outer_m=outer,
+            inner_m=inner,
+            identity_bits=bits,
+            max_frames=frames,
+            annotate_path=annotate,
+        )
+
+    result = _run(go)
+    if as_json:
+        _emit(result.to_json())
+        return
+    for frame in result.frames:
+        err_console.print(
+            f"frame {frame['seq']} t={frame['t']:.3f} s: {len(frame['markers'])} marker(s)"
+        )
+        for m in frame["markers"]:
+            pos = (
+                ""
+                if m["position_m"] is None
+                else "  at " + ", ".join(f"{v:.3f}" for v in m["position_m"]) + " m"
+            )
+            ident = "" if m["id"] is None else f"  id {m['id']}"
+            err_console.print(
+                f"  ({m['center_px'][0]:.2f}, {m['center_px'][1]:.2f}) px{ident}{pos}"
+            )
+
+
 # -- markers and calibration ------------------------------------------------------------
 @markers_app.command("make")
 def markers_make(
@@ -505,6 +563,46 @@ def bench_sim(
             f"render {res}, 10 markers", f"{ms:.2f} ms", "≤ 5 ms" if res == "640x480" else "≤ 10 ms"
         )
     err_console.print(table)
+
+
+@bench_app.command("accuracy")
+def bench_accuracy(
+    as_json: JsonFlag = False,
+    frames: Annotated[int, typer.Option("--frames", min=1, help="Frames per case.")] = 40,
+    seed: Annotated[int, typer.Option("--seed", help="Random seed.")] = 0,
+) -> None:
+    """Localization error against simulator truth (paper geometry; 55 mm and 122 mm markers)."""
+    from navlab.bench.accuracy import bench_accuracy as run
+
+    result = _run(lambda: run(frames=frames, seed=seed))
+    if as_json:
+        _emit(result)
+        return
+    table = Table(
+        title="localization error (640×480, 95° lens, markers 0.5–2.5 m below the camera)"
+    )
+    for col in ("markers", "detected", "mean xy mm", "mean z mm", "p95 xy mm", "at 2 m: xy / z mm"):
+        table.add_column(col)
+    for name, case in result["cases"].items():
+        a, b = case["all"], case["at_2m"]
+        at2 = (
+            f"{b['mean_m']['horizontal'] * 1e3:.1f} / {b['mean_m']['z'] * 1e3:.1f}"
+            if b["n"]
+            else "-"
+        )
+        table.add_row(
+            name, f"{case['detected_pct']:.1f} %", f"{a['mean_m']['horizontal'] * 1e3:.1f}",
+            f"{a['mean_m']['z'] * 1e3:.1f}", f"{a['p95_m']['horizontal'] * 1e3:.1f}",
+            at2,
+        )  # fmt: skip
+    err_console.print(table)
+    z = result["zfit"]
+    if "z_mean_abs_before_m" in z:
+        err_console.print(
+            "z correction surface (paper): mean |z error| "
+            f"{z['z_mean_abs_before_m'] * 1e3:.1f} mm → "
+            f"{z['z_mean_abs_after_m'] * 1e3:.1f} mm on held-out readings"
+        )
 
 
 def main() -> None:

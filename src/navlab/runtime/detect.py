@@ -1,0 +1,124 @@
+"""``navlab detect SOURCE``: WhyCon markers in camera frames, optionally located in 3D."""
+
+from __future__ import annotations
+
+import contextlib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+
+from navlab.errors import InputError
+from navlab.vision.calibration import read_camera_info
+from navlab.vision.localize import MarkerLocalizer
+from navlab.vision.sources import Frame, open_source
+from navlab.vision.whycon import MarkerDetection, WhyconConfig, WhyconDetector
+
+__all__ = ["DetectResult", "annotate", "run_detect"]
+
+
+@dataclass(frozen=True, slots=True)
+class DetectResult:
+    """Per-frame detections (``to_json`` is the ``--json`` contract)."""
+
+    frames: tuple[dict[str, Any], ...]
+    dropped: int
+
+    def to_json(self) -> dict[str, Any]:
+        """``{"frames": [{"seq", "t", "markers": [...]}], "dropped"}``."""
+        return {"frames": list(self.frames), "dropped": self.dropped}
+
+
+def annotate(
+    image: np.ndarray, detections: tuple[MarkerDetection, ...] | list[MarkerDetection]
+) -> np.ndarray:
+    """A BGR copy of ``image`` with each detection's outer ellipse, centre and id drawn."""
+    out = cv2.cvtColor(image, cv2.COLOR_GRAY2BGR) if image.ndim == 2 else image.copy()
+    for k, det in enumerate(detections):
+        centre = (round(det.center_px[0] * 16), round(det.center_px[1] * 16))
+        axes = (round(det.axes_px[0] * 16), round(det.axes_px[1] * 16))
+        angle = float(np.degrees(det.angle_rad))
+        cv2.ellipse(out, centre, axes, angle, 0, 360, (0, 200, 0), 1, cv2.LINE_AA, 4)
+        cv2.circle(out, centre, 2 * 16, (0, 0, 255), -1, cv2.LINE_AA, 4)
+        label = str(det.id) if det.id is not None else str(k)
+        org = (int(det.center_px[0] + det.axes_px[0] + 3), int(det.center_px[1]))
+        cv2.putText(out, label, org, cv2.FONT_HERSHEY_SIMPLEX, 0.4, (0, 200, 255), 1, cv2.LINE_AA)
+    return out
+
+
+def run_detect(
+    source: str,
+    *,
+    calib: Path | None = None,
+    outer_m: float = 0.122,
+    inner_m: float = 0.050,
+    identity_bits: int = 0,
+    max_frames: int | None = None,
+    annotate_path: Path | None = None,
+) -> DetectResult:
+    """Detect markers in every frame of ``source``.
+
+    ``position_m`` is the marker centre in the camera frame (m) when a calibration is
+    given, else None.
+
+    Raises
+    ------
+    InputError
+        Unreadable source or calibration, bad marker sizes.
+    """
+    if not 0.0 < inner_m < outer_m:
+        raise InputError(
+            f"--inner ({inner_m}) must be positive and smaller than --outer ({outer_m})"
+        )
+    localizer = None
+    if calib is not None:
+        camera, _ = read_camera_info(calib)
+        localizer = MarkerLocalizer(camera, outer_m)
+    detector = WhyconDetector(
+        WhyconConfig(outer_m=outer_m, inner_m=inner_m, identity_bits=identity_bits)
+    )
+    frames: list[dict[str, Any]] = []
+    last: tuple[Frame, tuple[MarkerDetection, ...]] | None = None
+    with contextlib.closing(open_source(source)) as src:
+        for frame in src:
+            if localizer is not None and (frame.image.shape[1], frame.image.shape[0]) != (
+                localizer.camera.width,
+                localizer.camera.height,
+            ):
+                cam = localizer.camera
+                raise InputError(
+                    f"{calib}: calibrated for {cam.width}x{cam.height}, but "
+                    f"{frame.source} is {frame.image.shape[1]}x{frame.image.shape[0]}"
+                )
+            detections = detector.detect(frame.image)
+            markers = []
+            for det in detections:
+                position = None
+                if localizer is not None:
+                    obs = localizer.locate(det)
+                    position = (
+                        None if obs is None else [round(float(v), 6) for v in obs.position_cam_m]
+                    )
+                markers.append(
+                    {
+                        "center_px": [round(det.center_px[0], 4), round(det.center_px[1], 4)],
+                        "axes_px": [round(det.axes_px[0], 4), round(det.axes_px[1], 4)],
+                        "angle_rad": round(det.angle_rad, 6),
+                        "position_m": position,
+                        "id": det.id,
+                    }
+                )
+            frames.append({"seq": frame.seq, "t": round(frame.t_s, 6), "markers": markers})
+            last = (frame, detections)
+            if max_frames is not None and len(frames) >= max_frames:
+                break
+        dropped = src.dropped
+    if annotate_path is not None and last is not None:
+        ok, data = cv2.imencode(annotate_path.suffix or ".png", annotate(last[0].image, last[1]))
+        if not ok:
+            raise InputError(f"--annotate {annotate_path}: cannot write that image format")
+        annotate_path.parent.mkdir(parents=True, exist_ok=True)
+        annotate_path.write_bytes(data.tobytes())
+    return DetectResult(tuple(frames), dropped)
