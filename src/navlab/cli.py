@@ -605,6 +605,39 @@ def bench_accuracy(
         )
 
 
+@bench_app.command("detect")
+def bench_detect(
+    as_json: JsonFlag = False,
+    repeats: Annotated[int, typer.Option("--repeats", min=1, help="Repeats (median).")] = 20,
+) -> None:
+    """WhyCon tracking and full search beside OpenCV ArUco and AprilTag, same frames, one run."""
+    from navlab.bench.detect import bench_detect as run
+
+    result = _run(lambda: run(repeats=repeats))
+    if as_json:
+        _emit(result)
+        return
+    table = Table(title=f"marker detection, median of {result['repeats']} (ms)")
+    for col in (
+        "frame",
+        "markers",
+        "WhyCon track",
+        "WhyCon full",
+        "ArUco",
+        "AprilTag",
+        "ArUco / full",
+    ):
+        table.add_column(col)
+    for c in result["cases"]:
+        april = "-" if c["apriltag_ms"] is None else f"{c['apriltag_ms']:.2f}"
+        table.add_row(
+            f"{c['width']}x{c['height']}", str(c["markers"]), f"{c['whycon_track_ms']:.3f}",
+            f"{c['whycon_full_ms']:.3f}", f"{c['aruco_ms']:.2f}", april,
+            f"{c['aruco_over_whycon_full']}×",
+        )  # fmt: skip
+    err_console.print(table)
+
+
 def main() -> None:
     """Entry point of the ``navlab`` console script."""
     app()

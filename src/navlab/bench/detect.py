@@ -1,0 +1,158 @@
+"""``navlab bench detect``: WhyCon tracking and full search against OpenCV ArUco and AprilTag.
+
+Every case renders, in one run, frames of the same size with the same number of
+markers at the same positions: WhyCon rings (122 mm) for navlab's detector, and
+ArUco (DICT_4X4_50) and AprilTag (tag36h11) tags of the same size for the
+baselines. Times are medians over repeats of one detector call on one frame, after
+warm-up (numba compilation excluded). ``whycon_track_ms`` is the steady state of a
+:class:`~navlab.vision.whycon.WhyconDetector` that tracks the markers from the
+previous frame; ``whycon_full_ms`` is a stateless full search of the frame.
+AprilTag needs ``pupil-apriltags`` (in the ``dev`` extra); without it the field is null.
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+import time
+from collections.abc import Callable
+from typing import Any
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from navlab.sim.render import Renderer, RenderOptions
+from navlab.sim.scene import DiscMarker, Scene, TexturedPatch, aruco_patch
+from navlab.vision.camera import CameraModel
+from navlab.vision.whycon import WhyconConfig, WhyconDetector, detect_markers
+
+__all__ = ["RESOLUTIONS", "bench_detect", "bench_detect_case"]
+
+RESOLUTIONS = ((640, 480), (1280, 720), (1920, 1080))
+MARKER_COUNTS = (1, 3, 10, 30)
+OUTER_M = 0.122
+INNER_M = 0.050
+
+
+def _median_ms(fn: Callable[[], object], repeats: int) -> float:
+    fn()
+    samples = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        samples.append(time.perf_counter() - t0)
+    return 1000.0 * statistics.median(samples)
+
+
+def _positions(
+    rng: np.random.Generator, n: int, width: int, height: int
+) -> list[NDArray[np.float64]]:
+    """Marker centres 1.5–2.5 m below a 3 m camera, spread on a jittered grid."""
+    cols = max(1, math.ceil(math.sqrt(n * width / height)))
+    rows = max(1, math.ceil(n / cols))
+    half_w = 1.6 * math.tan(0.5 * math.radians(80.0))
+    half_h = half_w * height / width
+    out = []
+    for k in range(n):
+        r, c = divmod(k, cols)
+        x = -half_w + (c + 0.5 + rng.uniform(-0.2, 0.2)) * 2 * half_w / cols
+        y = -half_h + (r + 0.5 + rng.uniform(-0.2, 0.2)) * 2 * half_h / rows
+        out.append(np.array([x, y, rng.uniform(0.5, 1.5)]))
+    return out
+
+
+def _apriltag_patch(marker_id: int, size_m: float, centre: NDArray[np.float64]) -> TexturedPatch:
+    return aruco_patch("DICT_APRILTAG_36h11", marker_id, size_m, centre)
+
+
+def _leaky_detector(module: Any) -> Any:
+    """A pupil-apriltags detector whose C object is never freed.
+
+    pupil-apriltags 1.0.4 aborts the process ("corrupted size vs. prev_size") in
+    ``Detector.__del__`` after detecting tags in 1920×1080 frames; the benchmark
+    leaks the few MB instead.
+    """
+
+    class _Detector(module.Detector):  # type: ignore[misc]
+        def __del__(self) -> None:
+            pass
+
+    return _Detector(families="tag36h11", nthreads=1)
+
+
+def bench_detect_case(
+    width: int, height: int, n_markers: int, *, repeats: int = 20, seed: int = 0
+) -> dict[str, Any]:
+    """Time every detector on frames of ``width``×``height`` with ``n_markers`` markers."""
+    rng = np.random.default_rng(seed)
+    camera = CameraModel.overhead(3.0, width, height)
+    renderer = Renderer(camera, RenderOptions(exposure_s=0.0))
+    positions = _positions(rng, n_markers, width, height)
+    whycon = Scene(
+        markers=tuple(
+            DiscMarker(i, p, outer_m=OUTER_M, inner_m=INNER_M) for i, p in enumerate(positions)
+        )
+    )
+    whycon_img = renderer.render(whycon, rng).image
+    aruco = Scene(
+        patches=tuple(
+            aruco_patch("DICT_4X4_50", i % 50, OUTER_M, p) for i, p in enumerate(positions)
+        )
+    )
+    aruco_img = renderer.render(aruco, rng).image
+
+    config = WhyconConfig(outer_m=OUTER_M, inner_m=INNER_M)
+    tracker = WhyconDetector(config)
+    for _ in range(5):  # acquire, then steady tracking
+        tracker.detect(whycon_img)
+    found_track = len(tracker.detect(whycon_img))
+    found_full = len(detect_markers(whycon_img, config))
+    track_ms = _median_ms(lambda: tracker.detect(whycon_img), repeats)
+    full_ms = _median_ms(lambda: detect_markers(whycon_img, config), repeats)
+
+    detector = cv2.aruco.ArucoDetector(
+        cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_4X4_50), cv2.aruco.DetectorParameters()
+    )
+    _, ids, _ = detector.detectMarkers(aruco_img)
+    found_aruco = 0 if ids is None else len(np.asarray(ids).ravel())
+    aruco_ms = _median_ms(lambda: detector.detectMarkers(aruco_img), repeats)
+
+    apriltag_ms: float | None = None
+    found_april: int | None = None
+    try:
+        import pupil_apriltags  # noqa: PLC0415 - optional baseline (dev extra)
+    except ImportError:
+        pupil_apriltags = None
+    if pupil_apriltags is not None:
+        tags = Scene(patches=tuple(_apriltag_patch(i, OUTER_M, p) for i, p in enumerate(positions)))
+        tag_img = np.ascontiguousarray(renderer.render(tags, rng).image)
+        april = _leaky_detector(pupil_apriltags)
+        found_april = len(april.detect(tag_img))
+        apriltag_ms = _median_ms(lambda: april.detect(tag_img), repeats)
+    return {
+        "width": width,
+        "height": height,
+        "markers": n_markers,
+        "whycon_track_ms": round(track_ms, 4),
+        "whycon_full_ms": round(full_ms, 4),
+        "aruco_ms": round(aruco_ms, 4),
+        "apriltag_ms": None if apriltag_ms is None else round(apriltag_ms, 4),
+        "found": {
+            "whycon_track": found_track,
+            "whycon_full": found_full,
+            "aruco": found_aruco,
+            "apriltag": found_april,
+        },
+        "aruco_over_whycon_full": round(aruco_ms / full_ms, 1) if full_ms > 0 else None,
+    }
+
+
+def bench_detect(*, repeats: int = 20, seed: int = 0) -> dict[str, Any]:
+    """Every resolution × marker count, side by side in one run."""
+    cases = [
+        bench_detect_case(w, h, n, repeats=repeats, seed=seed)
+        for (w, h) in RESOLUTIONS
+        for n in MARKER_COUNTS
+    ]
+    return {"cases": cases, "repeats": repeats}
