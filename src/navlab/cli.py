@@ -509,6 +509,69 @@ def calibrate_intrinsics_cmd(
         )
 
 
+@calibrate_app.command("extrinsics")
+def calibrate_extrinsics_cmd(
+    source: Annotated[str, typer.Argument(help="Frames showing the reference markers.")],
+    calib: Annotated[Path, typer.Option("--calib", help="camera_info YAML (intrinsics).")],
+    markers: Annotated[
+        Path, typer.Option("--markers", help="YAML: reference_markers with position_m.")
+    ],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Where to write world_T_camera.")],
+    outer: Annotated[
+        float, typer.Option("--outer", help="Reference marker outer diameter, m.")
+    ] = 0.122,
+    inner: Annotated[
+        float, typer.Option("--inner", help="Reference marker inner diameter, m.")
+    ] = 0.050,
+    frames: Annotated[int, typer.Option("--frames", min=1, help="Frames to average.")] = 20,
+    as_json: JsonFlag = False,
+) -> None:
+    """world_T_camera from ≥ 3 (best 4+) floor markers at measured positions (rigid 3D fit)."""
+    from navlab.runtime.calibrate import calibrate_extrinsics
+
+    result = _run(
+        lambda: calibrate_extrinsics(
+            source, calib, markers, output, outer_m=outer, inner_m=inner, frames=frames
+        )
+    )
+    if as_json:
+        _emit(result)
+    else:
+        err_console.print(f"wrote {output}: residual {result['residual_rms_m'] * 1e3:.1f} mm rms")
+
+
+@calibrate_app.command("zfit")
+def calibrate_zfit_cmd(
+    source: Annotated[str, typer.Argument(help="Frames of a marker moved at constant height.")],
+    calib: Annotated[Path, typer.Option("--calib", help="camera_info YAML (intrinsics).")],
+    height: Annotated[
+        float, typer.Option("--height", help="The marker's true height above the floor, m.")
+    ],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Where to write the correction.")],
+    extrinsics: Annotated[
+        Path | None, typer.Option("--extrinsics", help="world_T_camera file.")
+    ] = None,
+    outer: Annotated[float, typer.Option("--outer", help="Marker outer diameter, m.")] = 0.122,
+    inner: Annotated[float, typer.Option("--inner", help="Marker inner diameter, m.")] = 0.050,
+    as_json: JsonFlag = False,
+) -> None:
+    """Fit the paper's z correction surface across the field (and report what it still gains)."""
+    from navlab.runtime.calibrate import fit_z_correction
+
+    result = _run(
+        lambda: fit_z_correction(
+            source, calib, extrinsics, height, output, outer_m=outer, inner_m=inner
+        )
+    )
+    if as_json:
+        _emit(result)
+    else:
+        err_console.print(
+            f"wrote {output}: mean |z error| {result['z_mean_abs_before_m'] * 1e3:.1f} mm → "
+            f"{result['z_mean_abs_after_m'] * 1e3:.1f} mm over {result['readings']} readings"
+        )
+
+
 # -- bench --------------------------------------------------------------------------------
 @bench_app.command("msp")
 def bench_msp(

@@ -1,0 +1,178 @@
+"""``navlab calibrate extrinsics|zfit``: camera pose from floor markers, and the z correction."""
+
+from __future__ import annotations
+
+import contextlib
+import itertools
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+from numpy.typing import NDArray
+
+from navlab.errors import InputError
+from navlab.vision.calibration import RigidFit, ZCorrection, fit_rigid, read_camera_info
+from navlab.vision.camera import CameraModel
+from navlab.vision.localize import MarkerLocalizer
+from navlab.vision.sources import open_source
+from navlab.vision.whycon import WhyconConfig, WhyconDetector
+
+__all__ = ["calibrate_extrinsics", "fit_z_correction", "read_extrinsics", "write_yaml"]
+
+FloatArray = NDArray[np.float64]
+
+
+def write_yaml(path: Path, doc: dict[str, Any]) -> Path:
+    """Write ``doc`` as YAML atomically."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(yaml.safe_dump(doc, sort_keys=False, default_flow_style=None))
+    tmp.replace(path)
+    return path
+
+
+def read_extrinsics(path: Path) -> FloatArray:
+    """``world_T_camera`` (4×4) from a file written by ``navlab calibrate extrinsics``."""
+    try:
+        data = yaml.safe_load(path.read_text())
+        pose = np.asarray(data["world_T_camera"], dtype=np.float64)
+    except (OSError, yaml.YAMLError, KeyError, TypeError, ValueError) as err:
+        raise InputError(f"{path}: expected a 'world_T_camera' 4x4 matrix ({err})") from err
+    if pose.shape != (4, 4):
+        raise InputError(f"{path}: field 'world_T_camera' must be 4x4, got {pose.shape}")
+    return pose
+
+
+def _reference_points(path: Path) -> FloatArray:
+    try:
+        data = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as err:
+        raise InputError(f"cannot read reference marker file {path}: {err}") from err
+    items = data.get("reference_markers") if isinstance(data, dict) else None
+    if not isinstance(items, list) or len(items) < 3:
+        raise InputError(f"{path}: field 'reference_markers' must list at least 3 markers")
+    pts = []
+    for k, item in enumerate(items):
+        pos = item.get("position_m") if isinstance(item, dict) else None
+        if not isinstance(pos, list) or len(pos) not in (2, 3):
+            raise InputError(
+                f"{path}: field 'reference_markers.{k}.position_m' must be [x, y] or [x, y, z]"
+            )
+        pts.append([float(pos[0]), float(pos[1]), float(pos[2]) if len(pos) == 3 else 0.0])
+    return np.asarray(pts)
+
+
+def _observe(
+    source: str, camera: CameraModel, outer_m: float, inner_m: float, frames: int
+) -> list[list[FloatArray]]:
+    """Camera-frame positions of every marker, per frame (tracked detections keep their order)."""
+    detector = WhyconDetector(WhyconConfig(outer_m=outer_m, inner_m=inner_m))
+    localizer = MarkerLocalizer(camera, outer_m)
+    readings: list[list[FloatArray]] = []
+    with contextlib.closing(open_source(source)) as src:
+        for frame in src:
+            obs = localizer.locate_all(detector.detect(frame.image))
+            readings.append([o.position_cam_m for o in obs])
+            if len(readings) >= frames:
+                break
+    if not readings:
+        raise InputError(f"{source}: no frames")
+    return readings
+
+
+def _mean_positions(readings: list[list[FloatArray]]) -> FloatArray:
+    """Average each marker over frames, matching by nearest position to the first frame's."""
+    base = np.asarray(readings[0]).reshape(-1, 3)
+    sums = base.copy()
+    counts = np.ones(len(base))
+    for frame in readings[1:]:
+        for p in frame:
+            d = np.linalg.norm(base - p, axis=1) if len(base) else np.array([])
+            if len(d) and d.min() < 0.05:
+                k = int(d.argmin())
+                sums[k] += p
+                counts[k] += 1
+    out: FloatArray = sums / counts[:, None]
+    return out
+
+
+def _best_assignment(cam_pts: FloatArray, world_pts: FloatArray) -> tuple[RigidFit, list[int]]:
+    n = len(world_pts)
+    if len(cam_pts) < n:
+        raise InputError(f"found {len(cam_pts)} markers but the reference file lists {n}")
+    if len(cam_pts) > 8 or n > 8:
+        raise InputError("use at most 8 reference markers (the matching tries every assignment)")
+    best: tuple[RigidFit, list[int]] | None = None
+    for perm in itertools.permutations(range(len(cam_pts)), n):
+        fit = fit_rigid(cam_pts[list(perm)], world_pts)
+        if best is None or fit.rms_m < best[0].rms_m:
+            best = (fit, list(perm))
+    assert best is not None
+    return best
+
+
+def calibrate_extrinsics(
+    source: str,
+    calib: Path,
+    references: Path,
+    output: Path,
+    *,
+    outer_m: float = 0.122,
+    inner_m: float = 0.050,
+    frames: int = 20,
+) -> dict[str, Any]:
+    """Fit ``world_T_camera`` to reference markers at measured floor positions.
+
+    Each marker's camera-frame position is averaged over ``frames`` frames, matched
+    to the listed positions by the assignment with the smallest rigid-fit residual,
+    and the rigid transform is written to ``output`` with its residuals.
+    """
+    camera, _ = read_camera_info(calib)
+    world = _reference_points(references)
+    cam_pts = _mean_positions(_observe(source, camera, outer_m, inner_m, frames))
+    fit, _ = _best_assignment(cam_pts, world)
+    doc = {
+        "world_T_camera": [[round(float(v), 9) for v in row] for row in fit.world_T_camera],
+        "residual_rms_m": round(fit.rms_m, 6),
+        "residuals_m": [round(float(r), 6) for r in fit.residuals_m],
+        "markers": len(world),
+    }
+    write_yaml(output, doc)
+    return {"output": str(output), **doc}
+
+
+def fit_z_correction(
+    source: str,
+    calib: Path,
+    extrinsics: Path | None,
+    height_m: float,
+    output: Path,
+    *,
+    outer_m: float = 0.122,
+    inner_m: float = 0.050,
+    frames: int = 1000,
+) -> dict[str, Any]:
+    """The paper's z correction from readings of a marker moved at constant ``height_m``.
+
+    Writes the fitted surface and reports the mean |z error| before and after it.
+    """
+    camera, _ = read_camera_info(calib)
+    if extrinsics is not None:
+        camera = camera.with_pose(read_extrinsics(extrinsics))
+    pose = camera.world_T_camera
+    readings = _observe(source, camera, outer_m, inner_m, frames)
+    points = np.asarray(
+        [pose[:3, :3] @ p + pose[:3, 3] for frame in readings for p in frame]
+    ).reshape(-1, 3)
+    corr = ZCorrection.fit(points, height_m)
+    before = float(np.abs(points[:, 2] - height_m).mean())
+    after = float(np.abs(corr.apply(points)[:, 2] - height_m).mean())
+    write_yaml(output, corr.to_dict())
+    return {
+        "output": str(output),
+        "readings": len(points),
+        "z_mean_abs_before_m": round(before, 5),
+        "z_mean_abs_after_m": round(after, 5),
+        "coefficients": list(corr.coefficients),
+    }
