@@ -4,9 +4,11 @@ Every case renders, in one run, frames of the same size with the same number of
 markers at the same positions: WhyCon rings (122 mm) for navlab's detector, and
 ArUco (DICT_4X4_50) and AprilTag (tag36h11) tags of the same size for the
 baselines. Times are medians over repeats of one detector call on one frame, after
-warm-up (numba compilation excluded). ``whycon_track_ms`` is the steady state of a
-:class:`~navlab.vision.whycon.WhyconDetector` that tracks the markers from the
-previous frame; ``whycon_full_ms`` is a stateless full search of the frame.
+warm-up (numba compilation excluded). ``whycon_track_ms`` is a frame of a
+:class:`~navlab.vision.whycon.WhyconDetector` that only tracks the markers from the
+previous frame; ``whycon_full_ms`` a frame that tracks them and also searches the
+whole image once for new ones (what the detector does every few frames);
+``whycon_cold_ms`` a stateless acquisition from nothing (several threshold passes).
 AprilTag needs ``pupil-apriltags`` (in the ``dev`` extra); without it the field is null.
 """
 
@@ -106,10 +108,12 @@ def bench_detect_case(
     tracker = WhyconDetector(config)
     for _ in range(5):  # acquire, then steady tracking
         tracker.detect(whycon_img)
-    found_track = len(tracker.detect(whycon_img))
-    found_full = len(detect_markers(whycon_img, config))
-    track_ms = _median_ms(lambda: tracker.detect(whycon_img), repeats)
-    full_ms = _median_ms(lambda: detect_markers(whycon_img, config), repeats)
+    found_track = len(tracker.detect(whycon_img, full_search=False))
+    found_full = len(tracker.detect(whycon_img, full_search=True))
+    found_cold = len(detect_markers(whycon_img, config))
+    track_ms = _median_ms(lambda: tracker.detect(whycon_img, full_search=False), repeats)
+    full_ms = _median_ms(lambda: tracker.detect(whycon_img, full_search=True), repeats)
+    cold_ms = _median_ms(lambda: detect_markers(whycon_img, config), max(3, repeats // 4))
 
     detector = cv2.aruco.ArucoDetector(
         cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_4X4_50), cv2.aruco.DetectorParameters()
@@ -136,11 +140,13 @@ def bench_detect_case(
         "markers": n_markers,
         "whycon_track_ms": round(track_ms, 4),
         "whycon_full_ms": round(full_ms, 4),
+        "whycon_cold_ms": round(cold_ms, 4),
         "aruco_ms": round(aruco_ms, 4),
         "apriltag_ms": None if apriltag_ms is None else round(apriltag_ms, 4),
         "found": {
             "whycon_track": found_track,
             "whycon_full": found_full,
+            "whycon_cold": found_cold,
             "aruco": found_aruco,
             "apriltag": found_april,
         },
