@@ -695,7 +695,8 @@ def bench_detect(
         april = "-" if c["apriltag_ms"] is None else f"{c['apriltag_ms']:.2f}"
         table.add_row(
             f"{c['width']}x{c['height']}", str(c["markers"]), f"{c['whycon_track_ms']:.3f}",
-            f"{c['whycon_full_ms']:.3f}", f"{c['whycon_cold_ms']:.2f}", f"{c['aruco_ms']:.2f}", april,
+            f"{c['whycon_full_ms']:.3f}", f"{c['whycon_cold_ms']:.2f}",
+            f"{c['aruco_ms']:.2f}", april,
             f"{c['aruco_over_whycon_full']}×",
         )  # fmt: skip
     err_console.print(table)
