@@ -1,4 +1,7 @@
-"""The simulator: firmware-level drones, virtual Plutos that speak MSP, and their server."""
+"""The simulator: firmware-level drones, the world, virtual Plutos (MSP), the camera renderer.
+
+The camera models the renderer uses live in :mod:`navlab.vision.camera`.
+"""
 
 from navlab.sim.backend import DroneBackend, DroneReadout
 from navlab.sim.firmware import FirmwareParams, stick_to_tilt_rad
@@ -27,26 +30,12 @@ from navlab.sim.scene import (
 from navlab.sim.server import DEFAULT_BASE_PORT, PlutoServer, SteppedBackend
 from navlab.sim.virtual_pluto import PlutoIdentity, VirtualPluto
 from navlab.sim.world import World, WorldSpec
-from navlab.vision.camera import (
-    DEFAULT_HFOV_RAD,
-    CameraModel,
-    DistortionModel,
-    default_coefficients,
-    distort_points,
-    pixel_rays,
-    project_points,
-    undistort_points,
-    valid_radius,
-)
 
 __all__ = [
     "DEFAULT_BASE_PORT",
-    "DEFAULT_HFOV_RAD",
     "WHYCON_RATIO",
     "BatteryParams",
-    "CameraModel",
     "DiscMarker",
-    "DistortionModel",
     "DroneBackend",
     "DroneParams",
     "DroneReadout",
@@ -72,13 +61,7 @@ __all__ = [
     "World",
     "WorldSpec",
     "aruco_patch",
-    "default_coefficients",
-    "distort_points",
-    "pixel_rays",
-    "project_points",
     "rotation_from_normal",
     "sim_params_from_dict",
     "stick_to_tilt_rad",
-    "undistort_points",
-    "valid_radius",
 ]
