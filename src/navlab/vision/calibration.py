@@ -169,7 +169,7 @@ def write_camera_info(
 
 # -- intrinsics from boards -------------------------------------------------------------------
 class BoardKind(Enum):
-    """Calibration target."""
+    """Kind of calibration target: a checkerboard or a ChArUco board."""
 
     CHECKERBOARD = "checkerboard"
     CHARUCO = "charuco"
