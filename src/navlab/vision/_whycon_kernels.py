@@ -61,7 +61,8 @@ PRM_MAX_MARKERS = 17
 PRM_GREY_CENTROID_ABS = 18  # test 7, centroids of pattern and disc from grey levels, px
 PRM_GREY_CENTROID_RATIO = 19  # … and as a fraction of the outer semi-major axis
 PRM_RATIO_NOISE = 20  # test 3 widened by this / √N_inner (digitisation noise of the disc)
-N_PRM = 21
+PRM_SEARCH_STRIDE = 21  # full search visits every k-th row and column
+N_PRM = 22
 
 # -- result row (float64) ---------------------------------------------------------------
 R_CX = 0  # outer ellipse centre (refined), px
@@ -757,10 +758,13 @@ def verify(img, lab, w, h, x, y, claim, ctr, runs, prm, limit, st_o, st_i, res):
 
 
 @njit(cache=True, error_model="numpy")
-def scan_box(img, lab, w, h, x0, y0, x1, y1, thr, base, claim, ctr, runs, prm, limit, seeds, out):
+def scan_box(
+    img, lab, w, h, x0, y0, x1, y1, thr, base, claim, ctr, runs, prm, limit, seeds, out, stride
+):
     """Test every dark component met in the box (x0, y0)–(x1, y1) as a ring candidate.
 
-    Scans row by row; each dark pixel not yet in a segment of the pass ``base`` starts
+    Scans every ``stride``-th row and column (a dark ring at least ``stride`` px wide
+    is always met); each dark pixel not yet in a segment of the pass ``base`` starts
     a candidate: its ring is filled and, if big enough, tested (:func:`test_ring`).
     For each candidate that passes, up to ``len(seeds)``, ``seeds`` gets a row
     (seed x, seed y, darkest ring pixel x, y) and ``out`` its measurement; candidates
@@ -773,9 +777,9 @@ def scan_box(img, lab, w, h, x0, y0, x1, y1, thr, base, claim, ctr, runs, prm, l
     room = seeds.shape[0]
     zero = np.int64(0)  # not a literal 0, which numba would compile a callee for
     n = 0
-    for y in range(y0, y1 + 1):
+    for y in range(y0, y1 + 1, stride):
         row = y * w
-        for x in range(x0, x1 + 1):
+        for x in range(x0, x1 + 1, stride):
             p = row + x
             if img[p] >= thr:
                 continue
@@ -820,8 +824,9 @@ def search_region(
     limit = np.int64(prm[PRM_MAX_SIZE])
     seeds = np.empty((room, 4), dtype=np.int64)
     cand = out[n_out:max_out]
+    stride = max(np.int64(prm[PRM_SEARCH_STRIDE]), np.int64(1))
     n_cand = scan_box(
-        img, lab, w, h, x0, y0, x1, y1, thr, base, claim, ctr, runs, prm, limit, seeds, cand
+        img, lab, w, h, x0, y0, x1, y1, thr, base, claim, ctr, runs, prm, limit, seeds, cand, stride
     )
     kept = 0
     for i in range(n_cand):
@@ -909,7 +914,7 @@ def track_one(img, lab, w, h, trk, claim, ctr, runs, prm, res, st_o, st_i, seeds
             base = new_pass(ctr)
             n_cand = scan_box(
                 img, lab, w, h, wx0, wy0, wx1, wy1, thr, base, claim, ctr, runs, prm, limit,
-                seeds, cand,
+                seeds, cand, np.int64(1),
             )  # fmt: skip
             if n_cand == 0:
                 continue

@@ -191,6 +191,11 @@ class WhyconConfig:
     acquisition_passes : int
         Full searches of a stateless detection, at ``initial_threshold`` then at the
         subdivision thresholds 128, 64, 192, 32, … (5).
+    search_stride : int
+        The full search looks at every k-th row and column (2): a ring at least k px
+        wide is always met, and the flood fill from that pixel measures it fully, so
+        only markers with rings under k px wide (too small to locate well anyway) are
+        missed. 1 scans every pixel, as WhyCon does.
 
     Raises
     ------
@@ -225,6 +230,7 @@ class WhyconConfig:
     initial_threshold: int = 128
     search_level: float = 0.35
     acquisition_passes: int = 5
+    search_stride: int = 2
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -261,6 +267,7 @@ class WhyconConfig:
         self._check_int("search_interval", 1)
         self._check_int("initial_threshold", 1, 255)
         self._check_int("acquisition_passes", 1, _SEQUENCE_LENGTH + 1)
+        self._check_int("search_stride", 1, 4)
         if self.identity_bits != 0:
             self._check_int("identity_bits", 2, 16)
             if self.identity_samples < 4 * self.identity_bits:
@@ -423,6 +430,7 @@ def _params(cfg: WhyconConfig) -> FloatArray:
     prm[_k.PRM_WINDOW] = cfg.track_window
     prm[_k.PRM_RETRIES] = cfg.threshold_retries
     prm[_k.PRM_MAX_MARKERS] = cfg.max_markers
+    prm[_k.PRM_SEARCH_STRIDE] = cfg.search_stride
     return prm
 
 
