@@ -15,8 +15,6 @@ AprilTag needs ``pupil-apriltags`` (in the ``dev`` extra); without it the field 
 from __future__ import annotations
 
 import math
-import statistics
-import time
 from collections.abc import Callable
 from typing import Any
 
@@ -24,6 +22,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from navlab.bench.timing import median_time_s
 from navlab.sim.render import Renderer, RenderOptions
 from navlab.sim.scene import DiscMarker, Scene, TexturedPatch, aruco_patch
 from navlab.vision.camera import CameraModel
@@ -38,13 +37,7 @@ INNER_M = 0.050
 
 
 def _median_ms(fn: Callable[[], object], repeats: int) -> float:
-    fn()
-    samples = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        samples.append(time.perf_counter() - t0)
-    return 1000.0 * statistics.median(samples)
+    return 1000.0 * median_time_s(fn, number=1, repeats=repeats)
 
 
 def _positions(

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from navlab.bench.timing import median_time_s
 from navlab.msp.ids import PlutoCommand
 from navlab.runtime.serve import grid_positions
 from navlab.sim.fleet import Fleet
@@ -159,11 +160,6 @@ def bench_render(
             )
         )
     scene = Scene(markers=tuple(markers))
-    for _ in range(3):
+    for _ in range(2):  # with median_time_s's own warm-up: three untimed renders
         renderer.render(scene, rng)
-    samples = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        renderer.render(scene, rng)
-        samples.append(time.perf_counter() - t0)
-    return 1000.0 * statistics.median(samples)
+    return 1000.0 * median_time_s(lambda: renderer.render(scene, rng), number=1, repeats=repeats)

@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from navlab.errors import InputError
-from navlab.msp import RcCommand
+from navlab.msp import PlutoCommandStatus, RcCommand
 from navlab.runtime.lockstep import SimTimeLink
 from navlab.sim.params import SimParams
 from navlab.sim.world import World, WorldSpec
@@ -98,7 +98,7 @@ def run_drift_demo(
     run_for(0.3)  # the firmware sees the disarmed stream (switch off) first
     link.takeoff()
     run_for(0.2)
-    while world.fleet.ix[0, 4] == 1 and world.time_s < 8.0:  # take-off command running
+    while world.readout(0).command_status == PlutoCommandStatus.RUNNING and world.time_s < 8.0:
         run_for(0.1)
     link.set_rc(RcCommand.armed_neutral())
     start = world.fleet.pos[0].copy()

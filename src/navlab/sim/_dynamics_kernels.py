@@ -256,7 +256,7 @@ def _firmware(
 
 
 @njit(cache=True)
-def _mailbox(
+def mailbox(
     i: int,
     t: float,
     fx: np.ndarray,
@@ -268,6 +268,7 @@ def _mailbox(
     mb_count: np.ndarray,
     p: np.ndarray,
 ) -> None:
+    """Apply drone ``i``'s mailbox frames due by time ``t``; each refreshes the RX deadline."""
     q = mb_t.shape[1]
     while mb_count[i] > 0 and mb_t[i, mb_head[i]] <= t:
         h = mb_head[i]
@@ -330,7 +331,7 @@ def advance(
                 dw[i] = -GRAVITY * min(acc, p[P_DW_ACCEL])
 
         for i in range(n):
-            _mailbox(i, t, fx, ix, rc, mb_t, mb_rc, mb_head, mb_count, p)
+            mailbox(i, t, fx, ix, rc, mb_t, mb_rc, mb_head, mb_count, p)
             # sensors (random walks and band-limited noise)
             fx[i, ACC_ERR_R] += p[P_ACC_WALK] * sqdt * noise[k, i, 0]
             fx[i, ACC_ERR_P] += p[P_ACC_WALK] * sqdt * noise[k, i, 1]

@@ -114,7 +114,6 @@ class Fleet:
         self.mb_head = np.zeros(n, dtype=np.int64)
         self.mb_count = np.zeros(n, dtype=np.int64)
         self.surfaces = np.zeros((0, 8))
-        self.max_alt_m = np.full(n, 5.0)
         self._t = 0.0
         self._steps = 0
         self._compile()
@@ -316,15 +315,10 @@ class Fleet:
 
     def _apply_pending_rc(self, index: int) -> None:
         """Apply mailbox frames already due (a command must see the latest sticks)."""
-        while self.mb_count[index] and self.mb_t[index, self.mb_head[index]] <= self._t:
-            head = self.mb_head[index]
-            self.rc[index] = self.mb_rc[index, head]
-            self.fx[index, K.RC_DEADLINE] = (
-                self.mb_t[index, head] + self.params.firmware.rx_timeout_s
-            )
-            self.ix[index, K.RC_FRAMES] += 1
-            self.mb_head[index] = (head + 1) % MAILBOX_SIZE
-            self.mb_count[index] -= 1
+        K.mailbox(
+            index, self._t, self.fx, self.ix, self.rc, self.mb_t, self.mb_rc, self.mb_head,
+            self.mb_count, self._p,
+        )  # fmt: skip
 
     def calibrate_acc(self, index: int) -> bool:
         """Accelerometer calibration: accepted only while disarmed (levels out the error)."""
