@@ -25,6 +25,7 @@ from rich.table import Table
 
 from navlab import __version__
 from navlab.errors import InputError, NavlabError
+from navlab.files import write_atomic
 
 __all__ = ["app", "main"]
 
@@ -159,10 +160,7 @@ def demo(
                     f"{'-' if drift.left_radius_s is None else f'{drift.left_radius_s:.1f} s'}; "
                     f"figure {drift.figure}"
                 )
-        out.mkdir(parents=True, exist_ok=True)
-        tmp = out / "metrics.json.tmp"
-        tmp.write_text(json.dumps(results, indent=2))
-        tmp.replace(out / "metrics.json")
+        write_atomic(out / "metrics.json", json.dumps(results, indent=2))
         return results
 
     results = _run(go)

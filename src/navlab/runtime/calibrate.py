@@ -12,6 +12,7 @@ import yaml
 from numpy.typing import NDArray
 
 from navlab.errors import InputError
+from navlab.files import write_atomic
 from navlab.vision.calibration import RigidFit, ZCorrection, fit_rigid, read_camera_info
 from navlab.vision.camera import CameraModel
 from navlab.vision.localize import MarkerLocalizer
@@ -25,11 +26,7 @@ FloatArray = NDArray[np.float64]
 
 def write_yaml(path: Path, doc: dict[str, Any]) -> Path:
     """Write ``doc`` as YAML atomically."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(yaml.safe_dump(doc, sort_keys=False, default_flow_style=None))
-    tmp.replace(path)
-    return path
+    return write_atomic(path, yaml.safe_dump(doc, sort_keys=False, default_flow_style=None))
 
 
 def read_extrinsics(path: Path) -> FloatArray:

@@ -11,6 +11,7 @@ import cv2
 import numpy as np
 
 from navlab.errors import InputError
+from navlab.files import write_atomic
 from navlab.vision.calibration import read_camera_info
 from navlab.vision.localize import MarkerLocalizer
 from navlab.vision.sources import Frame, open_source
@@ -119,6 +120,5 @@ def run_detect(
         ok, data = cv2.imencode(annotate_path.suffix or ".png", annotate(last[0].image, last[1]))
         if not ok:
             raise InputError(f"--annotate {annotate_path}: cannot write that image format")
-        annotate_path.parent.mkdir(parents=True, exist_ok=True)
-        annotate_path.write_bytes(data.tobytes())
+        write_atomic(annotate_path, data.tobytes())
     return DetectResult(tuple(frames), dropped)

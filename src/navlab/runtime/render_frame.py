@@ -18,6 +18,7 @@ from navlab.config import (
     RobotConfig,
 )
 from navlab.errors import InputError
+from navlab.files import write_atomic
 from navlab.sim.render import Renderer
 from navlab.sim.world import World
 
@@ -89,15 +90,11 @@ def render_arena(
     frame = renderer.render(world.scene(floor_seed=seed), np.random.default_rng(seed))
     path = None
     if out is not None:
-        out.parent.mkdir(parents=True, exist_ok=True)
         suffix = out.suffix.lower() or ".png"
         ok, data = cv2.imencode(suffix, frame.image)
         if not ok:
             raise InputError(f"--out {out}: cannot encode an image as {suffix!r}")
-        tmp = out.with_name(f".{out.name}.tmp")
-        tmp.write_bytes(data.tobytes())
-        tmp.replace(out)
-        path = out
+        path = write_atomic(out, data.tobytes())
     markers = tuple(
         {
             "id": t.id,

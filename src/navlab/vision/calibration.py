@@ -28,6 +28,7 @@ import yaml
 from numpy.typing import ArrayLike, NDArray
 
 from navlab.errors import InputError
+from navlab.files import write_atomic
 from navlab.vision.camera import CameraModel, DistortionModel
 
 __all__ = [
@@ -159,12 +160,7 @@ def write_camera_info(
         "rectification_matrix": mat(np.eye(3)),
         "projection_matrix": mat(proj),
     }
-    p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    tmp = p.with_name(f".{p.name}.tmp")
-    tmp.write_text(yaml.safe_dump(doc, sort_keys=False, default_flow_style=None))
-    tmp.replace(p)
-    return p
+    return write_atomic(path, yaml.safe_dump(doc, sort_keys=False, default_flow_style=None))
 
 
 # -- intrinsics from boards -------------------------------------------------------------------

@@ -15,6 +15,7 @@ from matplotlib.patches import Circle, Rectangle
 from numpy.typing import NDArray
 
 from navlab.errors import InputError
+from navlab.files import atomic_target
 
 __all__ = ["save_marker"]
 
@@ -94,11 +95,9 @@ def save_marker(
         va="top",
         fontsize=6,
     )
-    p.parent.mkdir(parents=True, exist_ok=True)
-    tmp = p.with_name(f".{p.stem}.tmp{suffix}")
     try:
-        fig.savefig(tmp, dpi=dpi, format=suffix.lstrip("."))
-        tmp.replace(p)
+        with atomic_target(p) as tmp:
+            fig.savefig(tmp, dpi=dpi, format=suffix.lstrip("."))
     except OSError as err:
         raise InputError(f"cannot write {p}: {err.strerror or err}") from err
     return p

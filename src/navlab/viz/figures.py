@@ -14,6 +14,8 @@ import numpy as np
 from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
+from navlab.files import atomic_target
+
 __all__ = ["drift_figure", "save_figure"]
 
 
@@ -55,8 +57,6 @@ def drift_figure(
 def save_figure(fig: Figure, path: str | os.PathLike[str], *, dpi: int = 110) -> Path:
     """Write ``fig`` to ``path`` (format from the suffix) atomically; returns the path."""
     target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = target.with_name(f".{target.name}.tmp")
-    fig.savefig(tmp, dpi=dpi, format=target.suffix.lstrip(".") or "png")
-    tmp.replace(target)
+    with atomic_target(target) as tmp:
+        fig.savefig(tmp, dpi=dpi, format=target.suffix.lstrip(".") or "png")
     return target
