@@ -38,11 +38,15 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
 )
-sim_app = typer.Typer(help="The simulator: virtual Plutos that speak MSP, camera frames.", no_args_is_help=True)
+sim_app = typer.Typer(
+    help="The simulator: virtual Plutos that speak MSP, camera frames.", no_args_is_help=True
+)
 drone_app = typer.Typer(
     help="Talk to one drone over MSP (HOST[:PORT], port 23 by default).", no_args_is_help=True
 )
-bench_app = typer.Typer(help="Measure speed and accuracy figures (medians over repeats).", no_args_is_help=True)
+bench_app = typer.Typer(
+    help="Measure speed and accuracy figures (medians over repeats).", no_args_is_help=True
+)
 app.add_typer(sim_app, name="sim")
 app.add_typer(drone_app, name="drone")
 app.add_typer(bench_app, name="bench")
