@@ -1,0 +1,40 @@
+"""Missions: setpoint generators with events, and the safety supervisor they run under.
+
+A :class:`MissionSpec` describes what to fly (hover, waypoints; :func:`load_mission`
+reads one from YAML). A :class:`MissionRunner` turns it, update by update, into a
+:class:`MissionOutput`: the phase, the :class:`Action` for the drone's link, the
+setpoint for the position controller and the events. Every update passes through a
+:class:`SafetyMonitor` (marker lost → hold, then land; outside the arena, low battery,
+link lost → land), and every way out of the air goes through a landing.
+
+One runner flies one drone; a fleet runs one runner per drone, each with its own spec
+(:meth:`MissionSpec.offset`). Nothing here imports the simulator or the runtime.
+"""
+
+from navlab.missions.runner import (
+    Action,
+    EventKind,
+    MissionEvent,
+    MissionOutput,
+    MissionRunner,
+    Phase,
+)
+from navlab.missions.safety import SafetyConfig, SafetyMonitor, SafetyStatus, Verdict
+from navlab.missions.spec import MissionKind, MissionSpec, Waypoint, load_mission
+
+__all__ = [
+    "Action",
+    "EventKind",
+    "MissionEvent",
+    "MissionKind",
+    "MissionOutput",
+    "MissionRunner",
+    "MissionSpec",
+    "Phase",
+    "SafetyConfig",
+    "SafetyMonitor",
+    "SafetyStatus",
+    "Verdict",
+    "Waypoint",
+    "load_mission",
+]

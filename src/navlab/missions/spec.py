@@ -1,0 +1,379 @@
+"""Mission descriptions: waypoints to fly and hold, and how they are read from YAML.
+
+A :class:`MissionSpec` is a plain value: where to fly (world frame, z up, metres),
+how long to hold each point (seconds), and the limits of the flight. It says nothing
+about how the drone gets there; :class:`~navlab.missions.runner.MissionRunner` turns
+it into setpoints and events, and the position controller flies them.
+
+Mission files (YAML, or JSON, which is YAML too) hold the fields of
+:class:`MissionSpec`; :func:`load_mission` validates them with a pydantic model and
+fails with one :class:`~navlab.errors.InputError` naming the file and the field::
+
+    name: paper steps            # optional, default the file name without suffix
+    kind: waypoints              # or hover (one waypoint, held for hover_s)
+    waypoints:
+      - {position_m: [0.0, 0.0, 1.0], hold_s: 5.0}
+      - {position_m: [1.0, 0.0, 1.0], hold_s: 5.0, tolerance_m: 0.05}
+    land_at_end: true
+    max_duration_s: 120.0
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import yaml
+from numpy.typing import NDArray
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from navlab.errors import InputError
+
+__all__ = ["MissionKind", "MissionSpec", "Waypoint", "load_mission"]
+
+MissionKind = Literal["hover", "waypoints"]
+"""What a mission does: hold one point (``hover``) or visit points in order."""
+
+
+@dataclass(frozen=True, slots=True)
+class Waypoint:
+    """One point to fly to and hold.
+
+    Attributes
+    ----------
+    position_m : tuple of 3 float
+        Target position (x, y, z) in the world frame, m; z up, above the floor.
+    tolerance_m : float
+        The waypoint counts as reached once the drone is within this 3D distance, m.
+    hold_s : float
+        Time to stay after reaching it, s, counted from the moment it is reached
+        (overshoot after that does not restart the count).
+    """
+
+    position_m: tuple[float, float, float]
+    tolerance_m: float = 0.05
+    hold_s: float = 3.0
+
+    def __post_init__(self) -> None:
+        position = tuple(float(v) for v in self.position_m)
+        if len(position) != 3 or not all(math.isfinite(v) for v in position):
+            raise ValueError(f"position_m must be 3 finite numbers, got {self.position_m!r}")
+        if position[2] <= 0.0:
+            raise ValueError(f"position_m z must be above the floor (> 0 m), got {position[2]}")
+        if not (math.isfinite(self.tolerance_m) and self.tolerance_m > 0.0):
+            raise ValueError(f"tolerance_m must be > 0 m, got {self.tolerance_m}")
+        if not (math.isfinite(self.hold_s) and self.hold_s >= 0.0):
+            raise ValueError(f"hold_s must be >= 0 s, got {self.hold_s}")
+        object.__setattr__(self, "position_m", position)
+
+    def shifted(self, dx_m: float, dy_m: float, dz_m: float) -> Waypoint:
+        """The same waypoint moved by (dx, dy, dz), m."""
+        x, y, z = self.position_m
+        return replace(self, position_m=(x + dx_m, y + dy_m, z + dz_m))
+
+
+@dataclass(frozen=True, slots=True)
+class MissionSpec:
+    """A mission for one drone: waypoints, holds and the limits of the flight.
+
+    Attributes
+    ----------
+    name : str
+        Shown in logs and reports.
+    kind : {"hover", "waypoints"}
+        ``hover`` is one waypoint whose ``hold_s`` equals ``hover_s``.
+    waypoints : tuple of Waypoint
+        Visited in order after take-off; at least one.
+    takeoff_height_m : float
+        Height the take-off is meant to reach, m. The firmware's take-off command
+        climbs by itself (about 1.2 m on MagisV2); this is the setpoint reported
+        during take-off, above the start position, before the first waypoint.
+    land_at_end : bool
+        Land after the last waypoint's hold; otherwise keep holding it until the
+        time limit or an abort.
+    hover_s : float
+        Hold time of a hover mission, s.
+    max_duration_s : float
+        Time limit from the mission's first update, s; reaching it lands the drone.
+    takeoff_timeout_s : float
+        Longest wait for the drone to report its take-off finished, s; then the
+        mission flies on to the first waypoint anyway.
+    land_timeout_s : float
+        Longest wait for the drone to report it has landed, s (MagisV2 disarms at
+        the latest 30 s into a landing); then the mission ends anyway.
+    """
+
+    name: str
+    kind: MissionKind
+    waypoints: tuple[Waypoint, ...]
+    takeoff_height_m: float = 1.0
+    land_at_end: bool = True
+    hover_s: float = 20.0
+    max_duration_s: float = 120.0
+    takeoff_timeout_s: float = 6.0
+    land_timeout_s: float = 35.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "waypoints", tuple(self.waypoints))
+        if not self.name:
+            raise ValueError("name must not be empty")
+        if self.kind not in ("hover", "waypoints"):
+            raise ValueError(f"kind must be 'hover' or 'waypoints', got {self.kind!r}")
+        if not self.waypoints:
+            raise ValueError("a mission needs at least one waypoint")
+        for name in ("takeoff_height_m", "hover_s", "max_duration_s"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f"{name} must be > 0, got {value}")
+        for name in ("takeoff_timeout_s", "land_timeout_s"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f"{name} must be > 0 s, got {value}")
+        if self.kind == "hover":
+            if len(self.waypoints) != 1:
+                raise ValueError(
+                    f"a hover mission has exactly one waypoint, got {len(self.waypoints)}"
+                )
+            if self.waypoints[0].hold_s != self.hover_s:
+                raise ValueError(
+                    f"a hover mission holds its waypoint for hover_s ({self.hover_s} s), "
+                    f"not {self.waypoints[0].hold_s} s"
+                )
+        holds = sum(w.hold_s for w in self.waypoints)
+        if holds >= self.max_duration_s:
+            raise ValueError(
+                f"max_duration_s ({self.max_duration_s} s) leaves no time beyond the holds "
+                f"({holds} s)"
+            )
+
+    @classmethod
+    def hover(
+        cls,
+        position_m: tuple[float, float, float] = (0.0, 0.0, 1.0),
+        seconds: float = 20.0,
+        *,
+        name: str = "hover",
+        tolerance_m: float = 0.05,
+        land_at_end: bool = True,
+        max_duration_s: float = 120.0,
+    ) -> MissionSpec:
+        """Hover at one point for ``seconds``, then land.
+
+        Parameters
+        ----------
+        position_m : tuple of 3 float
+            Hover position (x, y, z), world frame, m.
+        seconds : float
+            Hold time once the point is reached, s.
+        name, tolerance_m, land_at_end, max_duration_s
+            As the attributes of the same name (m, s).
+        """
+        return cls(
+            name=name,
+            kind="hover",
+            waypoints=(Waypoint(position_m, tolerance_m, seconds),),
+            hover_s=seconds,
+            land_at_end=land_at_end,
+            max_duration_s=max_duration_s,
+        )
+
+    @classmethod
+    def paper_steps(
+        cls,
+        *,
+        origin_m: tuple[float, float, float] = (0.0, 0.0, 1.0),
+        step_m: float = 1.0,
+        hold_s: float = 5.0,
+        tolerance_m: float = 0.05,
+        name: str = "paper steps",
+        max_duration_s: float = 120.0,
+    ) -> MissionSpec:
+        """The paper's step changes A → B → C → A, one axis-aligned step of ``step_m`` each.
+
+        A = origin, B = A + (step, 0, 0), C = B + (0, step, 0); the legs A→B and B→C
+        are pure x and y steps (step responses per axis), C→A a diagonal return.
+        With the defaults all points lie within ±1.2 m, inside a 640×480, 95° camera's
+        footprint at 1 m altitude when the camera hangs 3 m above the origin.
+
+        Parameters
+        ----------
+        origin_m : tuple of 3 float
+            Point A, world frame, m.
+        step_m : float
+            Length of each step, m.
+        hold_s : float
+            Hold at each point, s (long enough for the step response to settle).
+        tolerance_m : float
+            Reach tolerance of each point, m.
+        name, max_duration_s
+            As the attributes of the same name.
+        """
+        x, y, z = origin_m
+        points = ((x, y, z), (x + step_m, y, z), (x + step_m, y + step_m, z), (x, y, z))
+        return cls(
+            name=name,
+            kind="waypoints",
+            waypoints=tuple(Waypoint(p, tolerance_m, hold_s) for p in points),
+            max_duration_s=max_duration_s,
+        )
+
+    @property
+    def positions_m(self) -> NDArray[np.float64]:
+        """The waypoint positions, shape (K, 3), m."""
+        return np.array([w.position_m for w in self.waypoints], dtype=np.float64)
+
+    def offset(self, dx_m: float, dy_m: float = 0.0, dz_m: float = 0.0) -> MissionSpec:
+        """The same mission moved by (dx, dy, dz), m: one copy per drone of a fleet.
+
+        Parameters
+        ----------
+        dx_m, dy_m, dz_m : float
+            Shift of every waypoint in the world frame, m.
+        """
+        return replace(self, waypoints=tuple(w.shifted(dx_m, dy_m, dz_m) for w in self.waypoints))
+
+    def to_json(self) -> dict[str, Any]:
+        """The mission as JSON-ready data (lists, numbers); :meth:`from_json` reads it back."""
+        return {
+            "name": self.name,
+            "kind": self.kind,
+            "waypoints": [
+                {
+                    "position_m": list(w.position_m),
+                    "tolerance_m": w.tolerance_m,
+                    "hold_s": w.hold_s,
+                }
+                for w in self.waypoints
+            ],
+            "takeoff_height_m": self.takeoff_height_m,
+            "land_at_end": self.land_at_end,
+            "hover_s": self.hover_s,
+            "max_duration_s": self.max_duration_s,
+            "takeoff_timeout_s": self.takeoff_timeout_s,
+            "land_timeout_s": self.land_timeout_s,
+        }
+
+    @classmethod
+    def from_json(
+        cls, data: object, *, source: str = "mission", default_name: str = "mission"
+    ) -> MissionSpec:
+        """Validate mission data (as in a mission file) into a :class:`MissionSpec`.
+
+        Parameters
+        ----------
+        data : mapping
+            The mission's fields, as :meth:`to_json` writes them.
+        source : str
+            Where the data came from, for error messages (a file name).
+        default_name : str
+            The name when the data has none.
+
+        Raises
+        ------
+        InputError
+            A bad or missing field; the message names ``source`` and the field.
+        """
+        if not isinstance(data, Mapping):
+            raise InputError(f"{source}: a mission must be a mapping of fields")
+        try:
+            model = _MissionModel.model_validate(data)
+        except ValidationError as err:
+            first = err.errors()[0]
+            where = ".".join(str(x) for x in first["loc"]) or "(top level)"
+            raise InputError(f"{source}: field '{where}': {first['msg']}") from err
+        return model.spec(source, default_name)
+
+
+_DEFAULT = MissionSpec.hover()
+_DEFAULT_WAYPOINT = Waypoint((0.0, 0.0, 1.0))
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+class _WaypointModel(_Model):
+    position_m: tuple[float, float, float]
+    tolerance_m: float = Field(default=_DEFAULT_WAYPOINT.tolerance_m, gt=0.0)
+    hold_s: float = Field(default=_DEFAULT_WAYPOINT.hold_s, ge=0.0)
+
+
+class _MissionModel(_Model):
+    name: str | None = Field(default=None, min_length=1)
+    kind: MissionKind
+    waypoints: tuple[_WaypointModel, ...] = Field(min_length=1)
+    takeoff_height_m: float = Field(default=_DEFAULT.takeoff_height_m, gt=0.0)
+    land_at_end: bool = _DEFAULT.land_at_end
+    hover_s: float = Field(default=_DEFAULT.hover_s, gt=0.0)
+    max_duration_s: float = Field(default=_DEFAULT.max_duration_s, gt=0.0)
+    takeoff_timeout_s: float = Field(default=_DEFAULT.takeoff_timeout_s, gt=0.0)
+    land_timeout_s: float = Field(default=_DEFAULT.land_timeout_s, gt=0.0)
+
+    def spec(self, source: str, default_name: str) -> MissionSpec:
+        """The :class:`MissionSpec`, after the checks that span several fields."""
+        waypoints: list[Waypoint] = []
+        for i, w in enumerate(self.waypoints):
+            hold_s = w.hold_s
+            if self.kind == "hover":
+                if i > 0:
+                    raise InputError(
+                        f"{source}: field 'waypoints': a hover mission has exactly one "
+                        f"waypoint, got {len(self.waypoints)}"
+                    )
+                if "hold_s" in w.model_fields_set and w.hold_s != self.hover_s:
+                    raise InputError(
+                        f"{source}: field 'waypoints.0.hold_s': a hover mission holds for "
+                        f"hover_s ({self.hover_s} s); set hover_s and leave hold_s out"
+                    )
+                hold_s = self.hover_s
+            try:
+                waypoints.append(Waypoint(w.position_m, w.tolerance_m, hold_s))
+            except ValueError as err:
+                raise InputError(f"{source}: field 'waypoints.{i}.position_m': {err}") from err
+        try:
+            return MissionSpec(
+                name=self.name or default_name,
+                kind=self.kind,
+                waypoints=tuple(waypoints),
+                takeoff_height_m=self.takeoff_height_m,
+                land_at_end=self.land_at_end,
+                hover_s=self.hover_s,
+                max_duration_s=self.max_duration_s,
+                takeoff_timeout_s=self.takeoff_timeout_s,
+                land_timeout_s=self.land_timeout_s,
+            )
+        except ValueError as err:
+            raise InputError(f"{source}: {err}") from err
+
+
+def load_mission(path: str | Path) -> MissionSpec:
+    """Read and validate a mission file (YAML or JSON).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file; its name without suffix is the mission's name unless it sets one.
+
+    Raises
+    ------
+    InputError
+        Missing or unreadable file, bad YAML, or a bad field (the message names it,
+        e.g. ``FILE: field 'waypoints.1.hold_s': ...``).
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        detail = err.strerror if isinstance(err, OSError) and err.strerror else str(err)
+        raise InputError(f"cannot read mission file {p}: {detail}") from err
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as err:
+        raise InputError(f"{p} is not valid YAML: {err}") from err
+    if data is None:
+        raise InputError(f"{p}: the mission file is empty")
+    return MissionSpec.from_json(data, source=str(p), default_name=p.stem)
