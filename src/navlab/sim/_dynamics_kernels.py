@@ -25,7 +25,8 @@ ROLL, PITCH, PSI, THRUST, VZ_INT = 6, 7, 8, 9, 10
 ACC_ERR_R, ACC_ERR_P, GYRO_DRIFT, MAG_ERR, ALT_BIAS, ALT_NOISE = 11, 12, 13, 14, 15, 16
 Z_EST, VZ_EST, RC_DEADLINE, CMD_T0, CMD_TARGET, Z_HOLD = 17, 18, 19, 20, 21, 22
 DRAWN_MAH, PSI_HOLD, PSI_REF, SURFACE_Z = 23, 24, 25, 26
-N_FX = 27
+TURB_X, TURB_Y, TURB_Z = 27, 28, 29
+N_FX = 30
 
 # -- int state columns (ix) --------------------------------------------------------------
 ARMED, SWITCH_SEEN_OFF, THR_STICK_ARMED, COMMAND, COMMAND_STATUS = 0, 1, 2, 3, 4
@@ -89,10 +90,13 @@ N_IX = 12
     P_R_INT,
     P_I_FLIGHT,
     P_I_IDLE,
-) = range(55)
-N_P = 55
+    P_TURB_XY,
+    P_TURB_Z,
+    P_TURB_TAU,
+) = range(58)
+N_P = 58
 
-N_NOISE = 7  # acc walk r, acc walk p, gyro walk, mag walk, alt noise, alt bias walk, vz noise
+N_NOISE = 10  # acc walk r, p, gyro walk, mag walk, alt noise, alt bias walk, vz noise, turb x, y, z
 
 CMD_NONE, CMD_TAKE_OFF, CMD_LAND = 0, 1, 2
 ST_FINISHED, ST_RUNNING = 0, 1
@@ -346,6 +350,12 @@ def advance(
             fx[i, ALT_BIAS] += p[P_ALT_BIAS_WALK] * sqdt * noise[k, i, 5]
             fx[i, Z_EST] = fx[i, PZ] + fx[i, ALT_BIAS] + fx[i, ALT_NOISE]
             fx[i, VZ_EST] = fx[i, VZ] + p[P_VZ_NOISE] * noise[k, i, 6]
+            # air turbulence: band-limited disturbance acceleration (world frame)
+            a_t = min(dt / max(p[P_TURB_TAU], 1e-9), 1.0)
+            g_t = math.sqrt(2.0 * a_t)
+            fx[i, TURB_X] += -a_t * fx[i, TURB_X] + p[P_TURB_XY] * g_t * noise[k, i, 7]
+            fx[i, TURB_Y] += -a_t * fx[i, TURB_Y] + p[P_TURB_XY] * g_t * noise[k, i, 8]
+            fx[i, TURB_Z] += -a_t * fx[i, TURB_Z] + p[P_TURB_Z] * g_t * noise[k, i, 9]
 
             roll_c, pitch_c, yaw_rate, climb, alt_mode, throttle = _firmware(i, t, fx, ix, rc, p)
             armed = ix[i, ARMED] == 1
@@ -407,6 +417,8 @@ def advance(
                 fx[i, VZ_INT] = 0.0
                 a_z = -GRAVITY - p[P_DRAG_VERT] * fx[i, VZ]
             a_z += dw[i]
+            if armed and ix[i, ON_GROUND] == 0:
+                a_z += fx[i, TURB_Z]
 
             # horizontal: tilt in the body frame rotated by heading, minus drag
             forward = GRAVITY * math.tan(pitch_true) if armed else 0.0
@@ -418,6 +430,9 @@ def advance(
             speed = math.sqrt(vx * vx + vy * vy)
             ax[i] = c * forward - s * left - p[P_DRAG_LIN] * vx - p[P_DRAG_QUAD] * speed * vx
             ay[i] = s * forward + c * left - p[P_DRAG_LIN] * vy - p[P_DRAG_QUAD] * speed * vy
+            if armed and ix[i, ON_GROUND] == 0:
+                ax[i] += fx[i, TURB_X]
+                ay[i] += fx[i, TURB_Y]
 
             resting = ix[i, ON_GROUND] == 1 and a_z <= 0.0
             if resting:

@@ -59,6 +59,8 @@ def _param_vector(params: SimParams) -> NDArray[np.float64]:
         K.P_CAPACITY: b.capacity_mah, K.P_V_FULL: b.v_full, K.P_V_EMPTY: b.v_empty,
         K.P_V_NOM: b.v_nominal, K.P_R_INT: b.r_internal_ohm, K.P_I_FLIGHT: b.flight_current_a,
         K.P_I_IDLE: b.idle_current_a,
+        K.P_TURB_XY: d.turbulence_sigma_m_s2, K.P_TURB_Z: d.turbulence_z_sigma_m_s2,
+        K.P_TURB_TAU: d.turbulence_tau_s,
     }  # fmt: skip
     for index, value in values.items():
         p[index] = float(value)

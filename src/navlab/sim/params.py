@@ -13,7 +13,7 @@ aerodynamic terms). Values marked *unverified* are plausible, not measured on a 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields, is_dataclass
+from dataclasses import dataclass, field, fields, is_dataclass, replace
 from typing import Any, TypeVar, get_type_hints
 
 from pydantic import TypeAdapter, ValidationError
@@ -84,6 +84,15 @@ class DroneParams:
         Growth of the cone width per metre of vertical separation.
     crash_tilt_rad : float
         Tilt beyond which the firmware declares a crash (70°, Magis crash detection).
+    turbulence_sigma_m_s2 : float
+        Horizontal disturbance acceleration while airborne, 1σ per axis, m/s², band-limited
+        (first-order, ``turbulence_tau_s``): air currents, recirculating prop wash, motor
+        and propeller imbalance. 0.3 m/s² is the acceleration of a 1.7° tilt error; it
+        makes a held drone wander by centimetres as real nano drones do. Unverified.
+    turbulence_z_sigma_m_s2 : float
+        The same vertically, 1σ, m/s² (unverified).
+    turbulence_tau_s : float
+        Correlation time of the disturbance, s (unverified).
     """
 
     mass_kg: float = 0.048
@@ -105,6 +114,9 @@ class DroneParams:
     downwash_width_m: float = 0.08
     downwash_spread: float = 0.15
     crash_tilt_rad: float = 1.2217
+    turbulence_sigma_m_s2: float = 0.3
+    turbulence_z_sigma_m_s2: float = 0.15
+    turbulence_tau_s: float = 0.3
 
 
 @dataclass(frozen=True, slots=True)
@@ -227,7 +239,7 @@ class SimParams:
         """The same drones with perfect sensors and a perfect link (for tests and checks)."""
         return SimParams(
             firmware=self.firmware,
-            drone=self.drone,
+            drone=replace(self.drone, turbulence_sigma_m_s2=0.0, turbulence_z_sigma_m_s2=0.0),
             sensors=SensorParams(
                 0.0, 0.0, 0.0, 0.0, 0.0, self.sensors.alt_noise_tau_s, 0.0, 0.0, 0.0
             ),
