@@ -25,6 +25,25 @@ def test_example_arena_loads_and_builds() -> None:
     assert camera.world_T_camera[2, 3] == pytest.approx(3.0)
 
 
+def test_flight_examples_load(tmp_path: Path) -> None:
+    """The simulator flight arena and the hardware arena (with its calibration files) load."""
+    sim = load_arena(EXAMPLES / "sim.yaml")
+    assert len(sim.drones) == 1
+    assert sim.safety_config().lost_land_s == pytest.approx(2.5)
+    hw = load_arena(EXAMPLES / "hardware.yaml")
+    assert hw.drones[0].address is not None
+    assert hw.cameras[0].source == "/dev/video0"
+    (camera,) = hw.camera_models(EXAMPLES)
+    assert camera.world_T_camera[2, 3] == pytest.approx(3.0)
+    assert camera.fps == pytest.approx(120.0)
+    # gains written to a file come back (what `navlab tune --save` relies on)
+    gains = tmp_path / "gains.yaml"
+    gains.write_text("control:\n  x: {kp: 111.0, ki: 22.0}\n")
+    cfg = load_arena(gains).controller_config()
+    assert (cfg.x.kp, cfg.x.ki) == (111.0, 22.0)
+    assert cfg.y == sim.controller_config().y
+
+
 @pytest.mark.parametrize(
     ("text", "message"),
     [
@@ -35,6 +54,10 @@ def test_example_arena_loads_and_builds() -> None:
         ("marker: {outer_m: 0.02, inner_m: 0.05}\n", "inner_m"),
         ("- just\n- a list\n", "top level must be a mapping"),
         ("drones: [\n", "not valid YAML"),
+        ("control:\n  z: {ki: -x}\n", "control.*z.ki"),
+        ("estimate:\n  gate_chi2: big\n", "estimate.*gate_chi2"),
+        ("safety:\n  lost_land: 3\n", "safety.*lost_land"),
+        ("cameras:\n  - calibration: nowhere.yaml\n", "nowhere.yaml"),
     ],
 )
 def test_bad_files_name_the_field(tmp_path: Path, text: str, message: str) -> None:

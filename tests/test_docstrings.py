@@ -13,11 +13,23 @@ import pkgutil
 
 import pytest
 
+import navlab.control
+import navlab.estimate
+import navlab.missions
 import navlab.msp
+import navlab.runtime
 import navlab.sim
 import navlab.vision
 
-PACKAGES = (navlab.msp, navlab.sim, navlab.vision)
+PACKAGES = (
+    navlab.msp,
+    navlab.sim,
+    navlab.vision,
+    navlab.control,
+    navlab.estimate,
+    navlab.missions,
+    navlab.runtime,
+)
 
 
 def _public_objects() -> list[tuple[str, object]]:

@@ -2,9 +2,13 @@
 
 One file describes an arena for both the simulator and the hardware: where the
 drones start (and their addresses when real), which markers they carry, the
-overhead cameras, the ground robot, hoops, obstacles and floor reference markers,
-plus ``sim:`` (any :class:`~navlab.sim.params.SimParams` field) and ``render:`` (any
-:class:`~navlab.sim.render.RenderOptions` field). Bad files fail with one message
+overhead cameras (with their calibration files on hardware), the ground robot, hoops,
+obstacles and floor reference markers, plus ``sim:`` (any
+:class:`~navlab.sim.params.SimParams` field), ``render:`` (any
+:class:`~navlab.sim.render.RenderOptions` field), ``control:`` (position-controller gains
+over the shipped defaults, :class:`~navlab.control.ControllerConfig`), ``estimate:``
+(:class:`~navlab.estimate.EstimatorConfig`) and ``safety:``
+(:class:`~navlab.missions.SafetyConfig`). Bad files fail with one message
 naming the file and the field (:class:`~navlab.errors.InputError`, exit code 2).
 
 Defaults that also exist in the domain dataclasses are taken from them, so each
@@ -13,7 +17,9 @@ default has one home.
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, Literal
 
@@ -21,7 +27,10 @@ import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from navlab.control import ControllerConfig
 from navlab.errors import InputError
+from navlab.estimate import EstimatorConfig
+from navlab.missions import SafetyConfig
 from navlab.sim.params import SimParams, dataclass_from_dict, sim_params_from_dict
 from navlab.sim.render import RenderOptions
 from navlab.sim.world import (
@@ -33,6 +42,7 @@ from navlab.sim.world import (
     RobotSpec,
     WorldSpec,
 )
+from navlab.vision.calibration import read_camera_info, read_extrinsics
 from navlab.vision.camera import CameraModel, DistortionModel
 
 __all__ = [
@@ -90,9 +100,33 @@ class CameraConfig(_Model):
     hfov_deg: float = Field(default=95.0, gt=1.0, lt=179.0)
     distortion: Literal["plumb_bob", "rational_polynomial", "equidistant"] = "plumb_bob"
     coefficients: tuple[float, ...] | None = None
+    source: str | None = Field(
+        default=None, description="hardware: camera index, /dev/videoN, or a video file"
+    )
+    mjpg: bool = False
+    exposure: float | None = None
+    calibration: str | None = Field(
+        default=None, description="ROS camera_info YAML (intrinsics), relative to the arena file"
+    )
+    extrinsics: str | None = Field(
+        default=None,
+        description="world_T_camera YAML from `navlab calibrate extrinsics`, relative to the file",
+    )
 
-    def model(self) -> CameraModel:
-        """The :class:`CameraModel` this describes."""
+    def model(self, base_dir: Path | None = None) -> CameraModel:
+        """The :class:`CameraModel` this describes.
+
+        With ``calibration`` the intrinsics come from that camera_info file and with
+        ``extrinsics`` the pose from that file (paths relative to ``base_dir``);
+        otherwise both come from the fields here.
+
+        Raises
+        ------
+        InputError
+            A calibration or extrinsics file is unreadable or malformed.
+        """
+        if self.calibration is not None or self.extrinsics is not None:
+            return self._calibrated(base_dir or Path())
         distortion = DistortionModel(self.distortion)
         cam = CameraModel.overhead(
             self.height_m,
@@ -115,6 +149,16 @@ class CameraConfig(_Model):
         pose[:3, :3] = rz @ pose[:3, :3]
         pose[:3, 3] = (self.position_m[0], self.position_m[1], self.height_m)
         return cam.with_pose(pose)
+
+    def _calibrated(self, base_dir: Path) -> CameraModel:
+        plain = self.model_copy(update={"calibration": None, "extrinsics": None}).model()
+        cam = plain
+        if self.calibration is not None:
+            cam, _ = read_camera_info(base_dir / self.calibration)
+            cam = replace(cam, fps=self.fps).with_pose(plain.world_T_camera)
+        if self.extrinsics is not None:
+            cam = cam.with_pose(read_extrinsics(base_dir / self.extrinsics))
+        return cam
 
 
 class PathConfig(_Model):
@@ -199,6 +243,9 @@ class ArenaConfig(_Model):
     reference_markers: tuple[ReferenceMarkerConfig, ...] = ()
     sim: dict[str, Any] = Field(default_factory=dict)
     render: dict[str, Any] = Field(default_factory=dict)
+    control: dict[str, Any] = Field(default_factory=dict)
+    estimate: dict[str, Any] = Field(default_factory=dict)
+    safety: dict[str, Any] = Field(default_factory=dict)
 
     def world_spec(self) -> WorldSpec:
         """The :class:`WorldSpec` of this arena."""
@@ -234,9 +281,35 @@ class ArenaConfig(_Model):
         """The :class:`RenderOptions` of the ``render:`` section."""
         return dataclass_from_dict(RenderOptions, self.render, source=f"{source}: render")
 
-    def camera_models(self) -> list[CameraModel]:
-        """One :class:`CameraModel` per configured camera."""
-        return [c.model() for c in self.cameras]
+    def controller_config(self, source: str = "arena") -> ControllerConfig:
+        """The :class:`ControllerConfig` of the ``control:`` section (over the shipped gains)."""
+        base = dataclasses.asdict(ControllerConfig.default())
+        return dataclass_from_dict(
+            ControllerConfig, _merge(base, self.control), source=f"{source}: control"
+        )
+
+    def estimator_config(self, source: str = "arena") -> EstimatorConfig:
+        """The :class:`EstimatorConfig` of the ``estimate:`` section."""
+        return dataclass_from_dict(EstimatorConfig, self.estimate, source=f"{source}: estimate")
+
+    def safety_config(self, source: str = "arena") -> SafetyConfig:
+        """The :class:`SafetyConfig` of the ``safety:`` section."""
+        return dataclass_from_dict(SafetyConfig, self.safety, source=f"{source}: safety")
+
+    def camera_models(self, base_dir: Path | None = None) -> list[CameraModel]:
+        """One :class:`CameraModel` per configured camera (files relative to ``base_dir``)."""
+        return [c.model(base_dir) for c in self.cameras]
+
+
+def _merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
+    """``base`` with ``override``'s keys replaced, recursively into nested mappings."""
+    out = dict(base)
+    for key, value in override.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = _merge(out[key], value)
+        else:
+            out[key] = value
+    return out
 
 
 def load_arena(path: str | Path) -> ArenaConfig:
@@ -269,8 +342,18 @@ def load_arena(path: str | Path) -> ArenaConfig:
     try:
         config.sim_params(str(p))
         config.render_options(str(p))
-        config.camera_models()
+        config.controller_config(str(p))
+        config.estimator_config(str(p))
+        config.safety_config(str(p))
         config.world_spec()
     except ValueError as err:
         raise InputError(f"{p}: {err}") from err
+    for i, camera in enumerate(config.cameras):
+        try:
+            camera.model(p.parent)
+        except InputError as err:
+            field = "calibration" if camera.calibration is not None else "extrinsics"
+            raise InputError(f"{p}: field 'cameras.{i}.{field}': {err}") from err
+        except ValueError as err:
+            raise InputError(f"{p}: field 'cameras.{i}': {err}") from err
     return config

@@ -11,10 +11,10 @@ import pytest
 import yaml
 
 from navlab.config import CameraConfig
-from navlab.runtime.calibrate import calibrate_extrinsics, fit_z_correction, read_extrinsics
+from navlab.runtime.calibrate import calibrate_extrinsics, fit_z_correction
 from navlab.sim.render import Renderer, RenderOptions
 from navlab.sim.scene import DiscMarker, MarkerKind, Scene
-from navlab.vision.calibration import write_camera_info
+from navlab.vision.calibration import read_extrinsics, write_camera_info
 
 REFS = [(-1.0, -0.7), (1.1, -0.8), (1.0, 0.75), (-1.1, 0.7), (0.2, 0.1)]
 

@@ -8,17 +8,20 @@ from navlab.runtime.drone_ops import (
     land_drone,
     takeoff_and_hover,
 )
+from navlab.runtime.flight_demo import FlightDemoResult, run_flight_demo
 from navlab.runtime.link_demo import LinkDemoResult, run_link_demo
 from navlab.runtime.serve import serve_simulated_drones
 
 __all__ = [
     "DriftResult",
     "DroneStatus",
+    "FlightDemoResult",
     "LinkDemoResult",
     "drone_status",
     "hold_armed",
     "land_drone",
     "run_drift_demo",
+    "run_flight_demo",
     "run_link_demo",
     "serve_simulated_drones",
     "takeoff_and_hover",

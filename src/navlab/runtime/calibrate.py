@@ -13,13 +13,19 @@ from numpy.typing import NDArray
 
 from navlab.errors import InputError
 from navlab.files import write_atomic
-from navlab.vision.calibration import RigidFit, ZCorrection, fit_rigid, read_camera_info
+from navlab.vision.calibration import (
+    RigidFit,
+    ZCorrection,
+    fit_rigid,
+    read_camera_info,
+    read_extrinsics,
+)
 from navlab.vision.camera import CameraModel
 from navlab.vision.localize import MarkerLocalizer
 from navlab.vision.sources import open_source
 from navlab.vision.whycon import WhyconConfig, WhyconDetector
 
-__all__ = ["calibrate_extrinsics", "fit_z_correction", "read_extrinsics", "write_yaml"]
+__all__ = ["calibrate_extrinsics", "fit_z_correction", "write_yaml"]
 
 FloatArray = NDArray[np.float64]
 
@@ -27,18 +33,6 @@ FloatArray = NDArray[np.float64]
 def write_yaml(path: Path, doc: dict[str, Any]) -> Path:
     """Write ``doc`` as YAML atomically."""
     return write_atomic(path, yaml.safe_dump(doc, sort_keys=False, default_flow_style=None))
-
-
-def read_extrinsics(path: Path) -> FloatArray:
-    """``world_T_camera`` (4×4) from a file written by ``navlab calibrate extrinsics``."""
-    try:
-        data = yaml.safe_load(path.read_text())
-        pose = np.asarray(data["world_T_camera"], dtype=np.float64)
-    except (OSError, yaml.YAMLError, KeyError, TypeError, ValueError) as err:
-        raise InputError(f"{path}: expected a 'world_T_camera' 4x4 matrix ({err})") from err
-    if pose.shape != (4, 4):
-        raise InputError(f"{path}: field 'world_T_camera' must be 4x4, got {pose.shape}")
-    return pose
 
 
 def _reference_points(path: Path) -> FloatArray:

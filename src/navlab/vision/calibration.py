@@ -40,6 +40,7 @@ __all__ = [
     "calibrate_intrinsics",
     "fit_rigid",
     "read_camera_info",
+    "read_extrinsics",
     "write_camera_info",
 ]
 
@@ -452,3 +453,26 @@ def rms(values: Sequence[float] | FloatArray) -> float:
     """Root mean square."""
     arr = np.asarray(values, dtype=np.float64)
     return float(math.sqrt(float(np.mean(arr**2)))) if arr.size else 0.0
+
+
+def read_extrinsics(path: str | Path) -> FloatArray:
+    """``world_T_camera`` (4×4) from a file written by ``navlab calibrate extrinsics``.
+
+    Returns
+    -------
+    ndarray of shape (4, 4)
+
+    Raises
+    ------
+    InputError
+        Unreadable file or no 4×4 ``world_T_camera`` in it (the message names the file).
+    """
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text())
+        pose = np.asarray(data["world_T_camera"], dtype=np.float64)
+    except (OSError, yaml.YAMLError, KeyError, TypeError, ValueError) as err:
+        raise InputError(f"{path}: expected a 'world_T_camera' 4x4 matrix ({err})") from err
+    if pose.shape != (4, 4):
+        raise InputError(f"{path}: field 'world_T_camera' must be 4x4, got {pose.shape}")
+    return pose

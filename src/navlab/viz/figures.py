@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 
 from navlab.files import atomic_target
 
-__all__ = ["drift_figure", "save_figure"]
+__all__ = ["drift_figure", "hold_figure", "save_figure", "steps_figure"]
 
 
 def drift_figure(
@@ -51,6 +51,73 @@ def drift_figure(
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
     ax.legend(loc="upper left")
+    return fig
+
+
+def hold_figure(
+    t_s: NDArray[np.float64],
+    error_m: NDArray[np.float64],
+    *,
+    title: str = "Position hold with external control: error against time",
+) -> Figure:
+    """Per-axis position error of a hover, one panel per axis (the paper's hold figure).
+
+    Parameters
+    ----------
+    t_s : ndarray of shape (T,)
+        Time, s.
+    error_m : ndarray of shape (T, 3)
+        True position minus setpoint, world frame, m (NaN where there is no setpoint).
+    """
+    t = np.asarray(t_s, dtype=np.float64)
+    err = np.asarray(error_m, dtype=np.float64).reshape(-1, 3)
+    fig = Figure(figsize=(8.0, 6.0), layout="constrained")
+    axes = fig.subplots(3, 1, sharex=True)
+    for k, (ax, name) in enumerate(zip(axes, "xyz", strict=True)):
+        ax.plot(t, 100.0 * err[:, k], linewidth=1.0, color=f"C{k}")
+        ax.axhline(0.0, color="black", linewidth=0.8)
+        ax.set_ylabel(f"{name} error (cm)")
+        ax.grid(True, alpha=0.3)
+    axes[-1].set_xlabel("time (s)")
+    axes[0].set_title(title)
+    return fig
+
+
+def steps_figure(
+    t_s: NDArray[np.float64],
+    position_m: NDArray[np.float64],
+    setpoint_m: NDArray[np.float64],
+    *,
+    estimate_m: NDArray[np.float64] | None = None,
+    title: str = "Waypoint steps: position and setpoint per axis",
+) -> Figure:
+    """Position against setpoint per axis through a waypoint mission (the paper's A/B/C steps).
+
+    Parameters
+    ----------
+    t_s : ndarray of shape (T,)
+        Time, s.
+    position_m, setpoint_m : ndarray of shape (T, 3)
+        True position and setpoint, world frame, m (NaN setpoint: none).
+    estimate_m : ndarray of shape (T, 3), optional
+        The estimator's position, drawn thin.
+    """
+    t = np.asarray(t_s, dtype=np.float64)
+    pos = np.asarray(position_m, dtype=np.float64).reshape(-1, 3)
+    sp = np.asarray(setpoint_m, dtype=np.float64).reshape(-1, 3)
+    fig = Figure(figsize=(8.0, 6.5), layout="constrained")
+    axes = fig.subplots(3, 1, sharex=True)
+    for k, (ax, name) in enumerate(zip(axes, "xyz", strict=True)):
+        ax.plot(t, sp[:, k], color="black", linestyle="--", linewidth=1.0, label="setpoint")
+        ax.plot(t, pos[:, k], color=f"C{k}", linewidth=1.4, label="true position")
+        if estimate_m is not None:
+            est = np.asarray(estimate_m, dtype=np.float64).reshape(-1, 3)
+            ax.plot(t, est[:, k], color="grey", linewidth=0.7, label="estimate")
+        ax.set_ylabel(f"{name} (m)")
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(loc="upper right", fontsize="small")
+    axes[-1].set_xlabel("time (s)")
+    axes[0].set_title(title)
     return fig
 
 

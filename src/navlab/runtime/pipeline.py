@@ -1,0 +1,452 @@
+"""The closed loop of one camera, every stage timed.
+
+Frame → detector → localizer → identities → estimators → missions → position
+controllers → RC commands.
+
+The same :class:`Pipeline` runs in simulated time (:mod:`navlab.runtime.flight`) and in
+real time against TCP links (:mod:`navlab.runtime.realtime`); only the frame source and
+the link differ. It never talks to a link itself: :meth:`Pipeline.process` returns one
+:class:`DroneCommand` per drone and the runner hands it to that drone's link.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from navlab.control import ControllerConfig, PositionController
+from navlab.estimate import (
+    CameraMeasurement,
+    DroneEstimator,
+    DroneState,
+    EstimatorConfig,
+    Identifier,
+    bearing_sigma_rad,
+    camera_measurement,
+)
+from navlab.missions import (
+    Action,
+    MissionEvent,
+    MissionOutput,
+    MissionRunner,
+    MissionSpec,
+    Phase,
+    SafetyConfig,
+)
+from navlab.msp import RcCommand, Telemetry
+from navlab.msp.messages import rc_frame
+from navlab.msp.rc import HeadingMode
+from navlab.vision.camera import CameraModel
+from navlab.vision.localize import MarkerLocalizer, MarkerObservation
+from navlab.vision.sources import Frame
+from navlab.vision.whycon import WhyconConfig, WhyconDetector
+
+__all__ = [
+    "COMPUTE_STAGES",
+    "DroneCommand",
+    "FlightConfig",
+    "FrameResult",
+    "Pipeline",
+]
+
+FloatArray = NDArray[np.float64]
+
+#: Stages timed on every frame (wall clock), in pipeline order.
+COMPUTE_STAGES = ("detect", "identify", "estimate", "control", "encode")
+
+
+@dataclass(frozen=True, slots=True)
+class FlightConfig:
+    """What the closed loop needs to know about the arena and its drones.
+
+    Attributes
+    ----------
+    camera : CameraModel
+        Calibrated camera with ``world_T_camera``.
+    marker_outer_m, marker_inner_m : float
+        The drones' WhyCon marker diameters, m.
+    starts_m : tuple of (x, y, z)
+        Where each drone starts (identities come from these), world frame, m.
+    headings_rad : tuple of float
+        Each drone's heading (world yaw of its nose) where it starts, rad; the loop follows
+        turns from there with the drone's own heading telemetry.
+    controller : ControllerConfig
+    estimator : EstimatorConfig
+    safety : SafetyConfig
+    act_delay_s : float
+        Latency compensation horizon: from the frame's capture to the moment its command
+        acts on the drone (capture, compute, waiting for the RC writer, Wi-Fi), s.
+    center_sigma_px : float
+        1σ error of a marker's image centre, px (sets the bearing noise).
+    gate_m : float
+        Identity gate: how far an observation may be from a drone's prediction, m.
+    telemetry_timeout_s : float
+        No telemetry for this long → the link counts as lost, s.
+    mission_start_s : float
+        Stream disarmed sticks until this time before starting the missions, s (the
+        firmware must see the switch off before it arms).
+    heading : HeadingMode
+        AUX1 heading mode streamed with every command.
+    """
+
+    camera: CameraModel
+    marker_outer_m: float
+    marker_inner_m: float
+    starts_m: tuple[tuple[float, float, float], ...]
+    headings_rad: tuple[float, ...]
+    controller: ControllerConfig = field(default_factory=ControllerConfig.default)
+    estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
+    safety: SafetyConfig = field(default_factory=SafetyConfig)
+    act_delay_s: float = 0.06
+    center_sigma_px: float = 0.05
+    gate_m: float = 0.3
+    telemetry_timeout_s: float = 1.0
+    mission_start_s: float = 0.3
+    heading: HeadingMode = HeadingMode.FREE
+
+    def __post_init__(self) -> None:
+        if len(self.starts_m) == 0:
+            raise ValueError("starts_m: at least one drone is needed")
+        if len(self.headings_rad) != len(self.starts_m):
+            raise ValueError(
+                f"headings_rad: need {len(self.starts_m)} headings, got {len(self.headings_rad)}"
+            )
+        if not 0.0 <= self.act_delay_s <= 1.0:
+            raise ValueError(f"act_delay_s must be within 0..1 s, got {self.act_delay_s}")
+
+    @property
+    def n(self) -> int:
+        """Number of drones."""
+        return len(self.starts_m)
+
+
+@dataclass(frozen=True, slots=True)
+class DroneCommand:
+    """What the runner must do with one drone's link after a frame.
+
+    Attributes
+    ----------
+    action : Action
+        TAKEOFF and LAND are sent once (on the frame they first appear); the others
+        mean "stream ``rc``".
+    rc : RcCommand
+        The command to stream.
+    """
+
+    action: Action
+    rc: RcCommand
+
+
+@dataclass(frozen=True, slots=True)
+class DroneFrame:
+    """One drone's part of a processed frame.
+
+    Attributes
+    ----------
+    observed_m : ndarray of shape (3,) or None
+        Its marker as located in this frame, world frame, m (None: not seen).
+    state : DroneState
+        The filter's estimate at the frame time.
+    control_state : DroneState
+        The estimate predicted to the moment the command acts (what the controller saw).
+    setpoint_m : ndarray of shape (3,) or None
+    phase : Phase
+    command : DroneCommand
+    events : tuple of MissionEvent
+        Events raised on this frame.
+    """
+
+    observed_m: FloatArray | None
+    state: DroneState
+    control_state: DroneState
+    setpoint_m: FloatArray | None
+    phase: Phase
+    command: DroneCommand
+    events: tuple[MissionEvent, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class FrameResult:
+    """The outcome of one frame.
+
+    Attributes
+    ----------
+    seq : int
+    t_s : float
+        Capture time of the frame, s.
+    drones : tuple of DroneFrame
+        One per drone, in configuration order.
+    detections : int
+        Markers the detector found (drones, clutter and other markers).
+    timing_s : dict of str to float
+        Wall-clock time of each of :data:`COMPUTE_STAGES`, s.
+    """
+
+    seq: int
+    t_s: float
+    drones: tuple[DroneFrame, ...]
+    detections: int
+    timing_s: dict[str, float]
+
+
+class Pipeline:
+    """The per-frame closed loop for every drone under one camera.
+
+    Parameters
+    ----------
+    config : FlightConfig
+    missions : sequence of MissionSpec
+        One per drone.
+    whycon : WhyconConfig, optional
+        Detector options (default: the drones' diameter ratio).
+    """
+
+    def __init__(
+        self,
+        config: FlightConfig,
+        missions: Sequence[MissionSpec],
+        *,
+        whycon: WhyconConfig | None = None,
+    ) -> None:
+        if len(missions) != config.n:
+            raise ValueError(f"missions: need one per drone ({config.n}), got {len(missions)}")
+        self.config = config
+        cam = config.camera
+        self.detector = WhyconDetector(
+            whycon or WhyconConfig(outer_m=config.marker_outer_m, inner_m=config.marker_inner_m),
+            image_shape=(cam.height, cam.width),
+        )
+        self.localizer = MarkerLocalizer(cam, config.marker_outer_m)
+        self._world_R_camera = cam.world_T_camera[:3, :3].copy()
+        self._bearing_sigma = bearing_sigma_rad(cam.fx, config.center_sigma_px)
+        self.identifier = Identifier(config.n, gate_m=config.gate_m)
+        self.estimators = [
+            DroneEstimator(config.estimator, np.asarray(s, dtype=np.float64), 0.0)
+            for s in config.starts_m
+        ]
+        self.controllers = [
+            PositionController(config.controller, heading=config.heading) for _ in missions
+        ]
+        self.missions = [
+            MissionRunner(m, config.safety, start_m=np.asarray(s, dtype=np.float64))
+            for m, s in zip(missions, config.starts_m, strict=True)
+        ]
+        self._last_alt_t = [-math.inf] * config.n
+        self._last_action: list[Action | None] = [None] * config.n
+        self._last_rc = [RcCommand.disarmed(heading=config.heading) for _ in missions]
+        self._takeoff_sent_t = [math.inf] * config.n
+        self._land_sent_t = [math.inf] * config.n
+        self._heading0: list[float | None] = [None] * config.n
+
+    @property
+    def done(self) -> bool:
+        """Every drone's mission has finished."""
+        return all(m.done for m in self.missions)
+
+    def abort(self, t_s: float, reason: str) -> list[DroneCommand]:
+        """Land every drone now (Ctrl-C, a fault); returns the commands to send."""
+        out = []
+        for i, mission in enumerate(self.missions):
+            mission.abort(t_s, reason)
+            self._land_sent_t[i] = t_s
+            self._last_action[i] = Action.LAND
+            rc = self.controllers[i].neutral()
+            self._last_rc[i] = rc
+            out.append(DroneCommand(Action.LAND, rc))
+        return out
+
+    def process(
+        self, frame: Frame, telemetry: Sequence[Telemetry | None], *, now_s: float | None = None
+    ) -> FrameResult:
+        """Run the loop on one frame.
+
+        Parameters
+        ----------
+        frame : Frame
+            The image and its capture time (``frame.t_s``, on the same clock as the
+            telemetry timestamps).
+        telemetry : sequence of Telemetry or None
+            Each drone's latest telemetry (None: no link yet).
+        now_s : float, optional
+            Current time on that clock for link-health checks (default ``frame.t_s``).
+        """
+        cfg = self.config
+        now = frame.t_s if now_s is None else now_s
+        t0 = time.perf_counter()
+        detections = self.detector.detect(frame.image)
+        observations = self.localizer.locate_all(detections)
+        t1 = time.perf_counter()
+
+        predicted = np.array([e.predicted(frame.t_s).position_m for e in self.estimators])
+        sigma = np.array([float(np.max(e.state().position_sigma_m)) for e in self.estimators])
+        if observations:
+            observed = np.array([o.position_world_m for o in observations])
+            assignment = self.identifier.assign(predicted, observed, sigma_m=sigma)
+            chosen = assignment.observation_for_drone
+        else:
+            chosen = (None,) * cfg.n
+        t2 = time.perf_counter()
+
+        states: list[DroneState] = []
+        control_states: list[DroneState] = []
+        observed_m: list[FloatArray | None] = []
+        for i, est in enumerate(self.estimators):
+            tel = telemetry[i] if i < len(telemetry) else None
+            if tel is not None and tel.altitude is not None and cfg.estimator.use_altitude:
+                sample = tel.altitude
+                if sample.t_s > self._last_alt_t[i]:
+                    self._last_alt_t[i] = sample.t_s
+                    if self._airborne(i):
+                        est.update_altitude(frame.t_s, sample.value.altitude_m)
+            k = chosen[i]
+            if k is not None:
+                obs = observations[k]
+                est.update_camera(self._measurement(frame.t_s, obs))
+                observed_m.append(obs.position_world_m)
+            else:
+                est.predict(frame.t_s)
+                observed_m.append(None)
+            states.append(est.state())
+            control_states.append(est.predicted(frame.t_s + cfg.act_delay_s))
+        t3 = time.perf_counter()
+
+        drones: list[DroneFrame] = []
+        commands: list[DroneCommand] = []
+        for i, mission in enumerate(self.missions):
+            tel = telemetry[i] if i < len(telemetry) else None
+            command, out = self._command(
+                i, frame.t_s, now=now, state=states[i], control_state=control_states[i], tel=tel
+            )
+            commands.append(command)
+            drones.append(
+                DroneFrame(
+                    observed_m=observed_m[i],
+                    state=states[i],
+                    control_state=control_states[i],
+                    setpoint_m=None if out is None else out.setpoint_m,
+                    phase=mission.phase,
+                    command=command,
+                    events=() if out is None else out.events,
+                )
+            )
+        t4 = time.perf_counter()
+        for c in commands:
+            rc_frame(c.rc)
+        t5 = time.perf_counter()
+        timing = {
+            "detect": t1 - t0,
+            "identify": t2 - t1,
+            "estimate": t3 - t2,
+            "control": t4 - t3,
+            "encode": t5 - t4,
+        }
+        return FrameResult(frame.seq, frame.t_s, tuple(drones), len(detections), timing)
+
+    # -- internals ---------------------------------------------------------------------
+    def _measurement(self, t_s: float, obs: MarkerObservation) -> CameraMeasurement:
+        bearing = self._world_R_camera @ obs.bearing_cam
+        return camera_measurement(
+            t_s,
+            obs.position_world_m,
+            bearing,
+            obs.range_m,
+            obs.range_sigma_m,
+            bearing_sigma_rad=self._bearing_sigma,
+        )
+
+    def _airborne(self, i: int) -> bool:
+        return self._last_action[i] in (Action.CONTROL, Action.NEUTRAL, Action.LAND)
+
+    def _yaw(self, i: int, tel: Telemetry | None) -> float:
+        """The drone's world yaw, rad.
+
+        Its configured heading plus how far its own heading (telemetry, clockwise) has
+        turned since the first report.
+
+        Plain WhyCon markers carry no yaw, and in the default AUX1 mode sticks act in the
+        body frame, so the x/y → pitch/roll mapping must follow the drone's gyro/compass.
+        """
+        psi0 = self.config.headings_rad[i]
+        if tel is None or tel.attitude is None:
+            return psi0
+        heading = tel.attitude.value.heading_rad
+        first = self._heading0[i]
+        if first is None:
+            self._heading0[i] = first = heading
+        turned = -(heading - first)
+        return psi0 + math.atan2(math.sin(turned), math.cos(turned))
+
+    def _command(
+        self,
+        i: int,
+        t_s: float,
+        *,
+        now: float,
+        state: DroneState,
+        control_state: DroneState,
+        tel: Telemetry | None,
+    ) -> tuple[DroneCommand, MissionOutput | None]:
+        cfg = self.config
+        controller = self.controllers[i]
+        if t_s < cfg.mission_start_s:
+            rc = RcCommand.disarmed(heading=cfg.heading)
+            self._last_rc[i] = rc
+            return DroneCommand(Action.IDLE, rc), None
+        takeoff_done = False
+        landed = False
+        battery = None
+        link_ok = True
+        if tel is not None:
+            cmd = tel.command
+            # A reply requested after the take-off command reached the drone (one round
+            # trip plus the writer's wait, well under 0.25 s) that shows no running command.
+            if cmd is not None and cmd.t_s > self._takeoff_sent_t[i] + 0.25:
+                takeoff_done = not cmd.value.running
+            st = tel.status
+            if st is not None and st.t_s > self._land_sent_t[i] + 0.3:
+                landed = not st.value.armed
+            battery = tel.battery_v
+            last = max(
+                (s.t_s for s in (tel.status, tel.altitude, tel.attitude, tel.analog) if s),
+                default=-math.inf,
+            )
+            link_ok = now - last <= cfg.telemetry_timeout_s or (last == -math.inf and now < 2.0)
+        else:
+            link_ok = now < 2.0
+        out = self.missions[i].update(
+            t_s,
+            position_m=state.position_m,
+            since_camera_s=state.since_camera_s,
+            takeoff_done=takeoff_done,
+            landed=landed,
+            battery_v=battery,
+            link_ok=link_ok,
+        )
+        action = out.action
+        previous = self._last_action[i]
+        if action == Action.CONTROL and out.setpoint_m is not None:
+            if previous != Action.CONTROL:
+                controller.reset(t_s)
+            rc = controller.update(
+                out.setpoint_m,
+                control_state.position_m,
+                control_state.velocity_m_s,
+                self._yaw(i, tel),
+                t_s,
+            ).rc
+        elif action == Action.IDLE:
+            rc = RcCommand.disarmed(heading=cfg.heading)
+        else:
+            rc = controller.neutral()
+        if action == Action.TAKEOFF:
+            self._takeoff_sent_t[i] = now
+        if action == Action.LAND:
+            self._land_sent_t[i] = now
+        self._last_action[i] = action
+        self._last_rc[i] = rc
+        return DroneCommand(action, rc), out
