@@ -120,6 +120,50 @@ def test_demo_drift_json(tmp_path: Path) -> None:
     assert json.loads((tmp_path / "metrics.json").read_text())["drift"]["seed"] == 2
 
 
+def test_demo_hover_json_contract(tmp_path: Path) -> None:
+    """`navlab demo hover --json`: the metric fields, a figure and the per-frame log."""
+    result = runner.invoke(
+        app,
+        ["demo", "hover", "--seconds", "6", "--seed", "1", "--json", "--out", str(tmp_path)],
+    )
+    assert result.exit_code == 0, result.output
+    m = json.loads(result.stdout)
+    for key in ("hold_rms_xy_m", "hold_rms_z_m", "loc_err_mean_m", "loc_err_p95_m"):
+        assert isinstance(m[key], float), key
+    assert list(m["latency_ms"]) == [
+        "capture", "detect", "identify", "estimate", "control", "encode", "link", "total"
+    ]  # fmt: skip
+    assert "steps" not in m
+    assert m["ok"] is True
+    assert (tmp_path / "hover" / "hold.png").stat().st_size > 10_000
+    header = (tmp_path / "hover" / "log.csv").read_text().splitlines()[0]
+    assert header.startswith("t_s,drone,phase,true_x")
+    assert json.loads((tmp_path / "metrics.json").read_text())["hover"]["seed"] == 1
+
+
+def test_demo_and_fly_reject_bad_configs(tmp_path: Path) -> None:
+    """A bad gain, a missing file, a hardware arena without addresses: exit 2, one message."""
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("control:\n  x: {kp: fast}\n")
+    result = runner.invoke(app, ["demo", "hover", "--config", str(bad)])
+    assert result.exit_code == 2
+    assert "control" in result.output
+    assert "x.kp" in result.output
+    result = runner.invoke(app, ["fly", str(tmp_path / "missing.yaml")])
+    assert result.exit_code == 2
+    assert "missing.yaml" in result.output
+    no_address = tmp_path / "hw.yaml"
+    no_address.write_text("drones:\n  - start_m: [0, 0, 0]\n")
+    result = runner.invoke(app, ["fly", str(no_address)])
+    assert result.exit_code == 2
+    assert "drones.0.address" in result.output
+    mission = tmp_path / "m.yaml"
+    mission.write_text("kind: waypoints\nwaypoints: []\n")
+    result = runner.invoke(app, ["fly", str(no_address), "--sim", "--mission", str(mission)])
+    assert result.exit_code == 2
+    assert "m.yaml" in result.output
+
+
 def test_sim_render_json(tmp_path: Path) -> None:
     """`navlab sim render --json` writes the frame and lists every marker's truth."""
     out = tmp_path / "frame.png"

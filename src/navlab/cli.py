@@ -13,7 +13,7 @@ import logging
 import signal
 import sys
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from enum import StrEnum
 from pathlib import Path
 from types import FrameType
@@ -123,47 +123,83 @@ def _root(
 class DemoName(StrEnum):
     """Demos available in this version."""
 
-    link = "link"
+    hover = "hover"
+    waypoints = "waypoints"
     drift = "drift"
+    link = "link"
     all = "all"
+
+
+ConfigOption = Annotated[
+    Path | None,
+    typer.Option("--config", help="Arena YAML (drones, camera, sim:, control: gains, ...)."),
+]
 
 
 @app.command()
 def demo(
     name: Annotated[
-        DemoName, typer.Argument(help="Which demo; 'all' runs every one.")
+        DemoName,
+        typer.Argument(help="Which demo; 'all' runs drift, hover and waypoints."),
     ] = DemoName.all,
-    drones: Annotated[int, typer.Option("--drones", help="Number of drones (link demo).")] = 3,
+    drones: Annotated[
+        int, typer.Option("--drones", help="Number of drones (flight and link demos).")
+    ] = 1,
     seconds: Annotated[
-        float, typer.Option("--seconds", help="Length of the drift demo, s.")
-    ] = 10.0,
+        float | None,
+        typer.Option("--seconds", help="Length of the hover (default 20) or drift (10), s."),
+    ] = None,
     seed: Annotated[int, typer.Option("--seed", help="Random seed (lockstep demos).")] = 0,
+    config: ConfigOption = None,
     out: Annotated[
-        Path, typer.Option("--out", help="Directory for figures and metrics.json.")
+        Path, typer.Option("--out", help="Directory for figures, logs and metrics.json.")
     ] = Path("navlab-out"),
     as_json: JsonFlag = False,
 ) -> None:
-    """Run demos against the built-in simulator (no hardware needed)."""
-    from navlab.runtime import run_drift_demo, run_link_demo
+    """Fly the paper's experiments against the built-in simulator (no hardware needed).
+
+    hover: take off, hold 1 m for 20 s, land. waypoints: the A/B/C 1 m steps. drift:
+    neutral sticks without external control. link: virtual Plutos over TCP.
+    """
+    from navlab.config import load_arena
+    from navlab.runtime import run_drift_demo, run_flight_demo, run_link_demo
 
     def go() -> dict[str, Any]:
+        arena = None if config is None else load_arena(config)
         results: dict[str, Any] = {}
-        if name in (DemoName.link, DemoName.all):
+        if name == DemoName.link:
             say = None if as_json else (lambda msg: err_console.print(f"[cyan]link demo:[/] {msg}"))
             link = run_link_demo(drones, progress=say)
             results["link"] = link.to_json()
             if not as_json:
                 _print_link_table(link)
         if name in (DemoName.drift, DemoName.all):
-            drift = run_drift_demo(seconds=seconds, seed=seed, out=out / "drift")
+            drift_s = 10.0 if seconds is None else seconds
+            drift = run_drift_demo(seconds=drift_s, seed=seed, out=out / "drift")
             results["drift"] = drift.to_json()
             if not as_json:
                 err_console.print(
-                    f"[cyan]drift demo:[/] neutral sticks for {seconds:g} s (seed {seed}): "
+                    f"[cyan]drift demo:[/] neutral sticks for {drift_s:g} s (seed {seed}): "
                     f"max drift {drift.max_drift_m:.2f} m, left 0.5 m after "
                     f"{'-' if drift.left_radius_s is None else f'{drift.left_radius_s:.1f} s'}; "
                     f"figure {drift.figure}"
                 )
+        for kind in ("hover", "waypoints"):
+            if name not in (kind, DemoName.all):
+                continue
+            with _progress(f"{kind} demo", enabled=not as_json) as tick:
+                flight = run_flight_demo(
+                    kind,
+                    seed=seed,
+                    out=out / kind,
+                    drones=drones,
+                    arena=arena,
+                    seconds=seconds if kind == "hover" else None,
+                    progress=tick,
+                )
+            results[kind] = flight.to_json()
+            if not as_json:
+                _print_flight_table(kind, results[kind])
         write_atomic(out / "metrics.json", json.dumps(results, indent=2))
         return results
 
@@ -171,6 +207,123 @@ def demo(
     if as_json:
         _emit(results if len(results) > 1 else next(iter(results.values())))
     if not all(r.get("ok", True) for r in results.values()):
+        raise typer.Exit(1)
+
+
+@contextlib.contextmanager
+def _progress(label: str, *, enabled: bool) -> Iterator[Callable[[float, float], None]]:
+    """A rich progress bar over simulated (or wall-clock) seconds; a no-op when disabled."""
+    if not enabled:
+        yield lambda t, total: None
+        return
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    with Progress(
+        TextColumn("[cyan]{task.description}"),
+        BarColumn(),
+        TextColumn("{task.completed:.1f}/{task.total:.0f} s"),
+        TimeElapsedColumn(),
+        console=err_console,
+        transient=True,
+    ) as bar:
+        task = bar.add_task(label, total=1.0)
+        last = [-1.0]
+
+        def tick(t: float, total: float) -> None:
+            if t - last[0] >= 0.25:
+                last[0] = t
+                bar.update(task, completed=min(t, total), total=total)
+
+        yield tick
+
+
+def _print_flight_table(kind: str, r: dict[str, Any]) -> None:
+    def cm(v: float | None) -> str:
+        return "-" if v is None else f"{100 * v:.1f} cm"
+
+    table = Table(title=f"{kind} demo (seed {r['seed']}, {r['seconds']:.0f} s simulated)")
+    table.add_column("figure")
+    table.add_column("navlab", justify="right")
+    table.add_column("paper", justify="right")
+    table.add_row("hold RMS horizontal", cm(r["hold_rms_xy_m"]), "~9 cm")
+    table.add_row("hold RMS vertical", cm(r["hold_rms_z_m"]), "-")
+    table.add_row(
+        "localization error (mean / p95)",
+        f"{cm(r['loc_err_mean_m'])} / {cm(r['loc_err_p95_m'])}",
+        "3.1 cm",
+    )
+    lat = r["latency_ms"]
+    table.add_row("latency frame → drone", f"{lat['total']:.0f} ms", "341 ms")
+    compute = sum(lat[s] for s in ("detect", "identify", "estimate", "control", "encode"))
+    table.add_row("compute per frame", f"{compute:.2f} ms", "12 + 27 + 100 ms")
+    for step in r.get("steps", []):
+        settle = "-" if step["settle_s"] is None else f"{step['settle_s']:.2f} s"
+        table.add_row(
+            f"step {step['size_m']:+.1f} m in {step['axis']}",
+            f"settle {settle}, overshoot {step['overshoot_pct']:.0f} %",
+            "",
+        )
+    table.add_row("result", "ok" if r["ok"] else "[red]failed[/]", "")
+    err_console.print(table)
+
+
+@app.command()
+def fly(
+    config: Annotated[Path, typer.Argument(help="Arena YAML (drones, camera, gains).")],
+    mission: Annotated[
+        Path | None, typer.Option("--mission", help="Mission YAML (default: hover 20 s at 1 m).")
+    ] = None,
+    sim: Annotated[
+        bool, typer.Option("--sim", help="Fly the arena's virtual drones over TCP in real time.")
+    ] = False,
+    seconds: Annotated[
+        float, typer.Option("--max-seconds", help="Land after this long at the latest, s.")
+    ] = 300.0,
+    seed: Annotated[int, typer.Option("--seed", help="Simulator seed (--sim).")] = 0,
+    as_json: JsonFlag = False,
+) -> None:
+    """Fly a mission in real time: real drones from the arena file, or with --sim the virtual ones.
+
+    Ctrl-C lands every drone and disarms it.
+    """
+    from navlab.config import load_arena
+    from navlab.missions import MissionSpec, load_mission
+    from navlab.runtime.realtime import fly_realtime
+
+    stop = _stop_on_signals()
+
+    def go() -> Any:
+        arena = load_arena(config)
+        spec = MissionSpec.hover() if mission is None else load_mission(mission)
+        starts = [d.start_m for d in arena.drones]
+        missions = [spec.offset(s[0] - starts[0][0], s[1] - starts[0][1], 0.0) for s in starts]
+        with _progress("flying", enabled=not as_json) as tick:
+            total = spec.max_duration_s
+            return fly_realtime(
+                arena,
+                missions,
+                sim=sim,
+                base_dir=config.parent,
+                seed=seed,
+                max_seconds=min(seconds, total),
+                stop=stop,
+                progress=lambda t: tick(t, total),
+            )
+
+    result = _run(go)
+    summary = result.to_json()
+    if as_json:
+        _emit(summary)
+    else:
+        hold = summary["hold_rms_xy_m"]
+        err_console.print(
+            f"[cyan]fly:[/] {summary['frames']} frames in {summary['seconds']:.1f} s "
+            f"({summary['dropped']} dropped); hold RMS "
+            f"{'-' if hold is None else f'{100 * hold:.1f} cm'}; landed {summary['landed']}"
+        )
+        for e in summary["events"]:
+            err_console.print(f"  {e['t_s']:7.2f} s  drone {e['drone']}  {e['kind']} {e['detail']}")
+    if not all(summary["landed"]) or any(summary["link_lost"]):
         raise typer.Exit(1)
 
 

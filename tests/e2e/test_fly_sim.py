@@ -1,0 +1,40 @@
+"""End to end in real time: `navlab fly examples/sim.yaml --sim` hovers over TCP.
+
+The virtual drones run behind their MSP server in the same process, the simulated
+camera renders at 120 fps on the wall clock, and the pipeline talks to each drone
+through a real TCP DroneLink — the hardware code path without hardware.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+#: Lockstep hold error of the same set-up (README table, `navlab demo hover`), m.
+LOCKSTEP_HOLD_RMS_XY_M = 0.031
+
+
+def test_fly_sim_hovers_twenty_seconds_over_tcp() -> None:
+    """20 s hover at 1 m in real time: hold within 2× the lockstep figure, lands, link fine."""
+    proc = subprocess.run(
+        [sys.executable, "-m", "navlab", "fly", str(EXAMPLES / "sim.yaml"), "--sim", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stderr
+    result = json.loads(proc.stdout)
+    kinds = [e["kind"] for e in result["events"]]
+    assert kinds == ["takeoff", "airborne", "goto", "reached", "held", "land", "done"]
+    held = next(e for e in result["events"] if e["kind"] == "held")
+    reached = next(e for e in result["events"] if e["kind"] == "reached")
+    assert held["t_s"] - reached["t_s"] >= 19.9
+    assert result["hold_rms_xy_m"] <= 2.0 * LOCKSTEP_HOLD_RMS_XY_M
+    assert result["landed"] == [True]
+    assert result["link_lost"] == [False]
+    assert result["dropped"] < 0.1 * result["frames"]
