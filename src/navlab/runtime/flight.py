@@ -31,6 +31,7 @@ from navlab.runtime.lockstep import SimTimeLink
 from navlab.runtime.pipeline import (
     COMPUTE_STAGES,
     DroneCommand,
+    DroneController,
     FlightConfig,
     FrameResult,
     Pipeline,
@@ -250,6 +251,7 @@ def fly_lockstep(
     faults: Sequence[Fault] = (),
     max_seconds: float = 300.0,
     progress: Callable[[float], None] | None = None,
+    controllers: Sequence[DroneController] | None = None,
 ) -> FlightLog:
     """Fly ``missions`` (one per drone) in the simulated arena until they end.
 
@@ -269,6 +271,8 @@ def fly_lockstep(
         Stop after this much simulated time even if a mission has not finished, s.
     progress : callable, optional
         Called with the simulation time after each frame.
+    controllers : sequence of DroneController, optional
+        Replace the position controllers (one per drone), e.g. with a relay experiment.
     """
     params = params or arena.sim_params()
     render = render or arena.render_options()
@@ -281,7 +285,7 @@ def fly_lockstep(
     renderer = Renderer(camera, render)
     rng = np.random.default_rng(np.random.SeedSequence([seed, 0x6E61766C]))
     links = [SimTimeLink(world, i, link_config) for i in range(cfg.n)]
-    pipeline = Pipeline(cfg, missions)
+    pipeline = Pipeline(cfg, missions, controllers=controllers)
     capture = capture_latency_s(camera.fps, render.exposure_s)
     period = 1.0 / camera.fps
     pending: list[tuple[float, int, int, DroneCommand]] = []

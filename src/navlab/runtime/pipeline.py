@@ -15,11 +15,12 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
-from navlab.control import ControllerConfig, PositionController
+from navlab.control import ControllerConfig, ControlOutput, PositionController
 from navlab.estimate import (
     CameraMeasurement,
     DroneEstimator,
@@ -49,6 +50,7 @@ from navlab.vision.whycon import WhyconConfig, WhyconDetector
 __all__ = [
     "COMPUTE_STAGES",
     "DroneCommand",
+    "DroneController",
     "FlightConfig",
     "FrameResult",
     "Pipeline",
@@ -123,6 +125,33 @@ class FlightConfig:
     def n(self) -> int:
         """Number of drones."""
         return len(self.starts_m)
+
+
+class DroneController(Protocol):
+    """What the pipeline needs of a drone's controller.
+
+    :class:`~navlab.control.PositionController` is one; the auto-tuner's relay
+    experiment is another.
+    """
+
+    def update(
+        self,
+        setpoint_m: ArrayLike,
+        position_m: ArrayLike,
+        velocity_m_s: ArrayLike,
+        yaw_rad: float,
+        t_s: float,
+    ) -> ControlOutput:
+        """One control step toward ``setpoint_m`` (world frame, m) at time ``t_s``."""
+        ...
+
+    def reset(self, t_s: float | None = None) -> None:
+        """Forget the loop state (bumpless restart at ``t_s``)."""
+        ...
+
+    def neutral(self) -> RcCommand:
+        """Armed, centred sticks, altitude hold."""
+        ...
 
 
 @dataclass(frozen=True, slots=True)
@@ -204,6 +233,8 @@ class Pipeline:
         One per drone.
     whycon : WhyconConfig, optional
         Detector options (default: the drones' diameter ratio).
+    controllers : sequence of DroneController, optional
+        One per drone (default: a :class:`PositionController` from ``config.controller``).
     """
 
     def __init__(
@@ -212,6 +243,7 @@ class Pipeline:
         missions: Sequence[MissionSpec],
         *,
         whycon: WhyconConfig | None = None,
+        controllers: Sequence[DroneController] | None = None,
     ) -> None:
         if len(missions) != config.n:
             raise ValueError(f"missions: need one per drone ({config.n}), got {len(missions)}")
@@ -229,9 +261,15 @@ class Pipeline:
             DroneEstimator(config.estimator, np.asarray(s, dtype=np.float64), 0.0)
             for s in config.starts_m
         ]
-        self.controllers = [
-            PositionController(config.controller, heading=config.heading) for _ in missions
-        ]
+        if controllers is not None and len(controllers) != config.n:
+            raise ValueError(
+                f"controllers: need one per drone ({config.n}), got {len(controllers)}"
+            )
+        self.controllers: list[DroneController] = (
+            list(controllers)
+            if controllers is not None
+            else [PositionController(config.controller, heading=config.heading) for _ in missions]
+        )
         self.missions = [
             MissionRunner(m, config.safety, start_m=np.asarray(s, dtype=np.float64))
             for m, s in zip(missions, config.starts_m, strict=True)
