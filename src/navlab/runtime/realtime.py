@@ -29,7 +29,13 @@ from navlab.errors import InputError
 from navlab.missions import Action, MissionEvent, MissionSpec
 from navlab.msp import DroneLink, LinkConfig, Telemetry
 from navlab.runtime.flight import flight_config, flight_link_config
-from navlab.runtime.pipeline import COMPUTE_STAGES, DroneCommand, FlightConfig, Pipeline
+from navlab.runtime.pipeline import (
+    COMPUTE_STAGES,
+    DroneCommand,
+    DroneController,
+    FlightConfig,
+    Pipeline,
+)
 from navlab.sim.render import Renderer
 from navlab.sim.server import PlutoServer
 from navlab.sim.world import World
@@ -218,6 +224,7 @@ def fly_realtime(
     stop: threading.Event | None = None,
     progress: Callable[[float], None] | None = None,
     link_config: LinkConfig | None = None,
+    controllers: Sequence[DroneController] | None = None,
 ) -> RealtimeResult:
     """Fly ``missions`` (one per drone) in real time, then land every drone.
 
@@ -241,6 +248,8 @@ def fly_realtime(
     progress : callable, optional
         Called with the elapsed wall-clock time after each frame.
     link_config : LinkConfig, optional
+    controllers : sequence of DroneController, optional
+        Replace the position controllers (one per drone), e.g. with a relay experiment.
 
     Raises
     ------
@@ -294,6 +303,7 @@ def fly_realtime(
             max_seconds=max_seconds,
             progress=progress,
             sim=sim,
+            controllers=controllers,
         )
     raise AssertionError("unreachable")  # pragma: no cover
 
@@ -308,8 +318,9 @@ def _loop(
     max_seconds: float,
     progress: Callable[[float], None] | None,
     sim: bool,
+    controllers: Sequence[DroneController] | None,
 ) -> RealtimeResult:
-    pipeline = Pipeline(cfg, missions)
+    pipeline = Pipeline(cfg, missions, controllers=controllers)
     t0 = time.monotonic()
     times: list[float] = []
     est: list[FloatArray] = []
