@@ -280,6 +280,8 @@ class Pipeline:
         self._takeoff_sent_t = [math.inf] * config.n
         self._land_sent_t = [math.inf] * config.n
         self._heading0: list[float | None] = [None] * config.n
+        self._spot: list[FloatArray | None] = [None] * config.n
+        self._controlling = [False] * config.n
 
     @property
     def done(self) -> bool:
@@ -466,21 +468,40 @@ class Pipeline:
             link_ok=link_ok,
         )
         action = out.action
-        previous = self._last_action[i]
-        if action == Action.CONTROL and out.setpoint_m is not None:
-            if previous != Action.CONTROL:
+        phase = out.phase
+        if out.setpoint_m is not None and phase in (Phase.TAKEOFF, Phase.FLY):
+            self._spot[i] = np.asarray(out.setpoint_m, dtype=np.float64)
+        # While the firmware climbs or descends by itself (take-off, land command) the
+        # camera still holds the drone over its spot: x/y stay under control, throttle
+        # stays centred so the firmware's own vertical command rules.
+        spot = self._spot[i]
+        hold_xy = (
+            action in (Action.NEUTRAL, Action.LAND, Action.TAKEOFF)
+            and phase in (Phase.TAKEOFF, Phase.LAND)
+            and spot is not None
+            and state.since_camera_s <= cfg.safety.lost_hold_s
+        )
+        if (action == Action.CONTROL and out.setpoint_m is not None) or hold_xy:
+            if not self._controlling[i]:
                 controller.reset(t_s)
+            target = out.setpoint_m if action == Action.CONTROL else spot
+            assert target is not None
             rc = controller.update(
-                out.setpoint_m,
+                target,
                 control_state.position_m,
                 control_state.velocity_m_s,
                 self._yaw(i, tel),
                 t_s,
             ).rc
+            if hold_xy:
+                rc = rc.with_sticks(throttle=controller.neutral().throttle)
+            self._controlling[i] = True
         elif action == Action.IDLE:
             rc = RcCommand.disarmed(heading=cfg.heading)
+            self._controlling[i] = False
         else:
             rc = controller.neutral()
+            self._controlling[i] = False
         if action == Action.TAKEOFF:
             self._takeoff_sent_t[i] = now
         if action == Action.LAND:
