@@ -32,6 +32,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from navlab.vision import _geometry_kernels as _kg
+
 __all__ = [
     "CirclePose",
     "circle_poses_from_conic",
@@ -112,26 +114,10 @@ def fit_conic(points: ArrayLike) -> FloatArray:
         Symmetric conic matrix scaled to unit Frobenius norm, sign chosen so that an
         ellipse's interior is negative (``Q[2,2]``-side of the centre).
     """
-    p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    p = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 2)
     if len(p) < 5:
         raise ValueError(f"points must have at least 5 rows, got {len(p)}")
-    mean = p.mean(axis=0)
-    scale = math.sqrt(2.0) / max(float(np.sqrt(((p - mean) ** 2).sum(axis=1)).mean()), 1e-300)
-    x = (p[:, 0] - mean[0]) * scale
-    y = (p[:, 1] - mean[1]) * scale
-    design = np.column_stack((x * x, x * y, y * y, x, y, np.ones_like(x)))
-    _, _, vt = np.linalg.svd(design, full_matrices=False)
-    a, b, c, d, e, f = vt[-1]
-    qn = np.array([[a, b / 2, d / 2], [b / 2, c, e / 2], [d / 2, e / 2, f]])
-    t = np.array([[scale, 0.0, -scale * mean[0]], [0.0, scale, -scale * mean[1]], [0.0, 0.0, 1.0]])
-    q = t.T @ qn @ t
-    q = 0.5 * (q + q.T)
-    q /= np.linalg.norm(q)
-    centre = (
-        np.linalg.solve(q[:2, :2], -q[:2, 2]) if abs(np.linalg.det(q[:2, :2])) > 1e-300 else mean
-    )
-    value = float(np.array([*centre, 1.0]) @ q @ np.array([*centre, 1.0]))
-    out: FloatArray = -q if value > 0.0 else q
+    out: FloatArray = _kg.fit_conic(p)
     return out
 
 
@@ -174,40 +160,10 @@ def circle_poses_from_conic(
     ValueError
         If the conic is not an ellipse seen from in front (wrong eigenvalue signs).
     """
-    q = np.asarray(q_normalised, dtype=np.float64).reshape(3, 3)
-    q = 0.5 * (q + q.T)
-    if np.linalg.det(q[:2, :2]) <= 0.0:
+    q = np.ascontiguousarray(q_normalised, dtype=np.float64).reshape(3, 3)
+    status, t, n, _ = _kg.circle_poses(q, float(radius_m))
+    if status == _kg.NOT_ELLIPSE:
         raise ValueError("conic is not a real ellipse in front of the camera (not an ellipse)")
-    w, v = np.linalg.eigh(q)
-    if np.sum(w > 0) == 1:  # make it two positive, one negative
-        w = -w
-    order = np.argsort(-w)
-    w, v = w[order], v[:, order]
-    l0, l1, l2 = w
-    if not (l0 >= l1 > 0.0 > l2):
-        raise ValueError(f"conic is not a real ellipse in front of the camera (eigenvalues {w})")
-    e0, e2 = v[:, 0], v[:, 2]
-    c0 = math.sqrt(max((l0 - l1) / (l0 - l2), 0.0))
-    c1 = math.sqrt(max((l1 - l2) / (l0 - l2), 0.0))
-    k = radius_m / math.sqrt(-l0 * l2)
-    found: list[CirclePose] = []
-    seen: list[FloatArray] = []
-    for s0 in (1.0, -1.0):
-        for s1 in (1.0, -1.0):
-            n = s0 * c0 * e0 + s1 * c1 * e2
-            t = k * (s0 * l2 * c0 * e0 + s1 * l0 * c1 * e2)
-            if t[2] < 0.0:
-                t = -t
-            if float(n @ t) > 0.0:
-                n = -n
-            n = n / np.linalg.norm(n)
-            if any(
-                np.allclose(t, u, atol=1e-12 * max(1.0, float(np.linalg.norm(t)))) for u in seen
-            ):
-                continue
-            seen.append(t)
-            found.append(CirclePose(t, n))
-    if len(found) == 1:  # fronto-parallel: both solutions coincide
-        found.append(found[0])
-    found.sort(key=lambda c: -abs(float(c.normal[2])))
-    return found[0], found[1]
+    if status != _kg.OK:
+        raise ValueError("conic is not a real ellipse in front of the camera (eigenvalue signs)")
+    return CirclePose(t[0].copy(), n[0].copy()), CirclePose(t[1].copy(), n[1].copy())

@@ -98,15 +98,15 @@ class MarkerLocalizer:
     ) -> MarkerObservation | None:
         """3D pose of one detection (None if its ellipse cannot be a circle seen from the front)."""
         radius = 0.5 * (outer_m or self.outer_m)
-        pts_px = detection.outer_ellipse_points(self.samples)
-        pts = undistort_points(self.camera, pts_px)
+        pts_px = np.vstack(
+            (detection.outer_ellipse_points(self.samples), detection.inner_center_px)
+        )
+        undistorted = undistort_points(self.camera, pts_px)  # one call: ellipse + inner centre
+        pts, inner = undistorted[:-1], undistorted[-1]
         try:
             a, b = circle_poses_from_conic(fit_conic(pts), radius)
         except (ValueError, np.linalg.LinAlgError):
             return None
-        inner = undistort_points(
-            self.camera, np.asarray([detection.inner_center_px], dtype=np.float64)
-        )[0]
         da = float(np.linalg.norm(a.position_m[:2] / a.position_m[2] - inner))
         db = float(np.linalg.norm(b.position_m[:2] / b.position_m[2] - inner))
         best, other = (a, b) if da <= db else (b, a)
