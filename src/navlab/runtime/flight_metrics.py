@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 from navlab.control.response import StepMetrics, rms, step_metrics
 from navlab.runtime.flight import FlightLog
 
-__all__ = ["FlightMetrics", "StepRecord", "flight_metrics"]
+__all__ = ["FlightMetrics", "StepRecord", "flight_metrics", "hold_mask"]
 
 FloatArray = NDArray[np.float64]
 
@@ -88,6 +88,27 @@ class FlightMetrics:
     hold_s: float
 
 
+def hold_mask(
+    t_s: FloatArray, setpoint_m: FloatArray, fly: NDArray[np.bool_], settle_s: float = 3.0
+) -> NDArray[np.bool_]:
+    """Frames that count as holding: flying with a setpoint unchanged for ``settle_s``.
+
+    Parameters
+    ----------
+    t_s : ndarray of shape (F,)
+        Frame times, s.
+    setpoint_m : ndarray of shape (F, 3)
+        Setpoints (NaN: none), m.
+    fly : ndarray of shape (F,), bool
+        Frames in the FLY phase.
+    settle_s : float
+        Seconds after a setpoint change that belong to the step response, s.
+    """
+    age = _setpoint_age(t_s, np.where(fly[:, None], setpoint_m, np.nan))
+    out: NDArray[np.bool_] = fly & (np.nan_to_num(age, nan=-1.0) >= settle_s)
+    return out
+
+
 def _setpoint_age(t: FloatArray, sp: FloatArray) -> FloatArray:
     """Seconds since the setpoint last changed, per frame (NaN setpoint: NaN age)."""
     age = np.full(len(t), np.nan)
@@ -134,8 +155,7 @@ def flight_metrics(
     phase = log.phase[:, drone]
     fly = phase == "fly"
     airborne = fly | (phase == "hold")
-    age = _setpoint_age(t, np.where(fly[:, None], sp, np.nan))
-    hold = fly & (np.nan_to_num(age, nan=-1.0) >= settle_s)
+    hold = hold_mask(t, sp, fly, settle_s)
     err = truth - sp
     hold_xy = rms(np.hypot(err[hold, 0], err[hold, 1])) if hold.any() else float("nan")
     hold_z = rms(err[hold, 2]) if hold.any() else float("nan")

@@ -25,10 +25,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from navlab.config import ArenaConfig
+from navlab.control.response import rms
 from navlab.errors import InputError
 from navlab.missions import Action, MissionEvent, MissionSpec
 from navlab.msp import DroneLink, LinkConfig, Telemetry
 from navlab.runtime.flight import flight_config, flight_link_config
+from navlab.runtime.flight_metrics import hold_mask
 from navlab.runtime.pipeline import (
     COMPUTE_STAGES,
     DroneCommand,
@@ -156,37 +158,36 @@ class RealtimeResult:
     link_lost: tuple[bool, ...]
     landed: tuple[bool, ...]
 
-    def hold_rms_xy_m(self, drone: int = 0, settle_s: float = 3.0) -> float:
-        """RMS horizontal hold error, m.
+    def hold_rms_m(self, drone: int = 0, settle_s: float = 3.0) -> tuple[float, float]:
+        """RMS hold error (horizontal, vertical), m.
 
-        The truth (on hardware: the estimate) against setpoints held ``settle_s`` or longer.
+        The truth (on hardware: the estimate) against setpoints held ``settle_s`` or longer
+        (:func:`~navlab.runtime.flight_metrics.hold_mask`); NaN without a hold.
         """
         pos = (self.truth_m if self.truth_m is not None else self.estimate_m)[:, drone]
         sp = self.setpoint_m[:, drone]
-        fly = self.phase[:, drone] == "fly"
-        held = np.zeros(len(self.t_s), dtype=bool)
-        since = None
-        for k in range(len(self.t_s)):
-            if not fly[k] or not np.all(np.isfinite(sp[k])):
-                since = None
-                continue
-            if since is None or np.any(np.abs(sp[k] - sp[since]) > 1e-9):
-                since = k
-            held[k] = self.t_s[k] - self.t_s[since] >= settle_s
+        held = hold_mask(self.t_s, sp, self.phase[:, drone] == "fly", settle_s)
         if not held.any():
-            return float("nan")
-        err = pos[held, :2] - sp[held, :2]
-        return float(np.sqrt(np.mean(np.sum(err * err, axis=1))))
+            return float("nan"), float("nan")
+        err = pos[held] - sp[held]
+        return rms(np.hypot(err[:, 0], err[:, 1])), rms(err[:, 2])
 
     def to_json(self) -> dict[str, Any]:
         """JSON-ready summary."""
         med = np.median(self.compute_s, axis=0) if len(self.compute_s) else np.zeros(5)
-        hold = self.hold_rms_xy_m()
+        hold_xy, hold_z = self.hold_rms_m()
+        loc = None
+        if self.truth_m is not None:
+            airborne = np.isin(self.phase[:, 0], ("fly", "hold"))
+            err = np.linalg.norm(self.estimate_m[airborne, 0] - self.truth_m[airborne, 0], axis=1)
+            loc = round(float(err.mean()), 4) if err.size else None
         return {
             "seconds": round(self.seconds, 2),
             "frames": self.frames,
             "dropped": self.dropped,
-            "hold_rms_xy_m": None if not np.isfinite(hold) else round(hold, 4),
+            "hold_rms_xy_m": None if not np.isfinite(hold_xy) else round(hold_xy, 4),
+            "hold_rms_z_m": None if not np.isfinite(hold_z) else round(hold_z, 4),
+            "loc_err_mean_m": loc,
             "compute_ms": {
                 s: round(1e3 * float(v), 4) for s, v in zip(COMPUTE_STAGES, med, strict=True)
             },
