@@ -15,7 +15,7 @@ from pathlib import Path
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 #: Lockstep hold error of the same set-up (README table, `navlab demo hover`), m.
-LOCKSTEP_HOLD_RMS_XY_M = 0.031
+LOCKSTEP_HOLD_RMS_XY_M = 0.025
 
 
 def test_fly_sim_hovers_twenty_seconds_over_tcp() -> None:
