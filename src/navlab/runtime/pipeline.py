@@ -282,6 +282,7 @@ class Pipeline:
         self._heading0: list[float | None] = [None] * config.n
         self._spot: list[FloatArray | None] = [None] * config.n
         self._controlling = [False] * config.n
+        self._pending_events: list[list[MissionEvent]] = [[] for _ in range(config.n)]
 
     @property
     def done(self) -> bool:
@@ -289,15 +290,23 @@ class Pipeline:
         return all(m.done for m in self.missions)
 
     def abort(self, t_s: float, reason: str) -> list[DroneCommand]:
-        """Land every drone now (Ctrl-C, a fault); returns the commands to send."""
+        """Land every flying drone now (Ctrl-C, a fault); returns the commands to send.
+
+        A drone still on the ground is left disarmed. The abort's events are reported with
+        the next processed frame.
+        """
         out = []
         for i, mission in enumerate(self.missions):
-            mission.abort(t_s, reason)
-            self._land_sent_t[i] = t_s
-            self._last_action[i] = Action.LAND
-            rc = self.controllers[i].neutral()
+            result = mission.abort(t_s, reason)
+            self._pending_events[i].extend(result.events)
+            if result.action == Action.LAND:
+                self._land_sent_t[i] = t_s
+                rc = self.controllers[i].neutral()
+            else:
+                rc = RcCommand.disarmed(heading=self.config.heading)
+            self._last_action[i] = result.action
             self._last_rc[i] = rc
-            out.append(DroneCommand(Action.LAND, rc))
+            out.append(DroneCommand(result.action, rc))
         return out
 
     def process(
@@ -371,7 +380,7 @@ class Pipeline:
                     setpoint_m=None if out is None else out.setpoint_m,
                     phase=mission.phase,
                     command=command,
-                    events=() if out is None else out.events,
+                    events=self._take_events(i, out),
                 )
             )
         t4 = time.perf_counter()
@@ -398,6 +407,11 @@ class Pipeline:
             obs.range_sigma_m,
             bearing_sigma_rad=self._bearing_sigma,
         )
+
+    def _take_events(self, i: int, out: MissionOutput | None) -> tuple[MissionEvent, ...]:
+        pending = tuple(self._pending_events[i])
+        self._pending_events[i].clear()
+        return pending + (() if out is None else out.events)
 
     def _airborne(self, i: int) -> bool:
         return self._last_action[i] in (Action.CONTROL, Action.NEUTRAL, Action.LAND)
