@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from navlab.config import ArenaConfig
-from navlab.missions import Action, MissionEvent, MissionSpec
+from navlab.missions import MissionEvent, MissionSpec
 from navlab.msp import LinkConfig, MspId
 from navlab.runtime.lockstep import SimTimeLink
 from navlab.runtime.pipeline import (
@@ -35,6 +35,7 @@ from navlab.runtime.pipeline import (
     FlightConfig,
     FrameResult,
     Pipeline,
+    deliver,
 )
 from navlab.sim.params import SimParams
 from navlab.sim.render import Renderer, RenderOptions
@@ -303,12 +304,7 @@ def fly_lockstep(
         if cut(i):
             return
         link = links[i]
-        if command.action == Action.TAKEOFF:
-            link.takeoff()
-        elif command.action == Action.LAND:
-            link.land()
-        else:
-            link.set_rc(command.rc)
+        deliver(link, command)
         if i == 0:
             waits.append(max(0.0, link.next_send_s() - world.time_s))
 

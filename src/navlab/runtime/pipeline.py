@@ -49,11 +49,13 @@ from navlab.vision.whycon import WhyconConfig, WhyconDetector
 
 __all__ = [
     "COMPUTE_STAGES",
+    "CommandLink",
     "DroneCommand",
     "DroneController",
     "FlightConfig",
     "FrameResult",
     "Pipeline",
+    "deliver",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -169,6 +171,32 @@ class DroneCommand:
 
     action: Action
     rc: RcCommand
+
+
+class CommandLink(Protocol):
+    """What a runner's link offers (:class:`~navlab.msp.DroneLink`, ``SimTimeLink``)."""
+
+    def takeoff(self) -> object:
+        """Send the take-off sequence."""
+        ...
+
+    def land(self) -> object:
+        """Send the land sequence."""
+        ...
+
+    def set_rc(self, rc: RcCommand) -> object:
+        """Replace the streamed command."""
+        ...
+
+
+def deliver(link: CommandLink, command: DroneCommand) -> None:
+    """Hand one drone's command to its link: take-off and land once, otherwise stream ``rc``."""
+    if command.action == Action.TAKEOFF:
+        link.takeoff()
+    elif command.action == Action.LAND:
+        link.land()
+    else:
+        link.set_rc(command.rc)
 
 
 @dataclass(frozen=True, slots=True)

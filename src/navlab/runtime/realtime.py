@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 from navlab.config import ArenaConfig
 from navlab.control.response import rms
 from navlab.errors import InputError
-from navlab.missions import Action, MissionEvent, MissionSpec
+from navlab.missions import MissionEvent, MissionSpec
 from navlab.msp import DroneLink, LinkConfig, Telemetry
 from navlab.runtime.flight import flight_config, flight_link_config
 from navlab.runtime.flight_metrics import hold_mask
@@ -37,6 +37,7 @@ from navlab.runtime.pipeline import (
     DroneController,
     FlightConfig,
     Pipeline,
+    deliver,
 )
 from navlab.sim.render import Renderer
 from navlab.sim.server import PlutoServer
@@ -335,13 +336,7 @@ def _loop(
     aborted = False
 
     def send(i: int, command: DroneCommand) -> None:
-        link = links[i]
-        if command.action == Action.TAKEOFF:
-            link.takeoff()
-        elif command.action == Action.LAND:
-            link.land()
-        else:
-            link.set_rc(command.rc)
+        deliver(links[i], command)
 
     # Pipeline times are relative to the start (missions start at cfg.mission_start_s).
     while True:
