@@ -248,7 +248,7 @@ def _print_flight_table(kind: str, r: dict[str, Any]) -> None:
     table.add_row("hold RMS horizontal", cm(r["hold_rms_xy_m"]), "~9 cm")
     table.add_row("hold RMS vertical", cm(r["hold_rms_z_m"]), "-")
     table.add_row(
-        "localization error (mean / p95)",
+        "localization (mean / p95)",
         f"{cm(r['loc_err_mean_m'])} / {cm(r['loc_err_p95_m'])}",
         "3.1 cm",
     )
@@ -259,8 +259,8 @@ def _print_flight_table(kind: str, r: dict[str, Any]) -> None:
     for step in r.get("steps", []):
         settle = "-" if step["settle_s"] is None else f"{step['settle_s']:.2f} s"
         table.add_row(
-            f"step {step['size_m']:+.1f} m in {step['axis']}",
-            f"settle {settle}, overshoot {step['overshoot_pct']:.0f} %",
+            f"step {step['size_m']:+.1f} m {step['axis']}: settle / overshoot",
+            f"{settle} / {step['overshoot_pct']:.0f} %",
             "",
         )
     table.add_row("result", "ok" if r["ok"] else "[red]failed[/]", "")
