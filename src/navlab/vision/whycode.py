@@ -47,7 +47,7 @@ from navlab.vision import _whycon_kernels as _k
 from navlab.vision.errors import VisionInputError
 
 if TYPE_CHECKING:
-    from navlab.vision.whycon import MarkerDetection
+    from navlab.vision.detection import MarkerDetection
 
 __all__ = [
     "WHYCODE_AREA_RATIO",
