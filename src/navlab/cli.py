@@ -841,18 +841,21 @@ def bench_detect(
         "markers",
         "WhyCon track",
         "WhyCon full",
+        "WhyCon steady",
+        "WhyCon cold",
         "ArUco",
         "AprilTag",
         "ArUco / full",
+        "ArUco / steady",
     ):
         table.add_column(col)
     for c in result["cases"]:
         april = "-" if c["apriltag_ms"] is None else f"{c['apriltag_ms']:.2f}"
         table.add_row(
             f"{c['width']}x{c['height']}", str(c["markers"]), f"{c['whycon_track_ms']:.3f}",
-            f"{c['whycon_full_ms']:.3f}", f"{c['whycon_cold_ms']:.2f}",
-            f"{c['aruco_ms']:.2f}", april,
-            f"{c['aruco_over_whycon_full']}×",
+            f"{c['whycon_full_ms']:.3f}", f"{c['whycon_steady_ms']:.3f}",
+            f"{c['whycon_cold_ms']:.2f}", f"{c['aruco_ms']:.2f}", april,
+            f"{c['aruco_ratio_full']}×", f"{c['aruco_ratio_steady']}×",
         )  # fmt: skip
     err_console.print(table)
 

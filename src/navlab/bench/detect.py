@@ -8,7 +8,13 @@ warm-up (numba compilation excluded). ``whycon_track_ms`` is a frame of a
 :class:`~navlab.vision.whycon.WhyconDetector` that only tracks the markers from the
 previous frame; ``whycon_full_ms`` a frame that tracks them and also searches the
 whole image once for new ones (what the detector does every few frames);
+``whycon_steady_ms`` the mean per-frame time of the detector as it really runs,
+tracking with its periodic full search every ``search_interval`` frames (the median
+over repeats of a block of ``search_interval`` frames, divided by it), which also
+cycles the search through its thresholds when it finds nothing new;
 ``whycon_cold_ms`` a stateless acquisition from nothing (several threshold passes).
+``aruco_ratio_full`` and ``aruco_ratio_steady`` are ``aruco_ms`` over the full-search
+and the steady-state figures (the ≥ 10× target).
 AprilTag needs ``pupil-apriltags`` (in the ``dev`` extra); without it the field is null.
 """
 
@@ -38,6 +44,10 @@ INNER_M = 0.050
 
 def _median_ms(fn: Callable[[], object], repeats: int) -> float:
     return 1000.0 * median_time_s(fn, number=1, repeats=repeats)
+
+
+def _ratio(baseline_ms: float, ms: float) -> float | None:
+    return round(baseline_ms / ms, 1) if ms > 0 else None
 
 
 def _positions(
@@ -106,6 +116,13 @@ def bench_detect_case(
     found_cold = len(detect_markers(whycon_img, config))
     track_ms = _median_ms(lambda: tracker.detect(whycon_img, full_search=False), repeats)
     full_ms = _median_ms(lambda: tracker.detect(whycon_img, full_search=True), repeats)
+    interval = config.search_interval
+
+    def steady_block() -> None:
+        for _ in range(interval):
+            tracker.detect(whycon_img)
+
+    steady_ms = _median_ms(steady_block, repeats) / interval
     cold_ms = _median_ms(lambda: detect_markers(whycon_img, config), max(3, repeats // 4))
 
     detector = cv2.aruco.ArucoDetector(
@@ -133,6 +150,7 @@ def bench_detect_case(
         "markers": n_markers,
         "whycon_track_ms": round(track_ms, 4),
         "whycon_full_ms": round(full_ms, 4),
+        "whycon_steady_ms": round(steady_ms, 4),
         "whycon_cold_ms": round(cold_ms, 4),
         "aruco_ms": round(aruco_ms, 4),
         "apriltag_ms": None if apriltag_ms is None else round(apriltag_ms, 4),
@@ -143,7 +161,8 @@ def bench_detect_case(
             "aruco": found_aruco,
             "apriltag": found_april,
         },
-        "aruco_over_whycon_full": round(aruco_ms / full_ms, 1) if full_ms > 0 else None,
+        "aruco_ratio_full": _ratio(aruco_ms, full_ms),
+        "aruco_ratio_steady": _ratio(aruco_ms, steady_ms),
     }
 
 
