@@ -6,7 +6,8 @@ moving at up to 0.3 m/s during an 8 ms exposure, with sensor noise. Each frame i
 rendered, searched from scratch with the WhyCon detector, and every detection is
 located in 3D with the (exact) calibration; errors are the located world position
 minus the true marker centre. Run for the paper's 55/20 mm markers and WhyCon's
-122/50 mm ones. A second part measures what the paper's z correction surface still
+122/50 mm ones, and for the 55 mm markers again through a fisheye (equidistant) lens
+of the same field of view. A second part measures what the paper's z correction surface still
 adds once the conic pose and calibration are right.
 """
 
@@ -22,13 +23,20 @@ from numpy.typing import NDArray
 from navlab.sim.render import Renderer, RenderOptions
 from navlab.sim.scene import DiscMarker, Scene, rotation_from_normal
 from navlab.vision.calibration import ZCorrection
-from navlab.vision.camera import CameraModel, project_points
+from navlab.vision.camera import CameraModel, DistortionModel, project_points
 from navlab.vision.localize import MarkerLocalizer
 from navlab.vision.whycon import WhyconConfig, detect_markers
 
-__all__ = ["AccuracyCase", "bench_accuracy", "measure_case"]
+__all__ = [
+    "FISHEYE_COEFFICIENTS",
+    "AccuracyCase",
+    "bench_accuracy",
+    "fisheye_camera",
+    "measure_case",
+]
 
 FloatArray = NDArray[np.float64]
+FISHEYE_COEFFICIENTS = (-0.03, 0.004, 0.0, 0.0)  # k1..k4: a mild real lens, not the ideal r = f·θ
 
 
 @dataclass(frozen=True, slots=True)
@@ -183,10 +191,36 @@ def measure_case(
     )
 
 
+def fisheye_camera(height_m: float = 3.0) -> CameraModel:
+    """The paper's 640×480 overhead camera with an equidistant (fisheye) lens instead.
+
+    Parameters
+    ----------
+    height_m : float
+        Height of the camera above the floor, m.
+
+    Returns
+    -------
+    CameraModel
+        95° horizontal field of view, ``EQUIDISTANT`` model with
+        :data:`FISHEYE_COEFFICIENTS`.
+    """
+    return CameraModel.overhead(
+        height_m,
+        640,
+        480,
+        distortion=DistortionModel.EQUIDISTANT,
+        coefficients=FISHEYE_COEFFICIENTS,
+    )
+
+
 def bench_accuracy(*, frames: int = 30, seed: int = 0) -> dict[str, Any]:
-    """Localization errors for 55/20 mm and 122/50 mm markers, and the z-correction check."""
+    """Errors for 55/20 and 122/50 mm markers, 55 mm through a fisheye, and the z correction."""
     small = measure_case("55mm", 0.055, 0.020, frames=frames, seed=seed)
     large = measure_case("122mm", 0.122, 0.050, frames=frames, seed=seed + 1)
+    fisheye = measure_case(
+        "55mm_fisheye", 0.055, 0.020, frames=frames, seed=seed + 4, camera=fisheye_camera()
+    )
     # the paper's z correction: markers at one constant height (1 m below the camera... 1.0 m up)
     fit_half = measure_case("zfit", 0.055, 0.020, frames=frames, seed=seed + 2, height_m=1.0)
     test_half = measure_case("ztest", 0.055, 0.020, frames=frames, seed=seed + 3, height_m=1.0)
@@ -206,7 +240,11 @@ def bench_accuracy(*, frames: int = 30, seed: int = 0) -> dict[str, Any]:
             }
         )
     return {
-        "cases": {"55mm": small.to_json(), "122mm": large.to_json()},
+        "cases": {
+            "55mm": small.to_json(),
+            "122mm": large.to_json(),
+            "55mm_fisheye": fisheye.to_json(),
+        },
         "zfit": zfit,
         "frames": frames,
     }
