@@ -13,7 +13,7 @@ EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 
 def test_stop_lands_and_disarms_every_drone() -> None:
-    """Setting the stop event mid-hover (what Ctrl-C does) lands the drone; nothing is left armed."""
+    """Setting the stop event mid-hover (what Ctrl-C does) lands the drone, nothing left armed."""
     arena = load_arena(EXAMPLES / "sim.yaml")
     stop = threading.Event()
     timer = threading.Timer(5.0, stop.set)
