@@ -168,3 +168,14 @@ def test_manual_throttle_hovers_near_mid_stick() -> None:
     assert world.fleet.pos[0, 2] > 0.2  # above hover throttle it climbs
     _stream(world, (1500, 1500, 1400, 1500, 1800, 1000, 1000, 1500), 1.5)
     assert world.fleet.vel[0, 2] < 0.0  # below hover throttle it sinks
+
+
+@pytest.mark.timeout(10)
+def test_run_until_a_hair_ahead_terminates() -> None:
+    """A target a picosecond past the current time must not spin (it hung long flights)."""
+    world = World(WorldSpec(), SimParams(), seed=0)
+    world.run_until(39.2)
+    for eps in (1.0e-12, 1.5e-12, 1.9e-12):  # within the tolerance: already there
+        assert world.run_until(world.time_s + eps) == 0
+    assert world.time_s == pytest.approx(39.2, abs=1e-9)
+    assert world.run_until(world.time_s + 1e-9) == 1  # beyond it: the next physics step

@@ -328,17 +328,18 @@ class World:
     def run_until(self, t_s: float) -> int:
         """Advance to ``t_s`` (s), running scheduled events at their step; returns steps taken."""
         dt = self.params.dt_s
+        tol = 1e-9 * dt  # s: one tolerance in all three tests, else a target a hair ahead spins
         steps = 0
         while True:
             due = self._events[0][0] if self._events else math.inf
             target = min(due, t_s)
-            n = max(0, math.ceil((target - self.time_s) / dt - 1e-9))
+            n = max(0, math.ceil((target - self.time_s - tol) / dt))
             self._advance_fleet(n)
             steps += n
-            while self._events and self._events[0][0] <= self.time_s + 1e-12:
+            while self._events and self._events[0][0] <= self.time_s + tol:
                 _, _, action = heapq.heappop(self._events)
                 action()
-            if due > t_s and self.time_s >= t_s - 1e-12:
+            if due > t_s and self.time_s >= t_s - tol:
                 return steps
 
     def step(self, dt_s: float) -> int:
