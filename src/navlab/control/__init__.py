@@ -4,9 +4,32 @@
 measurement, anti-windup, bumpless); :class:`PositionController` runs three of them
 in the world frame and maps their demands to a Pluto's sticks (tilt limit, heading
 rotation, the altitude-hold deadband); :func:`sample_time_s` is the paper's loop
-sample-time budget. Nothing here imports the simulator or keeps a clock.
+sample-time budget; :mod:`~navlab.control.autotune` and
+:mod:`~navlab.control.iterative` tune the gains (relay + rule table + model fit, and the
+paper's iterative procedure), :mod:`~navlab.control.experiments` flies the relay. Nothing
+here imports the simulator or keeps a clock.
 """
 
+from navlab.control.autotune import (
+    PlantModel,
+    RelayResult,
+    SweepPoint,
+    TuningRule,
+    fit_relay_model,
+    oscillation_growth,
+    relay_analysis,
+    rule_gains,
+    simc_gains,
+    simulate_plant,
+    ultimate_from_sweep,
+)
+from navlab.control.iterative import (
+    GainRange,
+    IterativeConfig,
+    IterativeResult,
+    Trial,
+    iterative_tune,
+)
 from navlab.control.pid import Pid, PidGains, PidTerms
 from navlab.control.position import (
     ControllerConfig,
@@ -19,11 +42,27 @@ from navlab.control.sample_time import SampleTime, sample_time_s
 __all__ = [
     "ControlOutput",
     "ControllerConfig",
+    "GainRange",
+    "IterativeConfig",
+    "IterativeResult",
     "Pid",
     "PidGains",
     "PidTerms",
+    "PlantModel",
     "PositionController",
+    "RelayResult",
     "SampleTime",
+    "SweepPoint",
     "ThrottleMode",
+    "Trial",
+    "TuningRule",
+    "fit_relay_model",
+    "iterative_tune",
+    "oscillation_growth",
+    "relay_analysis",
+    "rule_gains",
     "sample_time_s",
+    "simc_gains",
+    "simulate_plant",
+    "ultimate_from_sweep",
 ]

@@ -16,7 +16,14 @@ from numpy.typing import NDArray
 
 from navlab.files import atomic_target
 
-__all__ = ["drift_figure", "hold_figure", "save_figure", "steps_figure"]
+__all__ = [
+    "drift_figure",
+    "hold_figure",
+    "relay_figure",
+    "save_figure",
+    "steps_figure",
+    "tune_step_figure",
+]
 
 
 def drift_figure(
@@ -117,6 +124,93 @@ def steps_figure(
         ax.grid(True, alpha=0.3)
     axes[0].legend(loc="upper right", fontsize="small")
     axes[-1].set_xlabel("time (s)")
+    axes[0].set_title(title)
+    return fig
+
+
+def relay_figure(
+    t_s: NDArray[np.float64],
+    error_m: NDArray[np.float64],
+    output: NDArray[np.float64],
+    *,
+    ku: float,
+    tu_s: float,
+    hysteresis: float,
+    axis: str,
+) -> Figure:
+    """A relay experiment: the error's limit cycle over the relay's square wave.
+
+    Parameters
+    ----------
+    t_s : ndarray of shape (T,)
+        Time, s.
+    error_m : ndarray of shape (T,)
+        Setpoint minus position on the tuned axis, m.
+    output : ndarray of shape (T,)
+        Relay output (µs, or m/s of climb demand for z).
+    ku, tu_s : float
+        The identified ultimate gain and period (shown in the title).
+    hysteresis : float
+        The relay's ε, m (drawn as a band).
+    axis : str
+    """
+    t = np.asarray(t_s, dtype=np.float64)
+    fig = Figure(figsize=(8.0, 5.0), layout="constrained")
+    top, bottom = fig.subplots(2, 1, sharex=True)
+    top.plot(t, 100.0 * np.asarray(error_m), color="C0", linewidth=1.2)
+    top.axhspan(-100.0 * hysteresis, 100.0 * hysteresis, color="grey", alpha=0.25, label="±ε")
+    top.set_ylabel(f"{axis} error (cm)")
+    top.legend(loc="upper right", fontsize="small")
+    top.grid(True, alpha=0.3)
+    bottom.step(t, np.asarray(output), where="post", color="C3", linewidth=1.2)
+    bottom.set_ylabel("relay output (m/s)" if axis == "z" else "relay output (µs)")
+    bottom.set_xlabel("time (s)")
+    bottom.grid(True, alpha=0.3)
+    top.set_title(f"Relay on {axis}: Ku = {ku:.4g}, Tu = {tu_s:.3g} s")
+    return fig
+
+
+def tune_step_figure(
+    t_s: NDArray[np.float64],
+    position_m: NDArray[np.float64],
+    setpoint_m: NDArray[np.float64],
+    output_t_s: NDArray[np.float64],
+    output: NDArray[np.float64],
+    *,
+    axis: int,
+    title: str,
+) -> Figure:
+    """A tuning step flight in four panels: x, y, z against their setpoints, and the demand.
+
+    Parameters
+    ----------
+    t_s : ndarray of shape (T,)
+        Time, s.
+    position_m, setpoint_m : ndarray of shape (T, 3)
+        Position and setpoint, world frame, m (NaN setpoint: none).
+    output_t_s : ndarray of shape (U,)
+        Times of the control steps, s.
+    output : ndarray of shape (U,)
+        The tuned axis's demand (µs, or m/s of climb for z).
+    axis : int
+        The tuned axis (0, 1, 2), drawn bold.
+    title : str
+    """
+    t = np.asarray(t_s, dtype=np.float64)
+    pos = np.asarray(position_m, dtype=np.float64).reshape(-1, 3)
+    sp = np.asarray(setpoint_m, dtype=np.float64).reshape(-1, 3)
+    fig = Figure(figsize=(8.0, 8.0), layout="constrained")
+    axes = fig.subplots(4, 1, sharex=True)
+    for k, (ax, name) in enumerate(zip(axes[:3], "xyz", strict=True)):
+        ax.plot(t, sp[:, k], color="black", linestyle="--", linewidth=1.0, label="setpoint")
+        ax.plot(t, pos[:, k], color=f"C{k}", linewidth=2.0 if k == axis else 1.0, label=name)
+        ax.set_ylabel(f"{name} (m)")
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(loc="upper right", fontsize="small")
+    axes[3].plot(np.asarray(output_t_s), np.asarray(output), color="C3", linewidth=1.0)
+    axes[3].set_ylabel("z demand (m/s)" if axis == 2 else f"{'xyz'[axis]} demand (µs)")
+    axes[3].set_xlabel("time (s)")
+    axes[3].grid(True, alpha=0.3)
     axes[0].set_title(title)
     return fig
 
