@@ -91,7 +91,7 @@ def run_drift_demo(
 
     def run_for(duration: float) -> None:
         end = world.time_s + duration
-        while world.time_s < end - 1e-12:
+        while world.time_s < end - world.time_tolerance_s:
             link.pump()
             world.run_until(min(world.time_s + tick, end))
 

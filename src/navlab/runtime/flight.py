@@ -313,13 +313,13 @@ def fly_lockstep(
             live = [link.next_send_s() for i, link in enumerate(links) if not cut(i)]
             nxt = min([t_s, *live, *(p[0] for p in pending[:1])])
             world.run_until(nxt)
-            while pending and pending[0][0] <= world.time_s + 1e-12:
+            while pending and pending[0][0] <= world.time_s + world.time_tolerance_s:
                 _, _, i, command = heapq.heappop(pending)
                 apply(i, command)
             for i, link in enumerate(links):
                 if not cut(i):
                     link.pump()
-            if nxt >= t_s - 1e-12:
+            if nxt >= t_s - world.time_tolerance_s:
                 return
 
     k = 0

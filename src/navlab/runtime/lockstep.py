@@ -75,7 +75,7 @@ class SimTimeLink:
     def pump(self) -> None:
         """Send what is due at the world's current time and take in arrived replies."""
         now = self.world.time_s
-        while self._next_send <= now + 1e-12:
+        while self._next_send <= now + self.world.time_tolerance_s:
             self.link.send(self.session.batch(now))
             self._next_send += self._period
         data = self.link.receive()

@@ -309,6 +309,15 @@ class World:
         """Simulation time, s."""
         return self.fleet.time_s
 
+    @property
+    def time_tolerance_s(self) -> float:
+        """Times closer than this are the same instant (1e-9 of a physics step), s.
+
+        Everything that compares a target with :attr:`time_s` must use it, or a target a
+        hair ahead is neither reached nor stepped to.
+        """
+        return 1e-9 * self.params.dt_s
+
     def schedule(self, at_s: float, action: Callable[[], None]) -> None:
         """Run ``action`` when the simulation reaches ``at_s`` (s), at that physics step."""
         heapq.heappush(self._events, (at_s, next(self._seq), action))
@@ -328,7 +337,7 @@ class World:
     def run_until(self, t_s: float) -> int:
         """Advance to ``t_s`` (s), running scheduled events at their step; returns steps taken."""
         dt = self.params.dt_s
-        tol = 1e-9 * dt  # s: one tolerance in all three tests, else a target a hair ahead spins
+        tol = self.time_tolerance_s
         steps = 0
         while True:
             due = self._events[0][0] if self._events else math.inf
