@@ -254,3 +254,27 @@ def test_calibrate_intrinsics_from_rendered_views(tmp_path: Path) -> None:
     )
     assert bad.exit_code == 2
     assert "COLSxROWS" in bad.output
+
+
+def test_tune_sim_z_pd_json_and_save(tmp_path: Path) -> None:
+    """`navlab tune --sim --axis z --rule pd --json --save`: the contract; the file's gains fly."""
+    from navlab.config import load_arena
+    from navlab.runtime.flight import flight_config
+
+    saved = tmp_path / "tuned.yaml"
+    args = ["tune", "--sim", "--axis", "z", "--rule", "pd", "--seed", "0", "--json"]
+    result = runner.invoke(app, [*args, "--save", str(saved)])
+    assert result.exit_code == 0, result.output
+    out = json.loads(result.stdout)
+    z = out["axes"]["z"]
+    assert z["ku"] > 0
+    assert z["tu_s"] > 0
+    pd = z["rules"]["pd"]
+    assert {"kp", "ki", "kd", "hold_rms_m", "overshoot_pct", "settle_s", "iae"} <= set(pd)
+    assert out["best"]["z"]["rule"] == "pd"
+    arena = load_arena(saved)
+    gains = arena.controller_config().z
+    assert (gains.kp, gains.ki, gains.kd) == pytest.approx((pd["kp"], pd["ki"], pd["kd"]), abs=1e-3)
+    assert flight_config(arena).controller.z == gains  # what `navlab demo --config` flies
+    bad = runner.invoke(app, ["tune", "--sim", "--axis", "w"])
+    assert bad.exit_code == 2

@@ -62,6 +62,7 @@ __all__ = [
     "TuneResult",
     "default_iterative",
     "default_relay",
+    "run_relay",
     "run_sweep",
     "run_tune",
     "save_gains",
@@ -423,6 +424,33 @@ def _relay_flight(
     if exp.result is None:
         raise TuneError(f"relay on {axis}: {exp.state.value}: {exp.reason or 'never started'}")
     return exp
+
+
+def run_relay(
+    arena: ArenaConfig, axis: str, *, seed: int = 0, settings: RelaySettings | None = None
+) -> RelayResult:
+    """One relay experiment on one axis in the lockstep simulator (no rule flights).
+
+    Parameters
+    ----------
+    arena : ArenaConfig
+    axis : {"x", "y", "z"}
+    seed : int
+    settings : RelaySettings, optional
+        Default :func:`default_relay`.
+
+    Raises
+    ------
+    TuneError
+        The relay found no consistent cycles, aborted, or the drone crashed.
+    """
+    if axis not in AXES:
+        raise InputError(f"--axis: unknown axis {axis!r} (x, y, z or all)")
+    flyer = _Flyer(arena, sim=True, seed=seed, base_dir=None, stop=None, progress=None)
+    config = flyer.arena.controller_config()
+    exp = _relay_flight(flyer, config, axis, settings or default_relay(axis, config))
+    assert exp.result is not None
+    return exp.result
 
 
 def run_sweep(

@@ -1,0 +1,71 @@
+"""Relay tuning on the lockstep simulator against a brute-force sweep, and against the defaults.
+
+The Ku/Tu comparison flies in calm air (the arena's ``sim:`` turbulence off): the sweep's
+growth-per-cycle is a ratio of peaks, and gusts of the size of the oscillation make it
+noise. The hold comparison flies the default (turbulent) simulator. z only: x's Tu is
+≈3 s, so a sweep needs ~15 s per gain (≈100 s of flight), too long for the suite.
+
+Measured (seed 0, calm): relay z Ku 7.21, Tu 0.765 s; sweep (kick 0.03 m) Ku 9.27,
+Tu 0.691 s. Tu agrees within 11 %; the relay's Ku is 22 % low (the describing-function
+error of a delay-dominated loop), so the issue's 15 % on Ku is not met (strict xfail).
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from navlab.config import ArenaConfig
+from navlab.runtime.flight_demo import paper_arena
+from navlab.runtime.tune import TuneResult, run_relay, run_sweep, run_tune
+
+pytestmark = pytest.mark.timeout(120)
+
+SEED = 0
+CALM = {"drone": {"turbulence_sigma_m_s2": 0.0, "turbulence_z_sigma_m_s2": 0.0}}
+
+
+@pytest.fixture(scope="module")
+def calm_arena() -> ArenaConfig:
+    """The paper's arena without turbulence."""
+    return paper_arena().model_copy(update={"sim": CALM})
+
+
+@pytest.fixture(scope="module")
+def z_relay_and_sweep(calm_arena: ArenaConfig) -> tuple[float, float, float, float]:
+    """(relay Ku, relay Tu, sweep Ku, sweep Tu) of z in calm air."""
+    relay = run_relay(calm_arena, "z", seed=SEED)
+    ku, tu, _ = run_sweep(calm_arena, "z", [7.0, 8.0, 9.0, 10.0, 11.0], seed=SEED, kick_m=0.03)
+    return relay.ku, relay.tu_s, ku, tu
+
+
+@pytest.fixture(scope="module")
+def z_tune() -> TuneResult:
+    """Relay + two rules on z in the default (turbulent) simulator."""
+    return run_tune(paper_arena(), axes=["z"], rules=["pd", "classic_pid"], sim=True, seed=SEED)
+
+
+def test_relay_tu_matches_the_sweep_z(z_relay_and_sweep: tuple[float, float, float, float]) -> None:
+    """The relay's Tu is within 15 % of the sweep's; its Ku within 25 % (below it)."""
+    ku_r, tu_r, ku_s, tu_s = z_relay_and_sweep
+    assert tu_r == pytest.approx(tu_s, rel=0.15)
+    assert ku_r == pytest.approx(ku_s, rel=0.25)
+    assert ku_r < ku_s
+
+
+@pytest.mark.xfail(strict=True, reason="relay Ku is ~22 % below the sweep's on z (issue 6)")
+def test_relay_ku_within_15_percent_of_the_sweep_z(
+    z_relay_and_sweep: tuple[float, float, float, float],
+) -> None:
+    """The issue's criterion on Ku (not met yet: the relay underestimates it)."""
+    ku_r, _, ku_s, _ = z_relay_and_sweep
+    assert ku_r == pytest.approx(ku_s, rel=0.15)
+
+
+def test_best_rule_holds_within_20_percent_of_the_defaults_z(z_tune: TuneResult) -> None:
+    """The best rule's hold RMS on z is at most 1.2 × the shipped gains' on the same seed."""
+    z = z_tune.axes["z"]
+    best = z.rules[z.best]
+    assert best.ok
+    assert z.default.ok
+    assert best.hold_rms_m <= 1.2 * z.default.hold_rms_m
+    assert z_tune.best_gains()["z"] == best.gains
