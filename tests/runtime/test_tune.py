@@ -5,9 +5,10 @@ growth-per-cycle is a ratio of peaks, and gusts of the size of the oscillation m
 noise. The hold comparison flies the default (turbulent) simulator. z only: x's Tu is
 ≈3 s, so a sweep needs ~15 s per gain (≈100 s of flight), too long for the suite.
 
-Measured (seed 0, calm): relay z Ku 7.21, Tu 0.765 s; sweep (kick 0.03 m) Ku 9.27,
-Tu 0.691 s. Tu agrees within 11 %; the relay's Ku is 22 % low (the describing-function
-error of a delay-dominated loop), so the issue's 15 % on Ku is not met (strict xfail).
+Measured (seed 0, calm): sweep (kick 0.03 m) Ku 9.27, Tu 0.691 s; the relay's own
+describing-function estimate Ku 7.21 (22 % low: with a dominant dead time the relay's
+harmonics leak through), Tu 0.765 s; the model fitted to the same relay record puts the
+−180° crossing at Ku ≈ 10.1, Tu ≈ 0.64 s, within 10 %.
 """
 
 from __future__ import annotations
@@ -31,11 +32,12 @@ def calm_arena() -> ArenaConfig:
 
 
 @pytest.fixture(scope="module")
-def z_relay_and_sweep(calm_arena: ArenaConfig) -> tuple[float, float, float, float]:
-    """(relay Ku, relay Tu, sweep Ku, sweep Tu) of z in calm air."""
-    relay = run_relay(calm_arena, "z", seed=SEED)
+def z_relay_and_sweep(calm_arena: ArenaConfig) -> tuple[float, float, float, float, float]:
+    """(relay Ku, relay Tu, sweep Ku, sweep Tu, describing-function Ku) of z in calm air."""
+    run = run_relay(calm_arena, "z", seed=SEED)
+    assert run.source == "model"
     ku, tu, _ = run_sweep(calm_arena, "z", [7.0, 8.0, 9.0, 10.0, 11.0], seed=SEED, kick_m=0.03)
-    return relay.ku, relay.tu_s, ku, tu
+    return run.ku, run.tu_s, ku, tu, run.relay.ku
 
 
 @pytest.fixture(scope="module")
@@ -44,21 +46,23 @@ def z_tune() -> TuneResult:
     return run_tune(paper_arena(), axes=["z"], rules=["pd", "classic_pid"], sim=True, seed=SEED)
 
 
-def test_relay_tu_matches_the_sweep_z(z_relay_and_sweep: tuple[float, float, float, float]) -> None:
-    """The relay's Tu is within 15 % of the sweep's; its Ku within 25 % (below it)."""
-    ku_r, tu_r, ku_s, tu_s = z_relay_and_sweep
-    assert tu_r == pytest.approx(tu_s, rel=0.15)
-    assert ku_r == pytest.approx(ku_s, rel=0.25)
-    assert ku_r < ku_s
+Relay = tuple[float, float, float, float, float]
 
 
-@pytest.mark.xfail(strict=True, reason="relay Ku is ~22 % below the sweep's on z (issue 6)")
-def test_relay_ku_within_15_percent_of_the_sweep_z(
-    z_relay_and_sweep: tuple[float, float, float, float],
-) -> None:
-    """The issue's criterion on Ku (not met yet: the relay underestimates it)."""
-    ku_r, _, ku_s, _ = z_relay_and_sweep
+def test_relay_ku_and_tu_within_15_percent_of_the_sweep_z(z_relay_and_sweep: Relay) -> None:
+    """The issue's criterion: relay Ku and Tu within 15 % of the brute-force sweep's.
+
+    The relay's ultimate point comes through the model fitted to its record.
+    """
+    ku_r, tu_r, ku_s, tu_s, _ = z_relay_and_sweep
     assert ku_r == pytest.approx(ku_s, rel=0.15)
+    assert tu_r == pytest.approx(tu_s, rel=0.15)
+
+
+def test_describing_function_alone_underestimates_ku(z_relay_and_sweep: Relay) -> None:
+    """Why the model is used: 4d/(πa) alone comes out well below the sweep's Ku."""
+    _, _, ku_s, _, ku_describing = z_relay_and_sweep
+    assert ku_describing < 0.9 * ku_s
 
 
 def test_best_rule_holds_within_20_percent_of_the_defaults_z(z_tune: TuneResult) -> None:

@@ -314,6 +314,38 @@ class PlantModel:
         s = 1j * w_rad_s
         return complex(self.gain * np.exp(-self.delay_s * s) / (s * (self.lag_s * s + 1.0)))
 
+    def ultimate(self) -> tuple[float, float] | None:
+        """The model's ultimate point (Ku, Tu): where its phase reaches −180°.
+
+        Solves ``atan(ωT) + ωL = π/2`` by bisection; Ku = 1/|G(jωu)|, Tu = 2π/ωu. None
+        when the model never reaches −180° (no lag and no delay) or its gain is not
+        positive.
+
+        A relay's describing-function estimate 4d/(πa) assumes the loop filters the
+        relay's square wave to its fundamental; with a dead time that dominates, the
+        harmonics leak through and Ku comes out low (about 20 % on the Pluto's loops).
+        The model fitted to the same record does not have that bias.
+        """
+        if not self.gain > 0.0 or (self.lag_s <= 0.0 and self.delay_s <= 0.0):
+            return None
+
+        def phase_gap(w: float) -> float:
+            return math.atan(w * self.lag_s) + w * self.delay_s - 0.5 * math.pi
+
+        lo, hi = 1e-9, 1.0
+        while phase_gap(hi) < 0.0:
+            hi *= 2.0
+            if hi > 1e6:
+                return None
+        for _ in range(200):
+            mid = 0.5 * (lo + hi)
+            if phase_gap(mid) < 0.0:
+                lo = mid
+            else:
+                hi = mid
+        wu = 0.5 * (lo + hi)
+        return 1.0 / abs(self.frequency_response(wu)), 2.0 * math.pi / wu
+
 
 def simulate_plant(
     t_s: ArrayLike,

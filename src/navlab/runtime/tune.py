@@ -57,6 +57,7 @@ __all__ = [
     "AXES",
     "MAX_OVERSHOOT_PCT",
     "AxisTune",
+    "RelayRun",
     "RuleFlight",
     "TuneError",
     "TuneResult",
@@ -258,6 +259,8 @@ class AxisTune:
     best : str
         The best rule's name.
     iterative : IterativeResult or None
+    ultimate : RelayRun or None
+        The relay run with the ultimate point the rules used.
     """
 
     axis: str
@@ -268,15 +271,25 @@ class AxisTune:
     default: RuleFlight
     best: str
     iterative: IterativeResult | None = None
+    ultimate: RelayRun | None = None
 
     def to_json(self) -> dict[str, Any]:
-        """The ``axes.AXIS`` object of ``navlab tune --json``."""
+        """The ``axes.AXIS`` object of ``navlab tune --json``.
+
+        ``ku`` and ``tu_s`` are the ultimate point the rules were computed from (the fitted
+        model's, ``ultimate_from``); ``relay.ku_describing`` and ``relay.tu_s`` are the
+        relay's own describing-function estimate.
+        """
+        u = self.ultimate
         out: dict[str, Any] = {
-            "ku": None if self.relay is None else round(self.relay.ku, 4),
-            "tu_s": None if self.relay is None else round(self.relay.tu_s, 4),
+            "ku": None if u is None else round(u.ku, 4),
+            "tu_s": None if u is None else round(u.tu_s, 4),
+            "ultimate_from": None if u is None else u.source,
         }
         if self.relay is not None:
             out["relay"] = {
+                "ku_describing": round(self.relay.ku, 4),
+                "tu_s": round(self.relay.tu_s, 4),
                 "amplitude_m": round(self.relay.amplitude, 5),
                 "relay_amplitude": self.relay.relay_amplitude,
                 "hysteresis_m": self.relay.hysteresis,
@@ -426,9 +439,49 @@ def _relay_flight(
     return exp
 
 
+@dataclass(frozen=True, slots=True)
+class RelayRun:
+    """A relay experiment and the ultimate point it gives.
+
+    Attributes
+    ----------
+    relay : RelayResult
+        The limit cycle and its describing-function estimate (``relay.ku``, ``relay.tu_s``).
+    model : PlantModel or None
+        The model fitted to the relay record (None if the fit failed).
+    ku, tu_s : float
+        The ultimate point used for the rules: the fitted model's −180° crossing
+        (:meth:`PlantModel.ultimate`) when there is a model, else the relay's own.
+    source : str
+        ``"model"`` or ``"relay"``.
+    """
+
+    relay: RelayResult
+    model: PlantModel | None
+    ku: float
+    tu_s: float
+    source: str
+
+
+def _analyse_relay(exp: RelayExperiment) -> tuple[RelayRun, tuple[FloatArray, ...]]:
+    assert exp.result is not None
+    t, e, u, y = exp.record()
+    span = t >= exp.t_start_s if exp.t_start_s is not None else t >= t[0]
+    try:
+        model: PlantModel | None = fit_relay_model(t[span], y[span], u[span], relay=exp.result)
+    except ValueError:
+        model = None
+    ultimate = None if model is None else model.ultimate()
+    if ultimate is None:
+        run = RelayRun(exp.result, model, exp.result.ku, exp.result.tu_s, "relay")
+    else:
+        run = RelayRun(exp.result, model, ultimate[0], ultimate[1], "model")
+    return run, (t, e, u, y)
+
+
 def run_relay(
     arena: ArenaConfig, axis: str, *, seed: int = 0, settings: RelaySettings | None = None
-) -> RelayResult:
+) -> RelayRun:
     """One relay experiment on one axis in the lockstep simulator (no rule flights).
 
     Parameters
@@ -449,8 +502,7 @@ def run_relay(
     flyer = _Flyer(arena, sim=True, seed=seed, base_dir=None, stop=None, progress=None)
     config = flyer.arena.controller_config()
     exp = _relay_flight(flyer, config, axis, settings or default_relay(axis, config))
-    assert exp.result is not None
-    return exp.result
+    return _analyse_relay(exp)[0]
 
 
 def run_sweep(
@@ -591,15 +643,8 @@ def run_tune(
         else:
             settings = (relay or {}).get(axis) or default_relay(axis, config)
             exp = _relay_flight(flyer, config, axis, settings)
-            assert exp.result is not None
-            t, e, u, y = exp.record()
-            span = t >= exp.t_start_s if exp.t_start_s is not None else t >= t[0]
-            try:
-                model: PlantModel | None = fit_relay_model(
-                    t[span], y[span], u[span], relay=exp.result
-                )
-            except ValueError:
-                model = None
+            run, (t, e, u, y) = _analyse_relay(exp)
+            model = run.model
             flights = {}
             for r in chosen:
                 if r == MODEL_RULE:
@@ -607,10 +652,10 @@ def run_tune(
                         continue
                     gains = simc_gains(model, base)
                 else:
-                    gains = rule_gains(r, exp.result.ku, exp.result.tu_s, base)
+                    gains = rule_gains(r, run.ku, run.tu_s, base)
                 flights[r] = _step_flight(flyer, config, axis, r, gains)
             results[axis] = AxisTune(
-                axis, exp.result, model, (t, e, u, y), flights, default, _best(flights)
+                axis, run.relay, model, (t, e, u, y), flights, default, _best(flights), None, run
             )
         if out is not None:
             figures.extend(_figures(results[axis], Path(out)))
