@@ -73,3 +73,15 @@ def test_best_rule_holds_within_20_percent_of_the_defaults_z(z_tune: TuneResult)
     assert z.default.ok
     assert best.hold_rms_m <= 1.2 * z.default.hold_rms_m
     assert z_tune.best_gains()["z"] == best.gains
+
+
+def test_x_relay_works_in_the_default_turbulence() -> None:
+    """The x relay gives consistent cycles in turbulence, near the still-air ultimate point.
+
+    Still air, brute force (measured, see the README): Ku 518 µs/m, Tu 2.73 s.
+    """
+    run = run_relay(paper_arena(), "x", seed=SEED)
+    assert run.source == "model"
+    assert run.relay.period_spread < 0.35
+    assert run.ku == pytest.approx(518.0, rel=0.25)
+    assert run.tu_s == pytest.approx(2.73, rel=0.25)

@@ -89,10 +89,17 @@ class TuneError(NavlabError):
 
 
 def default_relay(axis: str, config: ControllerConfig) -> RelaySettings:
-    """Relay settings of an axis: ±50 µs (x, y, MANUAL z) or ±0.3 m/s climb (ALT_HOLD z)."""
+    """Relay settings of an axis: ±100 µs (x, y, MANUAL z) or ±0.3 m/s climb (ALT_HOLD z).
+
+    x and y need a swing well above the air's own disturbance: at ±50 µs the ~3 s cycles
+    were too irregular to analyse in the simulator's turbulence; ±100 µs gives cycles of
+    about ±0.4 m that agree within 16 % (so the box is 1 m and the tolerance 35 %).
+    """
     if axis == "z" and config.throttle_mode == ThrottleMode.ALT_HOLD:
         return RelaySettings(0.3, hysteresis=0.01, box_m=0.35)
-    return RelaySettings(50.0, hysteresis=0.01, box_m=0.5, timeout_s=35.0)
+    return RelaySettings(
+        100.0, hysteresis=0.02, box_m=1.0, timeout_s=45.0, growth_limit=4.0, tolerance=0.35
+    )
 
 
 def default_iterative(axis: str, config: ControllerConfig) -> IterativeConfig:
