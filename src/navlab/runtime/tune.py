@@ -49,6 +49,7 @@ from navlab.errors import InputError, NavlabError
 from navlab.files import write_atomic
 from navlab.missions import MissionSpec, Waypoint
 from navlab.runtime.flight import fly_lockstep
+from navlab.runtime.flight_metrics import hold_mask
 from navlab.runtime.pipeline import DroneController
 from navlab.runtime.realtime import fly_realtime
 from navlab.viz.figures import relay_figure, save_figure, tune_step_figure
@@ -388,22 +389,6 @@ def _step_mission(axis: str, hover: tuple[float, float, float]) -> MissionSpec:
     )
 
 
-def _held(
-    t: FloatArray, sp: FloatArray, fly: NDArray[np.bool_], settle_s: float
-) -> NDArray[np.bool_]:
-    """Frames in FLY whose setpoint has not changed for ``settle_s``."""
-    held = np.zeros(t.size, dtype=bool)
-    since: int | None = None
-    for k in range(t.size):
-        if not fly[k] or not np.all(np.isfinite(sp[k])):
-            since = None
-            continue
-        if since is None or np.any(np.abs(sp[k] - sp[since]) > 1e-9):
-            since = k
-        held[k] = t[k] - t[since] >= settle_s
-    return held
-
-
 def _step_flight(
     flyer: _Flyer, config: ControllerConfig, axis: str, name: str, gains: PidGains
 ) -> RuleFlight:
@@ -413,7 +398,7 @@ def _step_flight(
     tr = flyer.fly(mission, ctl)
     fly = tr.phase == "fly"
     sp = tr.setpoint_m[:, k]
-    held = _held(tr.t_s, tr.setpoint_m, fly, _SETTLE_S)
+    held = hold_mask(tr.t_s, tr.setpoint_m, fly, _SETTLE_S)
     err = tr.position_m[:, k] - sp
     hold = rms(err[held]) if held.any() else math.nan
     metrics = None
