@@ -1,4 +1,4 @@
-"""Relay analysis, rule table, model fit and the iterative tuner, on models with known answers.
+"""Relay analysis, rule table, brute-force sweep and iterative tuner on models with known answers.
 
 The plant is the integrator with lag and dead time of a Pluto position loop,
 ``G(s) = K e^{-Ls} / (s (T s + 1))``, whose ultimate point is known in closed form:
@@ -20,16 +20,12 @@ from navlab.control import (
     IterativeConfig,
     Pid,
     PidGains,
-    PlantModel,
     SweepPoint,
     TuningRule,
-    fit_relay_model,
     iterative_tune,
     oscillation_growth,
     relay_analysis,
     rule_gains,
-    simc_gains,
-    simulate_plant,
     ultimate_from_sweep,
 )
 from navlab.control.response import StepMetrics, step_metrics
@@ -46,9 +42,16 @@ def ultimate(k: float = K, lag: float = T, delay: float = L) -> tuple[float, flo
 
 
 def loop(
-    control: Callable[[float, float], float], seconds: float, *, bias: float = 0.0
+    control: Callable[[float, float], float],
+    seconds: float,
+    *,
+    bias: float = 0.0,
+    accel: FloatArray | None = None,
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Close ``control(t, error) -> u`` around the model (setpoint 0); returns t, error, u."""
+    """Close ``control(t, error) -> u`` around the model (setpoint 0); returns t, error, u.
+
+    ``accel`` (one value per step, m/s²) is a disturbance acceleration added to the velocity.
+    """
     n = round(seconds / H)
     lag_n = round(L / H)
     a = math.exp(-H / T)
@@ -64,6 +67,8 @@ def loop(
         ud = K * (queue.pop(0) + bias)
         y += ud * H + (v - ud) * T * (1.0 - a)
         v = ud + (v - ud) * a
+        if accel is not None:
+            v += accel[k] * H
     return ts, es, us
 
 
@@ -145,40 +150,6 @@ def test_rule_gains_rejects_bad_input() -> None:
         rule_gains("zn", 1.0, 1.0, base)
     with pytest.raises(ValueError, match="ku > 0"):
         rule_gains("pd", 0.0, 1.0, base)
-
-
-def test_model_fit_recovers_the_plant_from_relay_data() -> None:
-    """The fitted K, T, L are within 10 % of the plant that made the relay data (with a trim)."""
-    t, e, u = loop(relay(50.0, 0.005), 25.0, bias=4.0)
-    r = relay_analysis(t, e, u, hysteresis=0.005)
-    m = fit_relay_model(t, -e, u, relay=r)
-    assert m.gain == pytest.approx(K, rel=0.1)
-    assert m.lag_s == pytest.approx(T, rel=0.1)
-    assert m.delay_s == pytest.approx(L, rel=0.1)
-    assert m.rmse < 1e-3
-    g = m.frequency_response(r.wu_rad_s)
-    assert math.degrees(np.angle(g)) == pytest.approx(-180.0, abs=15.0)
-
-
-def test_simulate_plant_integrates_a_constant_input() -> None:
-    """A constant input settles to velocity K·u: y grows by K·u per second."""
-    t = np.arange(0.0, 20.0, 0.01)
-    y = simulate_plant(t, np.full(t.size, 10.0), gain=0.1, lag_s=0.5, delay_s=0.0)
-    assert (y[-1] - y[-101]) / 1.0 == pytest.approx(1.0, rel=1e-3)
-
-
-def test_simc_forms() -> None:
-    """SIMC: the integrating-with-lag form, and the double-integrator form for a long lag."""
-    base = PidGains(kp=1.0)
-    short = simc_gains(PlantModel(1.0, 0.1, 0.1, 0.0), base)
-    kc, ti, td = 1.0 / 0.2, 0.8, 0.1
-    assert short.kp == pytest.approx(kc * (1 + td / ti))
-    assert short.ki == pytest.approx(kc / ti)
-    assert short.kd == pytest.approx(kc * td)
-    long = simc_gains(PlantModel(0.03, 2.0, 0.1, 0.0), base)
-    kc = 1.0 / (4 * (0.03 / 2.0) * 0.2**2)
-    assert long.kp == pytest.approx(2 * kc)
-    assert long.kd == pytest.approx(kc * 0.8)
 
 
 def test_sweep_finds_the_ultimate_gain() -> None:

@@ -4,25 +4,25 @@
 measurement, anti-windup, bumpless); :class:`PositionController` runs three of them
 in the world frame and maps their demands to a Pluto's sticks (tilt limit, heading
 rotation, the altitude-hold deadband); :func:`sample_time_s` is the paper's loop
-sample-time budget; :mod:`~navlab.control.autotune` and
-:mod:`~navlab.control.iterative` tune the gains (relay + rule table + model fit, and the
-paper's iterative procedure), :mod:`~navlab.control.experiments` flies the relay. Nothing
+sample-time budget; :mod:`~navlab.control.autotune` (relay + rule table),
+:mod:`~navlab.control.identify` (a plant model fitted to the relay record),
+:mod:`~navlab.control.design` (gains from that model) and
+:mod:`~navlab.control.iterative` (the paper's iterative procedure) tune the gains,
+:mod:`~navlab.control.experiments` flies the relay. Nothing
 here imports the simulator or keeps a clock.
 """
 
 from navlab.control.autotune import (
-    PlantModel,
     RelayResult,
     SweepPoint,
     TuningRule,
-    fit_relay_model,
     oscillation_growth,
     relay_analysis,
     rule_gains,
-    simc_gains,
-    simulate_plant,
     ultimate_from_sweep,
 )
+from navlab.control.design import LoopMargins, h2_gains, loop_margins, simc_gains
+from navlab.control.identify import PlantModel, fit_relay_model, simulate_plant
 from navlab.control.iterative import (
     GainRange,
     IterativeConfig,
@@ -45,6 +45,7 @@ __all__ = [
     "GainRange",
     "IterativeConfig",
     "IterativeResult",
+    "LoopMargins",
     "Pid",
     "PidGains",
     "PidTerms",
@@ -57,7 +58,9 @@ __all__ = [
     "Trial",
     "TuningRule",
     "fit_relay_model",
+    "h2_gains",
     "iterative_tune",
+    "loop_margins",
     "oscillation_growth",
     "relay_analysis",
     "rule_gains",

@@ -1,4 +1,4 @@
-r"""PID auto-tuning from a relay experiment: the ultimate point, tuning rules, a model fit.
+r"""PID auto-tuning from a relay experiment: the ultimate point and the tuning rules.
 
 A relay of amplitude ±d around the operating point drives one loop into a limit cycle
 of amplitude a and period Tu (Åström–Hägglund). The describing function of the relay
@@ -12,12 +12,11 @@ gives the ultimate gain
 in the loop's units (stick µs per m for x/y, (m/s) per m for the altitude-hold climb
 demand). :func:`relay_analysis` finds the cycles in sampled data; :func:`rule_gains`
 turns (Ku, Tu) into PID gains with the Ziegler–Nichols family of rules
-(:class:`TuningRule`, ``Ki = Kp/Ti``, ``Kd = Kp·Td``); :func:`fit_relay_model` fits an
-integrator-with-lag-and-delay model ``K e^{-Ls} / (s (T s + 1))`` to the same data and
-:func:`simc_gains` derives gains from it with Skogestad's SIMC rules. For validation,
-:func:`oscillation_growth` and :func:`ultimate_from_sweep` find (Ku, Tu) the brute-force
-way, from P-only runs of rising gain. Nothing here flies: the experiments are in
-:mod:`navlab.runtime.tune`.
+(:class:`TuningRule`, ``Ki = Kp/Ti``, ``Kd = Kp·Td``). The model fitted to the same record
+is in :mod:`navlab.control.identify`, gains from it in :mod:`navlab.control.design`. For
+validation, :func:`oscillation_growth` and :func:`ultimate_from_sweep` find (Ku, Tu) the
+brute-force way, from P-only runs of rising gain. Nothing here flies: the experiments
+are in :mod:`navlab.runtime.tune`.
 
 References
 ----------
@@ -26,8 +25,6 @@ References
 .. [2] J. G. Ziegler and N. B. Nichols, "Optimum settings for automatic controllers",
    *Trans. ASME* 64, 1942, 759–768; the Pessen and "some/no overshoot" variants as
    tabulated in ``shared/reference/ecosystem.md`` §4.4.
-.. [3] S. Skogestad, "Simple analytic rules for model reduction and PID controller
-   tuning", *J. Process Control* 13(4), 2003, 291–309 (SIMC).
 """
 
 from __future__ import annotations
@@ -39,22 +36,16 @@ from enum import StrEnum
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import least_squares
-from scipy.signal import lfilter
 
 from navlab.control.pid import PidGains
 
 __all__ = [
-    "PlantModel",
     "RelayResult",
     "SweepPoint",
     "TuningRule",
-    "fit_relay_model",
     "oscillation_growth",
     "relay_analysis",
     "rule_gains",
-    "simc_gains",
-    "simulate_plant",
     "ultimate_from_sweep",
 ]
 
@@ -281,233 +272,6 @@ def relay_analysis(
         t_start_s=float(t[starts[0]]),
         t_end_s=float(t[starts[-1]]),
     )
-
-
-# -- model fit -----------------------------------------------------------------------------
-@dataclass(frozen=True, slots=True)
-class PlantModel:
-    r"""An integrator with a lag and a dead time, :math:`G(s) = K e^{-Ls} / (s (T s + 1))`.
-
-    The shape of one position loop of a Pluto seen from the controller: a stick (µs) sets
-    a tilt, hence an acceleration against drag (x, y), or the altitude hold's climb rate
-    through its vertical-speed loop (z); the position integrates the velocity.
-
-    Attributes
-    ----------
-    gain : float
-        K: steady velocity per unit of output, measurement units/s per output unit.
-    lag_s : float
-        T: time constant of the velocity response, s.
-    delay_s : float
-        L: dead time (camera, link, attitude loop beyond the lag), s.
-    rmse : float
-        RMS residual of the fit, measurement units.
-    """
-
-    gain: float
-    lag_s: float
-    delay_s: float
-    rmse: float
-
-    def frequency_response(self, w_rad_s: float) -> complex:
-        """G(jω) at angular frequency ``w_rad_s`` (rad/s)."""
-        s = 1j * w_rad_s
-        return complex(self.gain * np.exp(-self.delay_s * s) / (s * (self.lag_s * s + 1.0)))
-
-    def ultimate(self) -> tuple[float, float] | None:
-        """The model's ultimate point (Ku, Tu): where its phase reaches −180°.
-
-        Solves ``atan(ωT) + ωL = π/2`` by bisection; Ku = 1/|G(jωu)|, Tu = 2π/ωu. None
-        when the model never reaches −180° (no lag and no delay) or its gain is not
-        positive.
-
-        A relay's describing-function estimate 4d/(πa) assumes the loop filters the
-        relay's square wave to its fundamental; with a dead time that dominates, the
-        harmonics leak through and Ku comes out low (about 20 % on the Pluto's loops).
-        The model fitted to the same record does not have that bias.
-        """
-        if not self.gain > 0.0 or (self.lag_s <= 0.0 and self.delay_s <= 0.0):
-            return None
-
-        def phase_gap(w: float) -> float:
-            return math.atan(w * self.lag_s) + w * self.delay_s - 0.5 * math.pi
-
-        lo, hi = 1e-9, 1.0
-        while phase_gap(hi) < 0.0:
-            hi *= 2.0
-            if hi > 1e6:
-                return None
-        for _ in range(200):
-            mid = 0.5 * (lo + hi)
-            if phase_gap(mid) < 0.0:
-                lo = mid
-            else:
-                hi = mid
-        wu = 0.5 * (lo + hi)
-        return 1.0 / abs(self.frequency_response(wu)), 2.0 * math.pi / wu
-
-
-def simulate_plant(
-    t_s: ArrayLike,
-    u: ArrayLike,
-    *,
-    gain: float,
-    lag_s: float,
-    delay_s: float,
-    bias: float = 0.0,
-    y0: float = 0.0,
-    v0: float = 0.0,
-) -> FloatArray:
-    """Response of :class:`PlantModel` to a sampled input.
-
-    The delayed input ``u(t − L)`` is interpolated linearly between samples (so the
-    response is smooth in L) and held over each sample interval; the lag and the
-    integrator are then stepped exactly.
-
-    Parameters
-    ----------
-    t_s : array_like of shape (T,)
-        Sample times, s, increasing and evenly spaced.
-    u : array_like of shape (T,)
-        Input, output units.
-    gain, lag_s, delay_s : float
-        K, T (> 0), L (≥ 0) of the model.
-    bias : float
-        Constant added to the input (an unknown trim), output units.
-    y0, v0 : float
-        Initial output and its rate.
-
-    Returns
-    -------
-    ndarray of shape (T,)
-        The output at the sample times, measurement units.
-    """
-    t = np.asarray(t_s, dtype=np.float64).reshape(-1)
-    uu = np.asarray(u, dtype=np.float64).reshape(-1)
-    h = float(t[1] - t[0]) if t.size > 1 else 0.0
-    target = gain * (np.interp(t - delay_s, t, uu) + bias)
-    a = math.exp(-h / lag_s)
-    # v[k+1] = a·v[k] + (1 − a)·target[k], v[0] = v0
-    v_next, _ = lfilter([1.0 - a], [1.0, -a], target, zi=[a * v0])
-    v = np.concatenate(([v0], v_next[:-1]))
-    dy = target * h + (v - target) * lag_s * (1.0 - a)
-    return np.concatenate(([y0], y0 + np.cumsum(dy[:-1])))
-
-
-def _uniform(t: FloatArray, *values: FloatArray) -> list[FloatArray]:
-    """The samples resampled on an even grid at their median spacing."""
-    h = float(np.median(np.diff(t)))
-    grid = t[0] + h * np.arange(round((t[-1] - t[0]) / h) + 1)
-    return [grid, *(np.interp(grid, t, v) for v in values)]
-
-
-def fit_relay_model(
-    t_s: ArrayLike,
-    measurement: ArrayLike,
-    output: ArrayLike,
-    *,
-    relay: RelayResult | None = None,
-) -> PlantModel:
-    """Least-squares fit of :class:`PlantModel` to a relay experiment (or any record).
-
-    The model is simulated from the recorded output and fitted, with an input bias and
-    the initial state, to the measurement; the start comes from the relay's ultimate
-    point (phase −180° and gain 1/Ku at ωu) when ``relay`` is given.
-
-    Parameters
-    ----------
-    t_s : array_like of shape (T,)
-        Sample times, s.
-    measurement : array_like of shape (T,)
-        The controlled variable (e.g. position), measurement units.
-    output : array_like of shape (T,)
-        The controller's output that drove it, output units.
-    relay : RelayResult, optional
-
-    Returns
-    -------
-    PlantModel
-
-    Raises
-    ------
-    ValueError
-        Bad arrays or a fit that fails.
-    """
-    t, y, u = _arrays("fit_relay_model", t_s, measurement, output)
-    t, y, u = _uniform(t - t[0], y, u)
-    span = float(t[-1])
-    scale_y = max(float(np.std(y)), 1e-6)
-    if relay is not None:
-        w = relay.wu_rad_s
-        lag0 = min(max(0.5 / w, 0.02), 10.0)
-        delay0 = max(math.pi / 2.0 - math.atan(w * lag0), 0.01) / w
-        gain0 = w * math.hypot(1.0, w * lag0) / relay.ku
-        bias0 = -relay.bias
-    else:
-        lag0, delay0 = 0.3, 0.1
-        gain0 = float(np.ptp(np.gradient(y, t))) / max(float(np.ptp(u)), 1e-9)
-        bias0 = -float(np.mean(u))
-    v0 = float((y[min(5, y.size - 1)] - y[0]) / max(t[min(5, y.size - 1)], 1e-9))
-    x0 = np.array([math.log(gain0), math.log(lag0), delay0, bias0, y[0], v0])
-
-    def residual(p: FloatArray) -> FloatArray:
-        model = simulate_plant(
-            t, u, gain=math.exp(p[0]), lag_s=math.exp(p[1]), delay_s=p[2],
-            bias=p[3], y0=p[4], v0=p[5],
-        )  # fmt: skip
-        return (model - y) / scale_y
-
-    du = max(float(np.ptp(u)), 1e-9)
-    lower = [-np.inf, math.log(1e-3), 0.0, -10.0 * du, -np.inf, -np.inf]
-    upper = [np.inf, math.log(50.0), max(0.5 * span, 0.02), 10.0 * du, np.inf, np.inf]
-    x0 = np.clip(x0, np.array(lower) + 1e-9, np.array(upper) - 1e-9)
-    try:
-        sol = least_squares(residual, x0, bounds=(lower, upper), x_scale="jac")
-    except ValueError as err:  # pragma: no cover - scipy input checks
-        raise ValueError(f"fit_relay_model: the fit failed: {err}") from err
-    if not sol.success:
-        raise ValueError(f"fit_relay_model: the fit did not converge: {sol.message}")
-    rmse = float(np.sqrt(np.mean((sol.fun * scale_y) ** 2)))
-    return PlantModel(
-        gain=math.exp(sol.x[0]), lag_s=math.exp(sol.x[1]), delay_s=float(sol.x[2]), rmse=rmse
-    )
-
-
-def simc_gains(model: PlantModel, base: PidGains, *, tau_c_s: float | None = None) -> PidGains:
-    r"""PID gains from a :class:`PlantModel` by Skogestad's SIMC rules.
-
-    Integrating process with lag, ``k e^{-θs}/(s(τ₂s+1))``: series-form
-    ``Kc = 1/(k(τc+θ))``, ``τI = 4(τc+θ)``, ``τD = τ₂``. When the lag is long
-    (``τ₂ ≥ 4(τc+θ)``) the process is treated as a double integrator ``k'' = k/τ₂``:
-    ``Kc = 1/(4k''(τc+θ)²)``, ``τI = τD = 4(τc+θ)``. The series PID
-    ``Kc(1 + 1/(τI s))(1 + τD s)`` becomes the parallel gains ``kp = Kc(1 + τD/τI)``,
-    ``ki = Kc/τI``, ``kd = Kc·τD``.
-
-    Parameters
-    ----------
-    model : PlantModel
-    base : PidGains
-        Limits, filter, weight and integral zone to keep.
-    tau_c_s : float, optional
-        Desired closed-loop time constant, s (default θ, SIMC's "tight but robust"
-        choice; never below 10 ms).
-
-    Returns
-    -------
-    PidGains
-    """
-    theta = model.delay_s
-    tau_c = max(theta if tau_c_s is None else tau_c_s, 0.01)
-    horizon = tau_c + theta
-    if model.lag_s >= 4.0 * horizon:
-        k2 = model.gain / model.lag_s
-        kc = 1.0 / (4.0 * k2 * horizon * horizon)
-        tau_i = tau_d = 4.0 * horizon
-    else:
-        kc = 1.0 / (model.gain * horizon)
-        tau_i = 4.0 * horizon
-        tau_d = model.lag_s
-    return replace(base, kp=kc * (1.0 + tau_d / tau_i), ki=kc / tau_i, kd=kc * tau_d)
 
 
 # -- brute force ---------------------------------------------------------------------------
