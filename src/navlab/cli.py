@@ -354,7 +354,12 @@ def tune(
         TuneMethod, typer.Option("--method", help="Relay (ZN rules + model) or iterative.")
     ] = TuneMethod.relay,
     rule: Annotated[
-        str, typer.Option("--rule", help="Relay rule to fly (p, pi, pd, classic_pid, ...) or all.")
+        str,
+        typer.Option(
+            "--rule",
+            help="Relay rules to fly, comma-separated (p, pi, pd, classic_pid, pessen, "
+            "some_overshoot, no_overshoot, simc, h2) or all.",
+        ),
     ] = "all",
     sim: Annotated[bool, typer.Option("--sim", help="Fly the lockstep simulator.")] = False,
     seed: Annotated[int, typer.Option("--seed", help="Simulator seed.")] = 0,
@@ -385,7 +390,7 @@ def tune(
             )
         arena = paper_arena() if config is None else load_arena(config)
         axes = AXES if axis == TuneAxis.all else (axis.value,)
-        rules = None if rule == "all" else [rule]
+        rules = None if rule == "all" else [r.strip() for r in rule.split(",") if r.strip()]
         with _progress("tuning", enabled=not as_json) as tick:
             result = run_tune(
                 arena, axes=axes, method=method.value, rules=rules, sim=sim, seed=seed, out=out,

@@ -2,13 +2,15 @@
 
 The Ku/Tu comparison flies in calm air (the arena's ``sim:`` turbulence off): the sweep's
 growth-per-cycle is a ratio of peaks, and gusts of the size of the oscillation make it
-noise. The hold comparison flies the default (turbulent) simulator. z only: x's Tu is
-≈3 s, so a sweep needs ~15 s per gain (≈100 s of flight), too long for the suite.
+noise. The hold comparisons fly the default (turbulent) simulator. The sweep is on z
+only: x's Tu is ≈3 s, so a sweep needs ~15 s per gain (≈100 s of flight), too long for
+the suite; x's relay is checked against the sweep value measured once (README).
 
 Measured (seed 0, calm): sweep (kick 0.03 m) Ku 9.27, Tu 0.691 s; the relay's own
 describing-function estimate Ku 7.21 (22 % low: with a dominant dead time the relay's
-harmonics leak through), Tu 0.765 s; the model fitted to the same relay record puts the
-−180° crossing at Ku ≈ 10.1, Tu ≈ 0.64 s, within 10 %.
+harmonics leak through), Tu 0.765 s; the model fitted to the same relay record (multi-step
+prediction error) puts the −180° crossing at Ku 9.27, Tu 0.664 s, within 4 %. x flies the
+whole relay + design in the default turbulence (≈ 60 s of simulated flight).
 """
 
 from __future__ import annotations
@@ -75,13 +77,40 @@ def test_best_rule_holds_within_20_percent_of_the_defaults_z(z_tune: TuneResult)
     assert z_tune.best_gains()["z"] == best.gains
 
 
-def test_x_relay_works_in_the_default_turbulence() -> None:
-    """The x relay gives consistent cycles in turbulence, near the still-air ultimate point.
+@pytest.fixture(scope="module")
+def x_tune() -> TuneResult:
+    """Relay + the model-based designs on x in the default (turbulent) simulator."""
+    return run_tune(paper_arena(), axes=["x"], rules=["h2"], sim=True, seed=SEED)
 
-    Still air, brute force (measured, see the README): Ku 518 µs/m, Tu 2.73 s.
+
+def test_x_relay_in_turbulence_finds_the_still_air_ultimate_point(x_tune: TuneResult) -> None:
+    """In gusts of 0.3 m/s² the model still finds the still-air ultimate point.
+
+    Still-air sweep (measured once, see the README): Ku 518 µs/m, Tu 2.73 s. Seed 0 gives
+    Ku 588 (+14 %), Tu 2.54 s (−7 %); the output-error fit it replaced gave a 0.7 s delay.
     """
-    run = run_relay(paper_arena(), "x", seed=SEED)
-    assert run.source == "model"
-    assert run.relay.period_spread < 0.35
-    assert run.ku == pytest.approx(518.0, rel=0.25)
-    assert run.tu_s == pytest.approx(2.73, rel=0.25)
+    x = x_tune.axes["x"]
+    assert x.ultimate is not None
+    assert x.ultimate.source == "model"
+    assert x.relay is not None
+    assert x.relay.period_spread < 0.35
+    assert x.ultimate.ku == pytest.approx(518.0, rel=0.25)
+    assert x.ultimate.tu_s == pytest.approx(2.73, rel=0.25)
+    assert x.model is not None
+    assert 0.05 <= x.model.delay_s <= 0.15
+
+
+def test_best_design_holds_within_20_percent_of_the_defaults_x(x_tune: TuneResult) -> None:
+    """The issue's criterion on x in turbulence: the best design within 1.2 × the defaults.
+
+    The model-based design's hold RMS after a 1 m step against the hand-tuned defaults'
+    on the same seed: 1.46 vs 1.39 cm.
+    """
+    x = x_tune.axes["x"]
+    assert x.best == "h2"
+    h2 = x.rules["h2"]
+    assert h2.ok
+    assert x.default.ok
+    assert h2.hold_rms_m <= 1.2 * x.default.hold_rms_m
+    assert h2.metrics is not None
+    assert h2.metrics.overshoot_pct < 10.0

@@ -78,6 +78,10 @@ class RelaySettings:
         Consistent cycles needed and leading cycles ignored (:func:`relay_analysis`).
     tolerance : float
         Consistency of the cycles (:func:`relay_analysis`).
+    min_run_s : float
+        Keep the relay going at least this long, s, even once the cycles are consistent:
+        the model fit (:func:`~navlab.control.identify.fit_relay_model`) wants more of
+        the record than Ku and Tu do. At the timeout the last consistent cycles are used.
     """
 
     amplitude: float
@@ -89,11 +93,12 @@ class RelaySettings:
     cycles: int = 4
     discard: int = 1
     tolerance: float = 0.2
+    min_run_s: float = 0.0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.amplitude) and self.amplitude > 0.0):
             raise ValueError(f"RelaySettings.amplitude must be > 0, got {self.amplitude}")
-        for name in ("hysteresis", "warmup_s"):
+        for name in ("hysteresis", "warmup_s", "min_run_s"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"RelaySettings.{name} must be >= 0, got {value}")
@@ -190,6 +195,7 @@ class RelayExperiment(_AxisExperiment):
             )
         self.settings = settings
         self.result: RelayResult | None = None
+        self._consistent: RelayResult | None = None  # the latest consistent analysis
         self._level = 0
         self._t: list[float] = []
         self._e: list[float] = []
@@ -256,7 +262,7 @@ class RelayExperiment(_AxisExperiment):
         self._u.append(u)
         self._y.append(float(pos[self.axis]))
         if switched and self._level > 0:
-            self._try_finish()
+            self._try_finish(t_s - self.t_start_s)
 
     def _analyse(self) -> RelayResult:
         s = self.settings
@@ -266,19 +272,25 @@ class RelayExperiment(_AxisExperiment):
             tolerance=s.tolerance,
         )  # fmt: skip
 
-    def _try_finish(self) -> None:
+    def _try_finish(self, ran_s: float) -> None:
         try:
-            self.result = self._analyse()
+            self._consistent = self._analyse()
         except ValueError:
             return
-        self._release(ExperimentState.DONE, f"{self.settings.cycles} consistent cycles")
+        if ran_s >= self.settings.min_run_s:
+            self.result = self._consistent
+            self._release(ExperimentState.DONE, f"{self.settings.cycles} consistent cycles")
 
     def _finish(self, state: ExperimentState) -> None:
         try:
             self.result = self._analyse()
             reason = "timeout; the last cycles are consistent"
         except ValueError as err:
-            reason = f"timeout: {err}"
+            self.result = self._consistent
+            if self.result is None:
+                reason = f"timeout: {err}"
+            else:
+                reason = "timeout; using the last consistent cycles"
         self._release(state, reason)
 
 

@@ -28,21 +28,20 @@ from numpy.typing import NDArray
 from navlab.config import ArenaConfig, load_arena
 from navlab.control import ControllerConfig, PidGains, PositionController, ThrottleMode
 from navlab.control.autotune import (
-    PlantModel,
     RelayResult,
     SweepPoint,
     TuningRule,
-    fit_relay_model,
     rule_gains,
-    simc_gains,
     ultimate_from_sweep,
 )
+from navlab.control.design import h2_gains, simc_gains
 from navlab.control.experiments import (
     RecordingController,
     RelayExperiment,
     RelaySettings,
     SweepExperiment,
 )
+from navlab.control.identify import PlantModel, fit_relay_model
 from navlab.control.iterative import GainRange, IterativeConfig, IterativeResult, iterative_tune
 from navlab.control.response import StepMetrics, rms, step_metrics
 from navlab.errors import InputError, NavlabError
@@ -78,11 +77,14 @@ AXES = ("x", "y", "z")
 MAX_OVERSHOOT_PCT = 25.0
 """Largest step overshoot of a rule that can be *best*, %."""
 
-MODEL_RULE = "simc"
-"""Name of the model-based (fitted model + SIMC) rule in the results."""
+MODEL_RULES = ("simc", "h2")
+"""Names of the model-based rules in the results: SIMC on the fitted model
+(:func:`~navlab.control.design.simc_gains`) and the minimum-variance design under the
+identified turbulence with Ms ≤ 2 (:func:`~navlab.control.design.h2_gains`)."""
 
 _HOVER_Z_M = 1.0
 _SETTLE_S = 3.0
+_HOLD_S = 15.0  # at the step's target: 12 s of hold error after the 3 s to settle
 
 
 class TuneError(NavlabError):
@@ -94,13 +96,16 @@ def default_relay(axis: str, config: ControllerConfig) -> RelaySettings:
 
     x and y need a swing well above the air's own disturbance: at ±50 µs the ~3 s cycles
     were too irregular to analyse in the simulator's turbulence; ±100 µs gives cycles of
-    about ±0.4 m that agree within 16 % (so the box is 1 m and the tolerance 35 %).
+    about ±0.4 m that agree within 16 % (so the box is 1 m and the tolerance 35 %). The
+    relay runs at least 30 s on x/y (≈ 10 cycles) and 8 s on z (≈ 12): the model fit's
+    delay varied by 40 % between seeds on records of 4–5 cycles.
     """
     if axis == "z" and config.throttle_mode == ThrottleMode.ALT_HOLD:
-        return RelaySettings(0.3, hysteresis=0.01, box_m=0.35)
+        return RelaySettings(0.3, hysteresis=0.01, box_m=0.35, min_run_s=8.0)
     return RelaySettings(
-        100.0, hysteresis=0.02, box_m=1.0, timeout_s=45.0, growth_limit=4.0, tolerance=0.35
-    )
+        100.0, hysteresis=0.02, box_m=1.0, timeout_s=45.0, growth_limit=4.0, tolerance=0.35,
+        min_run_s=30.0,
+    )  # fmt: skip
 
 
 def default_iterative(axis: str, config: ControllerConfig) -> IterativeConfig:
@@ -115,9 +120,12 @@ def default_iterative(axis: str, config: ControllerConfig) -> IterativeConfig:
             kp=GainRange(100.0, 1000.0), ki=GainRange(0.0, 500.0), kd=GainRange(0.0, 500.0),
             kp_from_top=True,
         )  # fmt: skip
+    # P alone never settles a double integrator with delay, so the Kp phase walks the
+    # whole range (21 flights) before Kd can damp it: the budget leaves room for Kd and Ki.
     return IterativeConfig(
-        kp=GainRange(200.0, 2000.0), ki=GainRange(0.0, 600.0), kd=GainRange(0.0, 1000.0)
-    )
+        kp=GainRange(200.0, 2000.0), ki=GainRange(0.0, 600.0), kd=GainRange(0.0, 1000.0),
+        max_evaluations=45,
+    )  # fmt: skip
 
 
 def _axis_gains(config: ControllerConfig, axis: str) -> PidGains:
@@ -309,6 +317,8 @@ class AxisTune:
                 "lag_s": round(self.model.lag_s, 4),
                 "delay_s": round(self.model.delay_s, 4),
                 "rmse_m": round(self.model.rmse, 5),
+                "disturbance_tau_s": _r(self.model.disturbance_tau_s, 4),
+                "horizon_s": _r(self.model.horizon_s, 4),
             }
         out["rules"] = {name: f.to_json() for name, f in self.rules.items()}
         out["default"] = self.default.to_json()
@@ -384,7 +394,7 @@ def _step_mission(axis: str, hover: tuple[float, float, float]) -> MissionSpec:
     return MissionSpec(
         name=f"tune step {axis}",
         kind="waypoints",
-        waypoints=(Waypoint(hover, 0.05, 3.0), Waypoint((b[0], b[1], b[2]), 0.05, 8.0)),
+        waypoints=(Waypoint(hover, 0.05, 3.0), Waypoint((b[0], b[1], b[2]), 0.05, _HOLD_S)),
         max_duration_s=60.0,
     )
 
@@ -601,14 +611,14 @@ def run_tune(
             raise InputError(f"--axis: unknown axis {a!r} (x, y, z or all)")
     if method not in ("relay", "iterative"):
         raise InputError(f"--method: unknown method {method!r} (relay, iterative)")
-    known = [r.value for r in TuningRule] + [MODEL_RULE]
+    known = [*(r.value for r in TuningRule), *MODEL_RULES]
     chosen = known if rules is None else list(rules)
     for r in chosen:
         if r not in known:
             raise InputError(f"--rule: unknown rule {r!r} (one of {', '.join(known)}, all)")
     if not sim and arena.drones[0].address is None:
         raise InputError("drones.0.address: needed to tune a real drone (or use --sim)")
-    expected = len(axes) * (45.0 + 25.0 * (len(chosen) + 1))
+    expected = len(axes) * (50.0 + 32.0 * (len(chosen) + 1))
     flyer = _Flyer(
         arena, sim=sim, seed=seed, base_dir=base_dir, stop=stop,
         progress=None if progress is None else (lambda t: progress(t, expected)),
@@ -639,10 +649,13 @@ def run_tune(
             model = run.model
             flights = {}
             for r in chosen:
-                if r == MODEL_RULE:
+                if r in MODEL_RULES:
                     if model is None:
                         continue
-                    gains = simc_gains(model, base)
+                    try:
+                        gains = simc_gains(model, base) if r == "simc" else h2_gains(model, base)
+                    except ValueError:
+                        continue
                 else:
                     gains = rule_gains(r, run.ku, run.tu_s, base)
                 flights[r] = _step_flight(flyer, config, axis, r, gains)
