@@ -104,7 +104,7 @@ def test_best_design_holds_within_20_percent_of_the_defaults_x(x_tune: TuneResul
     """The issue's criterion on x in turbulence: the best design within 1.2 × the defaults.
 
     The model-based design's hold RMS after a 1 m step against the hand-tuned defaults'
-    on the same seed: 1.46 vs 1.39 cm.
+    on the same seed: 1.89 vs 1.93 cm (seeds 0–4: 0.98–1.19 ×, README).
     """
     x = x_tune.axes["x"]
     assert x.best == "h2"
