@@ -358,7 +358,7 @@ def tune(
         typer.Option(
             "--rule",
             help="Relay rules to fly, comma-separated (p, pi, pd, classic_pid, pessen, "
-            "some_overshoot, no_overshoot, simc, h2) or all.",
+            "some_overshoot, no_overshoot, simc, h2, h2_robust) or all.",
         ),
     ] = "all",
     sim: Annotated[bool, typer.Option("--sim", help="Fly the lockstep simulator.")] = False,

@@ -40,13 +40,19 @@ def test_loop_margins_tell_stable_from_unstable() -> None:
     assert not bad.stable
     assert bad.ms == math.inf
     assert not loop_margins(X_AXIS, PidGains(kp=500.0, ki=1e5)).stable
+    # tiny gains and long integral times are stable (the grid reaches low enough)
+    assert loop_margins(X_AXIS, PidGains(kp=0.03)).stable
+    assert loop_margins(X_AXIS, PidGains(kp=1.0, ki=1e-4)).stable
+    # a loop whose gain does not roll off cannot be stable with a dead time
+    flat = PlantModel(1.0, 0.0, 0.05, 0.0)
+    assert not loop_margins(flat, PidGains(kp=0.0, kd=2.0, derivative_tau_s=0.0)).stable
 
 
 @pytest.mark.parametrize("ms_max", [1.6, 2.0])
 def test_h2_gains_meet_the_bound_and_beat_simc(ms_max: float) -> None:
     """The design is stable and meets its Ms bound, and it beats SIMC under the same bound.
 
-    Stable, Ms within 1 % of the bound, the base's limits kept, ki = kp/Tu, and a lower
+    Stable, Ms within 1 % of the bound, the base's limits kept, ki = kp/(3 Tu), and a lower
     disturbance variance than SIMC's whenever SIMC meets the same bound.
     """
     g = h2_gains(X_AXIS, BASE, ms_max=ms_max)
@@ -55,7 +61,7 @@ def test_h2_gains_meet_the_bound_and_beat_simc(ms_max: float) -> None:
     assert m.ms <= 1.01 * ms_max
     assert (g.output_min, g.output_max, g.derivative_tau_s) == (-230.0, 230.0, 0.01)
     _, tu = X_AXIS.ultimate() or (math.nan, math.nan)
-    assert g.ki == pytest.approx(g.kp / tu)
+    assert g.ki == pytest.approx(g.kp / (3.0 * tu))
     simc = simc_gains(X_AXIS, BASE)
     ms_simc = loop_margins(X_AXIS, simc)
     if ms_simc.ms <= ms_max:
@@ -68,7 +74,7 @@ def test_h2_gains_reject_bad_input() -> None:
     """ms_max ≤ 1, a model without an ultimate point, a non-positive integral time."""
     with pytest.raises(ValueError, match="ms_max must be > 1"):
         h2_gains(X_AXIS, BASE, ms_max=1.0)
-    with pytest.raises(ValueError, match="no ultimate point"):
+    with pytest.raises(ValueError, match="never reaches −180°"):
         h2_gains(PlantModel(0.02, 0.0, 0.0, 0.0), BASE)
     with pytest.raises(ValueError, match="integral_time_s must be > 0"):
         h2_gains(X_AXIS, BASE, integral_time_s=-1.0)

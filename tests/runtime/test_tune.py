@@ -80,14 +80,14 @@ def test_best_rule_holds_within_20_percent_of_the_defaults_z(z_tune: TuneResult)
 @pytest.fixture(scope="module")
 def x_tune() -> TuneResult:
     """Relay + the model-based designs on x in the default (turbulent) simulator."""
-    return run_tune(paper_arena(), axes=["x"], rules=["h2"], sim=True, seed=SEED)
+    return run_tune(paper_arena(), axes=["x"], rules=["h2", "h2_robust"], sim=True, seed=SEED)
 
 
 def test_x_relay_in_turbulence_finds_the_still_air_ultimate_point(x_tune: TuneResult) -> None:
     """In gusts of 0.3 m/s² the model still finds the still-air ultimate point.
 
     Still-air sweep (measured once, see the README): Ku 518 µs/m, Tu 2.73 s. Seed 0 gives
-    Ku 588 (+14 %), Tu 2.54 s (−7 %); the output-error fit it replaced gave a 0.7 s delay.
+    Ku 591 (+14 %), Tu 2.53 s (−7 %); the output-error fit it replaced gave a 0.7 s delay.
     """
     x = x_tune.axes["x"]
     assert x.ultimate is not None
@@ -104,13 +104,36 @@ def test_best_design_holds_within_20_percent_of_the_defaults_x(x_tune: TuneResul
     """The issue's criterion on x in turbulence: the best design within 1.2 × the defaults.
 
     The model-based design's hold RMS after a 1 m step against the hand-tuned defaults'
-    on the same seed: 1.89 vs 1.93 cm (seeds 0–4: 0.98–1.19 ×, README).
+    on the same seed: 1.79 vs 1.93 cm (seeds 0–9 in the README).
     """
     x = x_tune.axes["x"]
     assert x.best == "h2"
+    assert x.rules["h2_robust"].ok  # the hedge flies, softer (2.38 cm here)
+    assert x.rules["h2_robust"].gains.kp < x.rules["h2"].gains.kp
     h2 = x.rules["h2"]
     assert h2.ok
     assert x.default.ok
     assert h2.hold_rms_m <= 1.2 * x.default.hold_rms_m
     assert h2.metrics is not None
     assert h2.metrics.overshoot_pct < 10.0
+
+
+def test_iterative_tuner_converges_in_flight_z() -> None:
+    """The paper's iterative tuner on z in the simulator ends inside its ranges, converged.
+
+    It stops after its first flight (Kp from the top of the range is under the error
+    threshold); measured 4.7 mm hold against the defaults' 7.9 mm. x and y take 34–36
+    flights (README), too long for the suite; the procedure itself is tested on a model in
+    ``tests/control/test_autotune.py``.
+    """
+    res = run_tune(paper_arena(), axes=["z"], method="iterative", sim=True, seed=SEED)
+    z = res.axes["z"]
+    assert z.iterative is not None
+    assert z.iterative.converged
+    flight = z.rules["iterative"]
+    assert flight.ok
+    g = flight.gains
+    assert 0.5 <= g.kp <= 6.0
+    assert 0.0 <= g.ki <= 2.0
+    assert 0.0 <= g.kd <= 1.0
+    assert flight.hold_rms_m <= 1.2 * z.default.hold_rms_m

@@ -8,7 +8,7 @@ Two designs on the model ``K e^{-Ls}/(s(Ts+1))``:
   correlation time τd) subject to a bound on the peak sensitivity
   :math:`M_s = \max_\omega |1/(1 + G C)|` (a robustness margin: ``Ms ≤ 2`` guarantees a
   gain margin of at least 2 and a phase margin of at least 29°), with the integral time
-  tied to the model's ultimate period so the integrator learns the trim without eating
+  three of the model's ultimate periods so the integrator learns the trim without eating
   the phase margin. Closed-loop stability is checked with the Nyquist criterion on the
   exact delayed loop, not assumed.
 
@@ -44,6 +44,12 @@ DEFAULT_MS = 2.0
 
 DEFAULT_DISTURBANCE_TAU_S = 0.3
 """τd used when the model has none identified, s."""
+
+INTEGRAL_PERIODS = 3.0
+"""Default integral time of :func:`h2_gains` in ultimate periods: Ti = 3 Tu costs the
+loop 3° of phase at the ultimate frequency (Ti = Tu: 9°). The variance criterion has no
+use for an integrator (the gusts have no steady part); it is there to learn the trim,
+an accelerometer level error that wanders over minutes."""
 
 
 def simc_gains(model: PlantModel, base: PidGains, *, tau_c_s: float | None = None) -> PidGains:
@@ -94,9 +100,10 @@ class LoopMargins:
     ms : float
         Peak sensitivity max |1/(1 + G C)| over the frequency grid (inf if unstable).
     variance : float
-        Position variance per unit disturbance intensity, m² (inf if unstable):
+        Position variance relative to the disturbance's (inf if unstable):
         ``∫ |S·Pd|² Φ dω / π`` with ``Pd = T/(s(Ts+1))`` the disturbance's path to the
-        position and ``Φ = 1/(1 + (ωτd)²)``.
+        position and ``Φ = 1/(1 + (ωτd)²)`` its spectrum normalised to the low-frequency
+        level (only ratios between gains matter), s⁴ × m² per (m/s²)².
     """
 
     stable: bool
@@ -104,28 +111,64 @@ class LoopMargins:
     variance: float
 
 
-def _grid(model: PlantModel) -> FloatArray:
-    slow = max(model.lag_s, model.delay_s, 0.01)
-    fast = max(model.delay_s, 0.01)
-    return np.logspace(math.log10(1e-3 / slow), math.log10(300.0 / fast), 3000)
+def _loop(
+    model: PlantModel, pid: tuple[float, float, float], tau_f: float, w: FloatArray
+) -> NDArray[np.complex128]:
+    """L(jω) = G(jω)·C(jω) on the frequencies ``w`` (rad/s)."""
+    kp, ki, kd = pid
+    s = (1j * w).astype(np.complex128)
+    g = model.gain * np.exp(-model.delay_s * s) / (s * (model.lag_s * s + 1.0))
+    out: NDArray[np.complex128] = g * (kp + ki / s + kd * s / (tau_f * s + 1.0))
+    return out
+
+
+_PER_DECADE = 400
+
+
+def _grid(model: PlantModel, pid: tuple[float, float, float], tau_f: float) -> FloatArray | None:
+    """Frequencies from where L(jω) has its low-frequency form to where it has rolled off.
+
+    Low end: ≤ 1 % of the plant's and the integral's corner frequencies and |L| ≥ 100, so
+    arg(1 + L) starts at its ω → 0⁺ limit. High end: |L| ≤ 0.5 beyond the delay's scale,
+    so the delay's spinning phase can no longer encircle −1. None if |L| does not roll
+    off (no lag and no derivative filter): such a loop is not stable with a dead time.
+    """
+    kp, ki, _ = pid
+    corner = 1.0 / max(model.lag_s, model.delay_s, 0.01)
+    if ki != 0.0 and kp != 0.0:
+        corner = min(corner, abs(ki / kp))
+    lo = 0.01 * corner
+    for _ in range(20):
+        if abs(_loop(model, pid, tau_f, np.array([lo]))[0]) >= 100.0:
+            break
+        lo *= 0.1
+    hi = 300.0 / max(model.delay_s, 0.01)
+    for _ in range(6):
+        if abs(_loop(model, pid, tau_f, np.array([hi]))[0]) <= 0.5:
+            break
+        hi *= 10.0
+    else:
+        return None
+    decades = math.log10(hi / lo)
+    return np.logspace(math.log10(lo), math.log10(hi), max(int(decades * _PER_DECADE), 200))
 
 
 def _margins(
-    model: PlantModel, pid: tuple[float, float, float], tau_f: float, tau_d: float, w: FloatArray
+    model: PlantModel, pid: tuple[float, float, float], tau_f: float, tau_d: float
 ) -> LoopMargins:
-    kp, ki, kd = pid
-    s = 1j * w
-    g = model.gain * np.exp(-model.delay_s * s) / (s * (model.lag_s * s + 1.0))
-    c = kp + ki / s + kd * s / (tau_f * s + 1.0)
-    f = 1.0 + g * c
+    w = _grid(model, pid, tau_f)
+    if w is None:
+        return LoopMargins(False, math.inf, math.inf)
+    f = 1.0 + _loop(model, pid, tau_f, w)
     # Nyquist: no open-loop poles in the right half plane; the loop has n poles at the
     # origin (the plant's integrator, the PID's). Stable iff arg(1 + L(jω)) turns by
-    # n·π/2 from ω = 0⁺ to ∞.
-    n = 2 if ki > 0.0 else 1
+    # n·π/2 from ω = 0⁺ to ∞ (each closed-loop pole on the right takes π off).
+    n = 2 if pid[1] != 0.0 else 1
     turn = float(np.diff(np.unwrap(np.angle(f))).sum())
     if abs(turn - n * 0.5 * math.pi) > 0.5:
         return LoopMargins(False, math.inf, math.inf)
     sens = 1.0 / f
+    s = 1j * w
     pd = model.lag_s / (s * (model.lag_s * s + 1.0))
     phi = 1.0 / (1.0 + (w * tau_d) ** 2)
     var = float(np.trapezoid(np.abs(sens * pd) ** 2 * phi, w)) / math.pi
@@ -147,7 +190,7 @@ def loop_margins(
     """
     tau_d = _tau_d(model, tau_d_s)
     pid = (gains.kp, gains.ki, gains.kd)
-    return _margins(model, pid, gains.derivative_tau_s, tau_d, _grid(model))
+    return _margins(model, pid, gains.derivative_tau_s, tau_d)
 
 
 def _tau_d(model: PlantModel, tau_d_s: float | None) -> float:
@@ -168,11 +211,16 @@ def h2_gains(
 ) -> PidGains:
     """PID gains minimising the position variance under the model's disturbance, Ms ≤ bound.
 
-    ``kp`` and ``kd`` are optimised (Nelder–Mead in log space, from the SIMC gains scaled
-    down until they meet the bound); ``ki = kp/Ti`` with ``Ti = integral_time_s``
-    (default the model's ultimate period: slower than the loop's own oscillation, so the
-    integrator only learns the trim). The result is stable and meets ``Ms ≤ ms_max`` on
-    the model.
+    ``kp`` and ``kd`` are optimised (Nelder–Mead in log space, from the best point of a
+    coarse grid around the SIMC gains that meets the bound); ``ki = kp/Ti`` with
+    ``Ti = integral_time_s`` (default :data:`INTEGRAL_PERIODS` × the model's ultimate
+    period, so the integrator learns the trim without using up the phase margin). The
+    result is stable and meets ``Ms ≤ ms_max`` on the model within 1 % (the optimum lies
+    on the bound, reached by a penalty).
+
+    The cost has no measurement-noise or actuator term: the derivative gain rises until
+    the Ms bound stops it (on the simulator's x about the hand-tuned defaults' 575
+    µs/(m/s), so the high-frequency gain ``kd/derivative_tau_s`` is theirs too).
 
     Parameters
     ----------
@@ -194,21 +242,23 @@ def h2_gains(
     Raises
     ------
     ValueError
-        ``ms_max`` ≤ 1, a model with no gain or no ultimate point, or no stable start.
+        ``ms_max`` ≤ 1, a model without an ultimate point, or no stable start.
     """
     if not (math.isfinite(ms_max) and ms_max > 1.0):
         raise ValueError(f"h2_gains: ms_max must be > 1, got {ms_max!r}")
     ultimate = model.ultimate()
     if ultimate is None:
-        raise ValueError("h2_gains: the model has no ultimate point (no lag and no delay)")
-    ti = ultimate[1] if integral_time_s is None else float(integral_time_s)
+        raise ValueError(
+            "h2_gains: the model's phase never reaches −180° (no dead time, or a gain ≤ 0)"
+        )
+    ti = INTEGRAL_PERIODS * ultimate[1] if integral_time_s is None else integral_time_s
     if not (math.isfinite(ti) and ti > 0.0):
         raise ValueError(f"h2_gains: integral_time_s must be > 0, got {integral_time_s!r}")
-    tau_f, tau_d, w = base.derivative_tau_s, _tau_d(model, tau_d_s), _grid(model)
+    tau_f, tau_d = base.derivative_tau_s, _tau_d(model, tau_d_s)
 
     def margins(q: FloatArray) -> LoopMargins:
         kp, kd = math.exp(q[0]), math.exp(q[1])
-        return _margins(model, (kp, kp / ti, kd), tau_f, tau_d, w)
+        return _margins(model, (kp, kp / ti, kd), tau_f, tau_d)
 
     # start: the lowest-variance point meeting the bound on a coarse grid around SIMC
     # (scaled down, with less or more derivative: low Ms needs phase lead, not only less gain)

@@ -20,6 +20,11 @@ error) lets the turbulence, integrated twice into the position, pull the fit any
 weigh the highest frequencies and under-estimate the delay; a horizon of about a sixth of
 the oscillation period weighs the band the controller acts in.
 
+The data are closed-loop: over a horizon longer than the delay the prediction uses relay
+outputs that already reacted to the disturbance after the prediction's start. That
+correlation can bias the fit (a limit of multi-step criteria on closed-loop data); on the
+simulator the fitted models reproduce the relay's own limit cycle within 10 % in period.
+
 References
 ----------
 .. [1] L. Ljung, *System Identification: Theory for the User*, 2nd ed., Prentice Hall,
@@ -189,6 +194,7 @@ class _Predictor:
         self.t, self.y, self.u, self.steps = t, y, u, steps
         self.h = float(t[1] - t[0])
         self.v0 = float((y[min(3, y.size - 1)] - y[0]) / (self.h * min(3, y.size - 1)))
+        self.fail = 1e3 * max(float(np.std(y)), 1e-9)  # error where the filter fails
 
     def errors(self, p: FloatArray) -> FloatArray:
         """y[k+H] − ŷ[k+H | k] for every k, or a large constant where the filter fails."""
@@ -200,7 +206,7 @@ class _Predictor:
         try:
             p_ss = solve_discrete_are(a.T, c.T, ratio * q + 1e-12 * np.eye(3), np.eye(1))
         except (ValueError, np.linalg.LinAlgError):
-            return np.full(n - hsteps, 1e3)
+            return np.full(n - hsteps, self.fail)
         kf = (p_ss @ c.T).reshape(3) / (1.0 + float(p_ss[0, 0]))
         # filtered state: x̂[k+1] = (I − kf c)(A x̂[k] + B u[k]) + kf y[k+1]
         m = np.eye(3) - np.outer(kf, c[0])
@@ -281,7 +287,7 @@ def fit_relay_model(
     if not (math.isfinite(horizon) and horizon > 0.0):
         raise ValueError(f"fit_relay_model: horizon_s must be > 0, got {horizon_s!r}")
     steps = max(1, round(horizon / h))
-    skip = round(1.0 / h)  # the filter's start-up
+    skip = round(max(1.0, period) / h)  # the filter's start-up
     if y.size < skip + steps + 20:
         raise ValueError(
             f"fit_relay_model: {t[-1]:.2f} s of data is too short for a {horizon:.2f} s horizon"
@@ -316,7 +322,9 @@ def fit_relay_model(
             ])  # fmt: skip
             x0 = np.clip(x0, lower + 1e-9, upper - 1e-9)
             try:
-                sol = least_squares(residual, x0, bounds=(lower, upper), x_scale="jac")
+                sol = least_squares(
+                    residual, x0, bounds=(lower, upper), x_scale="jac", diff_step=1e-5
+                )  # steps well above the filters' rounding (~1e-10 m)
             except ValueError as err:  # pragma: no cover - scipy input checks
                 raise ValueError(f"fit_relay_model: the fit failed: {err}") from err
             if sol.success and (best is None or sol.cost < best.cost):

@@ -77,10 +77,15 @@ AXES = ("x", "y", "z")
 MAX_OVERSHOOT_PCT = 25.0
 """Largest step overshoot of a rule that can be *best*, %."""
 
-MODEL_RULES = ("simc", "h2")
+MODEL_RULES = ("simc", "h2", "h2_robust")
 """Names of the model-based rules in the results: SIMC on the fitted model
 (:func:`~navlab.control.design.simc_gains`) and the minimum-variance design under the
-identified turbulence with Ms ≤ 2 (:func:`~navlab.control.design.h2_gains`)."""
+identified turbulence (:func:`~navlab.control.design.h2_gains`) with Ms ≤ 2 and, as a
+hedge against a fitted delay that came out short, Ms ≤ 1.6. Which one flies better is
+left to the step flights, like every other candidate."""
+
+ROBUST_MS = 1.6
+"""Peak-sensitivity bound of the ``h2_robust`` design."""
 
 _HOVER_Z_M = 1.0
 _SETTLE_S = 3.0
@@ -97,14 +102,14 @@ def default_relay(axis: str, config: ControllerConfig) -> RelaySettings:
     x and y need a swing well above the air's own disturbance: at ±50 µs the ~3 s cycles
     were too irregular to analyse in the simulator's turbulence; ±100 µs gives cycles of
     about ±0.4 m that agree within 16 % (so the box is 1 m and the tolerance 35 %). The
-    relay runs at least 30 s on x/y (≈ 10 cycles) and 8 s on z (≈ 12): the model fit's
-    delay varied by 40 % between seeds on records of 4–5 cycles.
+    relay runs at least 45 s on x/y (≈ 18 cycles) and 8 s on z (≈ 12): the model fit's
+    delay varied by 40 % between seeds on records of 4–5 cycles, 30 % on 12 cycles.
     """
     if axis == "z" and config.throttle_mode == ThrottleMode.ALT_HOLD:
         return RelaySettings(0.3, hysteresis=0.01, box_m=0.35, min_run_s=8.0)
     return RelaySettings(
-        100.0, hysteresis=0.02, box_m=1.0, timeout_s=45.0, growth_limit=4.0, tolerance=0.35,
-        min_run_s=30.0,
+        100.0, hysteresis=0.02, box_m=1.0, timeout_s=60.0, growth_limit=4.0, tolerance=0.35,
+        min_run_s=45.0,
     )  # fmt: skip
 
 
@@ -653,7 +658,12 @@ def run_tune(
                     if model is None:
                         continue
                     try:
-                        gains = simc_gains(model, base) if r == "simc" else h2_gains(model, base)
+                        if r == "simc":
+                            gains = simc_gains(model, base)
+                        elif r == "h2":
+                            gains = h2_gains(model, base)
+                        else:
+                            gains = h2_gains(model, base, ms_max=ROBUST_MS)
                     except ValueError:
                         continue
                 else:
