@@ -284,6 +284,7 @@ def h2_gains(
 
     sol = minimize(cost, q0, method="Nelder-Mead",
                    options={"xatol": 1e-4, "fatol": 1e-7, "maxiter": 2000})  # fmt: skip
-    q = sol.x if margins(sol.x).stable and margins(sol.x).ms <= ms_max * 1.01 else q0
+    found = margins(sol.x)
+    q = sol.x if found.stable and found.ms <= ms_max * 1.01 else q0
     kp, kd = math.exp(q[0]), math.exp(q[1])
     return replace(base, kp=kp, ki=kp / ti, kd=kd)

@@ -136,6 +136,16 @@ class _AxisExperiment:
         """The axis's own gains (restored when the experiment ends)."""
         return self._gains
 
+    def _tick(self, t_s: float) -> bool:
+        """Advance the clock; True at the step where the warm-up ends (now RUNNING)."""
+        if self._t0 is None:
+            self._t0 = t_s
+        if self.state is ExperimentState.WARMUP and t_s - self._t0 >= self.warmup_s:
+            self.state = ExperimentState.RUNNING
+            self.t_start_s = t_s
+            return True
+        return False
+
     def _take_axis(self) -> None:
         pid = self.inner.pids[self.axis]
         self._trim = pid.integral
@@ -220,12 +230,8 @@ class RelayExperiment(_AxisExperiment):
         sp = np.asarray(setpoint_m, dtype=np.float64)
         pos = np.asarray(position_m, dtype=np.float64)
         s = self.settings
-        if self._t0 is None:
-            self._t0 = t_s
-        if self.state is ExperimentState.WARMUP and t_s - self._t0 >= self.warmup_s:
+        if self._tick(t_s):
             self._take_axis()
-            self.state = ExperimentState.RUNNING
-            self.t_start_s = t_s
         if self.state is ExperimentState.RUNNING:
             self._relay_step(sp, pos, t_s, s)
         return self.inner.update(setpoint_m, position_m, velocity_m_s, yaw_rad, t_s)
@@ -363,11 +369,7 @@ class SweepExperiment(_AxisExperiment):
         """One control step (see :meth:`PositionController.update`)."""
         sp = np.array(setpoint_m, dtype=np.float64)
         pos = np.asarray(position_m, dtype=np.float64)
-        if self._t0 is None:
-            self._t0 = t_s
-        if self.state is ExperimentState.WARMUP and t_s - self._t0 >= self.warmup_s:
-            self.state = ExperimentState.RUNNING
-            self.t_start_s = t_s
+        if self._tick(t_s):
             self._trim = self.inner.pids[self.axis].integral
             self._next_segment(t_s)
         if self.state is ExperimentState.RUNNING:

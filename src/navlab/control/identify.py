@@ -268,7 +268,7 @@ def fit_relay_model(
         The controller's output that drove it, output units.
     relay : RelayResult, optional
     horizon_s : float, optional
-        Prediction horizon, s (default a sixth of the relay's period, or 0.3 s).
+        Prediction horizon, s (default a sixth of the relay's period, or of 2 s without one).
 
     Returns
     -------

@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 from navlab.control.response import StepMetrics, rms, step_metrics
 from navlab.runtime.flight import FlightLog
 
-__all__ = ["FlightMetrics", "StepRecord", "flight_metrics", "hold_mask"]
+__all__ = ["FlightMetrics", "StepRecord", "flight_metrics", "hold_mask", "step_records"]
 
 FloatArray = NDArray[np.float64]
 
@@ -173,20 +173,36 @@ def flight_metrics(
         loc_err_xy_mean_m=float(loc_xy.mean()) if loc_xy.size else float("nan"),
         loc_err_z_mean_m=float(loc_z.mean()) if loc_z.size else float("nan"),
         camera_err_mean_m=float(cam.mean()) if cam.size else float("nan"),
-        steps=_steps(t, truth, sp=sp, fly=fly, min_step=min_step_m, band=band_m),
+        steps=step_records(t, truth, sp, fly, min_step_m=min_step_m, band_m=band_m),
         hold_s=float(hold.sum()) * period,
     )
 
 
-def _steps(
-    t: FloatArray,
-    truth: FloatArray,
-    *,
-    sp: FloatArray,
+def step_records(
+    t_s: FloatArray,
+    position_m: FloatArray,
+    setpoint_m: FloatArray,
     fly: NDArray[np.bool_],
-    min_step: float,
-    band: float,
+    *,
+    min_step_m: float = 0.2,
+    band_m: float = 0.05,
 ) -> tuple[StepRecord, ...]:
+    """Every setpoint step during FLY, per axis that moved by at least ``min_step_m``.
+
+    Each step runs until the next setpoint change or the end of the FLY phase.
+
+    Parameters
+    ----------
+    t_s : ndarray of shape (F,)
+        Frame times, s.
+    position_m, setpoint_m : ndarray of shape (F, 3)
+        Positions and setpoints, m.
+    fly : ndarray of shape (F,), bool
+        Frames in the FLY phase.
+    min_step_m, band_m : float
+        Smallest axis movement that is a step, and the settling band, m.
+    """
+    sp = setpoint_m
     idx = np.flatnonzero(fly)
     if idx.size < 2:
         return ()
@@ -204,14 +220,14 @@ def _steps(
             continue
         for axis in range(3):
             size = float(sp[k, axis] - sp[k - 1, axis])
-            if abs(size) < min_step:
+            if abs(size) < min_step_m:
                 continue
             m = step_metrics(
-                t[window] - t[k],
-                truth[window, axis],
+                t_s[window] - t_s[k],
+                position_m[window, axis],
                 start=float(sp[k - 1, axis]),
                 target=float(sp[k, axis]),
-                band=band,
+                band=band_m,
             )
-            out.append(StepRecord("xyz"[axis], float(t[k]), size, m))
+            out.append(StepRecord("xyz"[axis], float(t_s[k]), size, m))
     return tuple(out)

@@ -43,12 +43,12 @@ from navlab.control.experiments import (
 )
 from navlab.control.identify import PlantModel, fit_relay_model
 from navlab.control.iterative import GainRange, IterativeConfig, IterativeResult, iterative_tune
-from navlab.control.response import StepMetrics, rms, step_metrics
+from navlab.control.response import StepMetrics, rms
 from navlab.errors import InputError, NavlabError
 from navlab.files import write_atomic
 from navlab.missions import MissionSpec, Waypoint
 from navlab.runtime.flight import fly_lockstep
-from navlab.runtime.flight_metrics import hold_mask
+from navlab.runtime.flight_metrics import hold_mask, step_records
 from navlab.runtime.pipeline import DroneController
 from navlab.runtime.realtime import fly_realtime
 from navlab.viz.figures import relay_figure, save_figure, tune_step_figure
@@ -77,15 +77,20 @@ AXES = ("x", "y", "z")
 MAX_OVERSHOOT_PCT = 25.0
 """Largest step overshoot of a rule that can be *best*, %."""
 
-MODEL_RULES = ("simc", "h2", "h2_robust")
+ROBUST_MS = 1.6
+"""Peak-sensitivity bound of the ``h2_robust`` design."""
+
+_MODEL_DESIGNS: dict[str, Callable[[PlantModel, PidGains], PidGains]] = {
+    "simc": simc_gains,
+    "h2": h2_gains,
+    "h2_robust": lambda model, base: h2_gains(model, base, ms_max=ROBUST_MS),
+}
+MODEL_RULES = tuple(_MODEL_DESIGNS)
 """Names of the model-based rules in the results: SIMC on the fitted model
 (:func:`~navlab.control.design.simc_gains`) and the minimum-variance design under the
 identified turbulence (:func:`~navlab.control.design.h2_gains`) with Ms ≤ 2 and, as a
-hedge against a fitted delay that came out short, Ms ≤ 1.6. Which one flies better is
-left to the step flights, like every other candidate."""
-
-ROBUST_MS = 1.6
-"""Peak-sensitivity bound of the ``h2_robust`` design."""
+hedge against a fitted delay that came out short, Ms ≤ :data:`ROBUST_MS`. Which one
+flies better is left to the step flights, like every other candidate."""
 
 _HOVER_Z_M = 1.0
 _SETTLE_S = 3.0
@@ -416,16 +421,8 @@ def _step_flight(
     held = hold_mask(tr.t_s, tr.setpoint_m, fly, _SETTLE_S)
     err = tr.position_m[:, k] - sp
     hold = rms(err[held]) if held.any() else math.nan
-    metrics = None
-    step_at = np.flatnonzero(fly[1:] & fly[:-1] & (np.abs(np.diff(sp)) > 0.1)) + 1
-    if step_at.size:
-        s0 = int(step_at[0])
-        end = s0 + int(np.argmin(fly[s0:])) if not fly[s0:].all() else tr.t_s.size
-        if end - s0 >= 2:
-            metrics = step_metrics(
-                tr.t_s[s0:end] - tr.t_s[s0], tr.position_m[s0:end, k],
-                start=float(sp[s0 - 1]), target=float(sp[s0]), band=0.05,
-            )  # fmt: skip
+    steps = step_records(tr.t_s, tr.position_m, tr.setpoint_m, fly, min_step_m=0.1, band_m=0.05)
+    metrics = next((s.metrics for s in steps if s.axis == axis), None)
     return RuleFlight(
         name, gains, metrics, hold, tr.crashed, tr.t_s, tr.position_m, tr.setpoint_m,
         np.asarray(ctl.t_s), np.asarray(ctl.output),
@@ -654,16 +651,11 @@ def run_tune(
             model = run.model
             flights = {}
             for r in chosen:
-                if r in MODEL_RULES:
+                if r in _MODEL_DESIGNS:
                     if model is None:
                         continue
                     try:
-                        if r == "simc":
-                            gains = simc_gains(model, base)
-                        elif r == "h2":
-                            gains = h2_gains(model, base)
-                        else:
-                            gains = h2_gains(model, base, ms_max=ROBUST_MS)
+                        gains = _MODEL_DESIGNS[r](model, base)
                     except ValueError:
                         continue
                 else:
