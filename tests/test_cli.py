@@ -278,3 +278,14 @@ def test_tune_sim_z_pd_json_and_save(tmp_path: Path) -> None:
     assert flight_config(arena).controller.z == gains  # what `navlab demo --config` flies
     bad = runner.invoke(app, ["tune", "--sim", "--axis", "w"])
     assert bad.exit_code == 2
+
+
+@pytest.mark.parametrize(
+    ("rule", "says"), [("h2,bogus", "unknown rule 'bogus'"), (",", "name at least one rule")]
+)
+def test_tune_rejects_bad_rule_lists(rule: str, says: str) -> None:
+    """A comma-separated --rule with an unknown or no name: exit 2, one message, no flight."""
+    res = runner.invoke(app, ["tune", "--sim", "--axis", "z", "--rule", rule])
+    assert res.exit_code == 2
+    assert says in " ".join(res.output.split())
+    assert "Traceback" not in res.output

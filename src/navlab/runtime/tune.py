@@ -615,6 +615,8 @@ def run_tune(
         raise InputError(f"--method: unknown method {method!r} (relay, iterative)")
     known = [*(r.value for r in TuningRule), *MODEL_RULES]
     chosen = known if rules is None else list(rules)
+    if not chosen:
+        raise InputError(f"--rule: name at least one rule (one of {', '.join(known)}, all)")
     for r in chosen:
         if r not in known:
             raise InputError(f"--rule: unknown rule {r!r} (one of {', '.join(known)}, all)")
@@ -661,6 +663,11 @@ def run_tune(
                 else:
                     gains = rule_gains(r, run.ku, run.tu_s, base)
                 flights[r] = _step_flight(flyer, config, axis, r, gains)
+            if not flights:
+                raise TuneError(
+                    f"relay on {axis}: no rule to fly (the model-based rules need a model, "
+                    "and the fit to the relay record failed)"
+                )
             results[axis] = AxisTune(
                 axis, run.relay, model, (t, e, u, y), flights, default, _best(flights), None, run
             )
