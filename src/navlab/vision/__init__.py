@@ -61,7 +61,6 @@ from navlab.vision.whycon import (
     WhyconConfig,
     WhyconDetector,
     detect_markers,
-    subdivision_threshold,
 )
 
 __all__ = [
@@ -105,7 +104,6 @@ __all__ = [
     "project_points",
     "read_camera_info",
     "save_marker",
-    "subdivision_threshold",
     "undistort_points",
     "valid_radius",
     "whycode_texture",

@@ -31,6 +31,9 @@ DETECTION_COLUMNS = [  # kernel result columns in MarkerDetection's field order
     _k.R_ROUND,
     _k.R_CIRC,
     _k.R_TRACKED,
+    _k.R_BLUR,
+    _k.R_WHITE,
+    _k.R_BLACK,
 ]
 
 
@@ -71,6 +74,11 @@ class MarkerDetection:
         without an id.
     tracked : bool
         Found by tracking a marker of the previous frame (False: by a full search).
+    blur_px : float
+        Standard deviation of the Gaussian blur fitted to the marker's grey-level
+        profile (optics, motion and the pixel together), px; 0 without ``subpixel``.
+    contrast_dn : float
+        Fitted paper level minus ink level, linear DN; 0 without ``subpixel``.
     """
 
     center_px: tuple[float, float]
@@ -86,6 +94,8 @@ class MarkerDetection:
     id: int | None = None
     yaw_rad: float | None = None
     tracked: bool = False
+    blur_px: float = 0.0
+    contrast_dn: float = 0.0
 
     def outer_ellipse_points(self, n: int = 16) -> FloatArray:
         """Points evenly spaced in the ellipse parameter on the outer ellipse.
@@ -182,6 +192,8 @@ def detections_from_rows(
             ident,
             yaw,
             r[14] > 0.0,
+            r[15],
+            r[16] - r[17],
         )
         for r, (ident, yaw) in zip(rows[:, DETECTION_COLUMNS].tolist(), ids, strict=True)
     )

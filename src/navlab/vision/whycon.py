@@ -1,33 +1,38 @@
 """WhyCon marker detection: black rings with a white centre, found and tracked in grey frames.
 
 The detector follows Krajník et al. (whycon.md §3), with its core in numba
-(``_whycon_kernels.py``):
+(``_whycon_kernels``):
 
-- **Lazy classification.** A pixel is compared with a marker's grey threshold only
-  when a scan or a flood fill reaches it; a stamped label buffer makes the per-frame
-  reset O(1).
+- **Lazy classification.** A pixel is compared with a threshold only when a scan or a
+  flood fill reaches it; a stamped label buffer makes the per-frame reset O(1).
 - **Segmentation.** A queue-based (run-length) flood fill takes a dark ring, then the
   light disc at the centre of the ring's bounding box.
-- **Tests, in order** (§3.4): 0 size, 1 roundness of the bounding box, 2 a light
-  centre whose region stays inside the ring's box, 3 area ratio against the expected
-  diameter ratio, 4 concentric bounding boxes, 5 circularity against the area of the
-  moment ellipse. Added here: 6 concentric centroids, and with grey-level refinement
-  7a the diameter ratio and 7b the concentricity measured from grey levels, which
-  reject rings of the wrong ratio and partly hidden markers that the binary tests let
-  through. A candidate found by a search at some threshold is filled and tested again
-  at its own threshold (the mean of its ring and disc greys) before it is accepted.
-- **Ellipse.** From second moments (§3.5), refined to a few hundredths of a pixel with
-  the grey levels of the anti-aliased outer edge.
-- **Thresholds.** Each marker keeps its own, the mean of its ring and disc greys
-  (§3.6). A marker not found where predicted is searched for in a window around the
-  prediction, at its threshold and then at thresholds from the binary subdivision of
-  the window's grey range, within the same frame.
+- **Binary tests, in order** (§3.4): 0 size, 1 roundness of the bounding box, 2 a
+  light centre whose region stays inside the ring's box, 3 area ratio against the
+  expected diameter ratio, 4 concentric bounding boxes, 5 circularity against the area
+  of the moment ellipse. A candidate found by a search is filled and tested again at
+  its own threshold (the mean of its ring and disc greys) before it is measured.
+- **Measurement and grey-level tests.** The marker's radial grey-level profile is
+  fitted with the image of a printed ring blurred by a Gaussian (the exact blurred
+  disc, not a straight-edge approximation), which gives the outer radius without the
+  bias that blur and thresholds put on segment moments; its grey-level moments give
+  the centre to a few hundredths of a pixel and the orientation. Test 6 checks the
+  fit (contrast, inner/outer ratio, misfit), test 7 the ring signature in most
+  directions (light centre, dark ring, light margin).
+- **Thresholds.** The full search classifies against local thresholds, one per tile
+  of the frame (the midpoint of the grey range around it), so a dim sheet, a bright
+  one and a vignetted corner are found in the same pass and a uniform floor is never
+  one huge dark segment. A tracked marker keeps its own threshold, the midpoint of its
+  fitted ink and paper levels (§3.6); a marker not found where predicted is searched
+  for in a window around the prediction, at its threshold and then at thresholds from
+  the binary subdivision of the window's grey range, within the same frame.
 
 Per frame, the known markers are tracked first, each from its predicted centre
-(WhyCon's walk to the right from the last centre). Then at most one full-image search
-finds new ones: when a marker was lost, when nothing is tracked, or every
-``search_interval`` frames. The number of markers may change from frame to frame;
-lost markers are dropped. Pixels of accepted markers are claimed, so no marker is
+(WhyCon's walk to the right from the last centre). A marker not found is still looked
+for where its last motion puts it for ``coast_frames`` frames, so a marker hidden for
+a moment is reported again in the frame it reappears. Then at most one full-image
+search finds new ones: when a marker was lost, when nothing is tracked, or every
+``search_interval`` frames. Pixels of accepted markers are claimed, so no marker is
 reported twice.
 
 Image coordinates: u to the right, v down, pixel centres at integers (the centre of a
@@ -42,6 +47,7 @@ References
 
 from __future__ import annotations
 
+from functools import cache
 from typing import Any
 
 import cv2
@@ -53,21 +59,23 @@ from navlab.vision.detection import MarkerDetection, detections_from_rows
 from navlab.vision.errors import VisionInputError
 from navlab.vision.whycode import NecklaceCode, necklace_code
 from navlab.vision.whycon_config import (
-    SEQUENCE_LENGTH,
+    SEARCH_FRACTIONS,
     WhyconConfig,
+    grey_to_linear,
     kernel_params,
-    subdivision_threshold,
 )
 
-__all__ = [
-    "MarkerDetection",
-    "WhyconConfig",
-    "WhyconDetector",
-    "detect_markers",
-    "subdivision_threshold",
-]
+__all__ = ["MarkerDetection", "WhyconConfig", "WhyconDetector", "detect_markers"]
 
 FloatArray = NDArray[np.float64]
+
+
+@cache
+def _blur_table() -> FloatArray:
+    """The blurred-disc table of the profile fit, built once per process (read-only)."""
+    table = _k.blur_table()
+    table.flags.writeable = False
+    return table
 
 
 def _as_gray(image: Any) -> NDArray[np.uint8]:
@@ -126,8 +134,9 @@ class WhyconDetector:
     Notes
     -----
     Memory: 16 bytes per pixel (an int32 label and a fill queue of int32 runs). A tracked
-    marker costs O(its own pixels); a full search costs O(W·H). The detector holds
-    state between frames and is not thread-safe: one instance per camera.
+    marker costs O(its own pixels); a full search costs O(W·H) at most, and about the
+    frame's textured area. The detector holds state between frames and is not
+    thread-safe: one instance per camera.
     """
 
     def __init__(
@@ -143,19 +152,29 @@ class WhyconDetector:
             if cfg.identity_bits
             else None
         )
+        from navlab.vision._whycon_kernels.profile import N_BINS, N_MOM, N_SECTORS, N_ZONES
+
+        self._ctx = (
+            grey_to_linear(cfg.gamma),
+            _blur_table(),
+            np.zeros((N_BINS, 4)),
+            np.zeros((N_SECTORS, N_ZONES, 3)),
+            np.zeros(N_MOM),
+        )
+        self._acquisition = np.array(cfg.acquisition_fractions)
+        self._periodic = np.array(SEARCH_FRACTIONS[:1])
         self._ctr = np.zeros(_k.N_CTR, dtype=np.int64)
         self._ctr[_k.C_NEXT] = 1
         self._shape = (0, 0)
         self._lab = np.zeros(0, dtype=np.int32)
         self._runs = np.zeros((0, 3), dtype=np.int32)
-        self._tracks = np.zeros((cfg.max_markers, _k.N_TRACK))
-        self._spare = np.zeros((cfg.max_markers, _k.N_TRACK))
+        self._tiles = (np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(0, np.int32))
+        rows = cfg.max_markers + cfg.max_markers  # found markers, then coasting ones
+        self._tracks = np.zeros((rows, _k.N_TRACK))
+        self._spare = np.zeros((rows, _k.N_TRACK))
         self._n_tracks = 0
         self._out = np.zeros((cfg.max_markers, _k.N_RES))
         self._since_search = 0
-        self._search_fail = 0
-        self._last_good = cfg.initial_threshold
-        self._level: int | None = None
         if image_shape is not None:
             shape = tuple(image_shape)
             if len(shape) != 2 or not all(
@@ -173,16 +192,13 @@ class WhyconDetector:
 
     @property
     def tracked(self) -> int:
-        """Number of markers carried over from the last frame (tracked in the next one)."""
+        """Number of markers carried over from the last frame, coasting ones included."""
         return self._n_tracks
 
     def reset(self) -> None:
-        """Forget the tracked markers and the search threshold (the next frame searches)."""
+        """Forget the tracked markers (the next frame searches from nothing)."""
         self._n_tracks = 0
         self._since_search = 0
-        self._search_fail = 0
-        self._last_good = self._config.initial_threshold
-        self._level = None
 
     def detect(
         self, image: NDArray[np.uint8], *, full_search: bool | None = None
@@ -223,8 +239,7 @@ class WhyconDetector:
             search = self._n_tracks == 0 or self._since_search + 1 >= cfg.search_interval
         else:
             search = bool(full_search)
-        thr = self._search_threshold()
-        n = _k.detect_frame(
+        n, n_next = _k.detect_frame(
             gray.reshape(-1),
             self._lab,
             w,
@@ -235,21 +250,16 @@ class WhyconDetector:
             self._tracks,
             self._n_tracks,
             search,
-            thr,
+            self._acquisition if self._n_tracks == 0 else self._periodic,
             self._out,
+            self._spare,
+            self._tiles,
+            self._ctx,
         )
-        rows = self._out[:n]
-        if search or self._ctr[_k.C_LOST] > 0:
-            self._since_search = 0
-            if np.any(rows[:, _k.R_TRACKED] == 0.0):
-                self._last_good = thr
-                self._search_fail = 0
-            else:
-                self._search_fail += 1
-        else:
-            self._since_search += 1
-        self._update_tracks(rows)
-        return self._assemble(gray, rows)
+        self._tracks, self._spare = self._spare, self._tracks
+        self._n_tracks = n_next
+        self._since_search = 0 if self._ctr[_k.C_SEARCHED] else self._since_search + 1
+        return self._assemble(gray, self._out[:n])
 
     # -- internals ---------------------------------------------------------------------
 
@@ -258,31 +268,14 @@ class WhyconDetector:
         self._shape = shape
         self._lab = np.zeros(n, dtype=np.int32)
         self._runs = np.zeros((_k.queue_capacity(*shape), 3), dtype=np.int32)
+        size = self._config.tile_px
+        tiles = ((shape[0] + size - 1) // size) * ((shape[1] + size - 1) // size)
+        self._tiles = tuple(np.zeros(tiles, dtype=np.int32) for _ in range(3))  # type: ignore[assignment]
         self._ctr[_k.C_NEXT] = 1
         self.reset()
 
-    def _search_threshold(self) -> int:
-        if self._search_fail % 2 == 0:
-            return self._last_good if self._level is None else self._level
-        k = ((self._search_fail + 1) // 2 - 1) % SEQUENCE_LENGTH + 1
-        thr = subdivision_threshold(k)
-        if thr == self._last_good:
-            thr = subdivision_threshold(k % SEQUENCE_LENGTH + 1)
-        return thr
-
-    def _acquisition_thresholds(self) -> NDArray[np.int64]:
-        cfg = self._config
-        out = [cfg.initial_threshold]
-        k = 1
-        while len(out) < cfg.acquisition_passes:
-            t = subdivision_threshold(k)
-            if t not in out:
-                out.append(t)
-            k += 1
-        return np.array(out, dtype=np.int64)
-
     def _acquire(self, gray: NDArray[np.uint8]) -> FloatArray:
-        """Stateless detection: full searches at the acquisition thresholds."""
+        """Stateless detection: full searches at the acquisition fractions."""
         h, w = gray.shape
         n = _k.search_frame(
             gray.reshape(-1),
@@ -292,17 +285,12 @@ class WhyconDetector:
             self._runs,
             self._ctr,
             self._prm,
-            self._acquisition_thresholds(),
+            self._acquisition,
             self._out,
+            self._tiles,
+            self._ctx,
         )
         return self._out[:n]
-
-    def _update_tracks(self, rows: FloatArray) -> None:
-        n = len(rows)
-        level = _k.update_tracks(rows, n, self._tracks, self._spare, self._config.search_level)
-        self._tracks, self._spare = self._spare, self._tracks
-        self._n_tracks = n
-        self._level = int(level) if level >= 0.0 else None
 
     def _assemble(self, gray: NDArray[np.uint8], rows: FloatArray) -> tuple[MarkerDetection, ...]:
         return detections_from_rows(gray, rows, self._code, self._config.identity_samples)
@@ -313,9 +301,10 @@ def detect_markers(
 ) -> tuple[MarkerDetection, ...]:
     """Detect markers in a single frame, without tracking.
 
-    One full search per threshold of ``config.acquisition_passes`` (the initial
-    threshold, then WhyCon's binary subdivision 128, 64, 192, 32, …); pixels of markers
-    found at one threshold are not searched again at the next.
+    One full search per fraction of ``config.acquisition_passes`` (local thresholds at
+    0.5, 0.3, 0.7, … of each tile's grey range); pixels of markers found in one pass
+    are not searched again in the next. A tracking detector's first frame is the same
+    search, so both find the same markers.
 
     Parameters
     ----------

@@ -1,7 +1,8 @@
 """Options of the WhyCon detector, and the kernel parameter vector built from them.
 
-Defaults are whycon.md §7 / §12.6 (the whycon-ros tolerances plus lrse's roundness
-test); :func:`subdivision_threshold` is WhyCon's sequence of search thresholds (§3.6).
+The binary tolerances are whycon.md §7 / §12.6 (the whycon-ros values plus lrse's
+roundness test); the grey-level tests and the local thresholds are navlab's, with
+defaults chosen on real photographs and look-alikes (``tests/vision``).
 """
 
 from __future__ import annotations
@@ -16,44 +17,17 @@ from navlab.vision import _whycon_kernels as _k
 from navlab.vision.errors import VisionInputError
 from navlab.vision.whycode import WHYCODE_AREA_RATIO
 
-__all__ = ["SEQUENCE_LENGTH", "WhyconConfig", "kernel_params", "subdivision_threshold"]
+__all__ = ["SEARCH_FRACTIONS", "WhyconConfig", "grey_to_linear", "kernel_params"]
 
-SEQUENCE_LENGTH = 16  # whycon-ros restarts the subdivision after 16 thresholds
-_RATIO_NOISE = 2.0  # with test 7a, test 3 is widened by this / √N_inner
-_WHYCODE_CENTROID_SLACK = 0.06  # test 7b widening for WhyCode's off-centre white teeth
-
-
-def subdivision_threshold(k: int) -> int:
-    """The k-th threshold of WhyCon's binary subdivision of 0..256 (whycon.md §3.6).
-
-    Parameters
-    ----------
-    k : int
-        Index, ≥ 1.
-
-    Returns
-    -------
-    int
-        ``step·(k − div) + step/2`` with div = 2^⌊log₂ k⌋ and step = 256/div, DN:
-        128, 64, 192, 32, 96, 160, 224, 16, 48, …
-
-    Raises
-    ------
-    VisionInputError
-        If ``k`` < 1.
-    """
-    if k < 1:
-        raise VisionInputError(f"k must be >= 1, got {k}")
-    div = 1 << (k.bit_length() - 1)
-    return int(256 * (k - div) // div + 128 // div)
+# Fractions of the local grey range used as thresholds, in the order passes use them.
+SEARCH_FRACTIONS = (0.5, 0.3, 0.7, 0.2, 0.8)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class WhyconConfig:
     """Options of the WhyCon detector (keyword-only, validated).
 
-    Defaults are whycon.md §7 / §12.6: the whycon-ros tolerances plus lrse's roundness
-    test. Sizes are pixel counts of the thresholded segments.
+    Sizes are pixel counts of the thresholded segments; grey levels are DN (0..255).
 
     Parameters
     ----------
@@ -69,39 +43,42 @@ class WhyconConfig:
         Test 1, |ρ − 1| ≤ τ with ρ = v_x·v_y·π(1 − r²)/(4·N_ring) from the ring's
         bounding box v_x × v_y (0.3).
     ratio_tolerance : float
-        Test 3, |q − 1| ≤ τ with q = (N_ring/N_inner)·r²/(1 − r²) (0.4). With
-        ``subpixel`` the test is widened by 2/√N_inner, the digitisation noise of a
-        small disc (a 3 px disc has N_inner ≈ 7), since test 7a checks the ratio
-        precisely.
+        Test 3, |q − 1| ≤ τ + 2/√N_inner with q = (N_ring/N_inner)·r²/(1 − r²) (0.4);
+        the second term is the digitisation noise of a small disc. Test 6 checks the
+        ratio precisely.
     center_distance_tolerance_abs, center_distance_tolerance_ratio : float
         Test 4: the bounding-box centres of ring and disc differ by at most
         abs + ratio·(box size) per axis, px and fraction (5.0, 0.1).
     circularity_tolerance : float
         Test 5, |c − 1| ≤ τ with c = π·a·b/(N_ring + N_inner) for the moment ellipse
         of semi-axes a, b (0.02 = whycon-ros's 2 %).
-    centroid_tolerance_abs, centroid_tolerance_ratio : float
-        Test 6 (not in WhyCon): the disc's centroid lies within abs + ratio·a of the
-        pattern's centroid, px and fraction of the outer semi-major axis a (0.75,
-        0.08). Rejects markers with a bite taken out of them (occlusion).
-    grey_ratio_tolerance : float
-        Test 7a (not in WhyCon; only with ``subpixel``): the diameter ratio measured from
-        grey levels, √(light inside the pattern / pattern area), is within this
-        fraction of r (0.18). Unlike test 3 it does not depend on the threshold, so it
-        rejects rings of ratio 0.3 or 0.55 even at 8 px across.
-    grey_centroid_tolerance_abs, grey_centroid_tolerance_ratio : float
-        Test 7b (not in WhyCon; only with ``subpixel``): the grey-level centroids of the
-        pattern and of its white disc lie within abs + ratio·a, px and fraction of the
-        outer semi-major axis (0.1, 0.04). A hidden part of the ring moves the pattern's
-        centroid by about the error that would be reported, so partly occluded markers
-        are rejected rather than mis-measured; perspective moves it by < 0.02·a. With
-        identity decoding the ratio is widened by 0.06: the white teeth of a WhyCode
-        marker put its disc's centroid up to ~0.05·a off the centre.
+    profile_ratio_tolerance : float
+        Test 6 (with ``subpixel``): the fitted inner/outer radius ratio lies within
+        this fraction of r (0.2).
+    min_contrast_dn : float
+        Test 6: paper minus ink, in linear DN, at least this (12); also the least grey
+        range of a search tile that gets its own threshold.
+    max_profile_residual : float
+        Test 6: the rms misfit of the grey-level profile, as a fraction of the
+        contrast, at most this (0.12).
+    min_sectors : int
+        Test 7: of the 8 sectors around the centre, at least this many step down from
+        the centre to the ring and up again beyond it by half what the fitted profile
+        predicts (7).
+    sector_contrast : float
+        Test 7: that fraction (0.5).
     max_markers : int
         Most markers reported per frame (100).
     subpixel : bool
-        Refine the outer ellipse with the grey levels of its edge (True).
+        Measure markers by their grey-level profile and apply tests 6 and 7 (True);
+        False reports WhyCon's binary moments.
+    gamma : float
+        The camera's tone curve as a power law: linear level = 255·(grey/255)^gamma
+        (1.0, a linear camera; about 2.2 for sRGB video). The profile is fitted in
+        linear levels, so a known tone curve leaves the size unbiased.
     identity_bits : int
-        0 for plain WhyCon; n > 0 decodes n-bit WhyCode identities (2..16).
+        0 for plain WhyCon; n > 0 decodes n-bit WhyCode identities (2..16). The size
+        then comes from the outer edge alone (the code ring is not a white disc).
     identity_min_hamming : int
         Minimum Hamming distance of the WhyCode set (1).
     identity_samples : int
@@ -114,20 +91,19 @@ class WhyconConfig:
         predicted, in outer semi-major axes (plus the last motion and 2 px) (2.0).
     threshold_retries : int
         Extra thresholds tried in that window per lost marker and frame (3).
+    coast_frames : int
+        Frames a marker that was not found is still looked for around where its last
+        motion puts it, every frame (45); 0 forgets it at once.
     search_interval : int
         A full search runs at least every this many frames, to find new markers (5);
         1 searches every frame.
-    initial_threshold : int
-        Grey threshold of the first full search, DN (128).
-    search_level : float
-        While markers are tracked, full searches alternate between WhyCon's binary
-        subdivision thresholds and the threshold ring + f·(disc − ring) of the tracked
-        markers' mean greys (median over markers), f = ``search_level`` in (0, 1)
-        (0.35). Below WhyCon's midpoint (0.5) a mid-grey floor stays light, which keeps
-        the search cheap, while the ring stays dark.
     acquisition_passes : int
-        Full searches of a stateless detection, at ``initial_threshold`` then at the
-        subdivision thresholds 128, 64, 192, 32, … (5).
+        Full searches of a stateless detection (and of a tracking detector with
+        nothing tracked), at local thresholds of 0.5, 0.3, 0.7, 0.2, 0.8 of the
+        tiles' grey range (3). Periodic searches use 0.5 only.
+    tile_px : int
+        Side of the tiles of the full search's local thresholds, px, a power of two
+        (16).
     search_stride : int
         The full search looks at every k-th row and column (2): a ring at least k px
         wide is always met, and the flood fill from that pixel measures it fully, so
@@ -150,23 +126,24 @@ class WhyconConfig:
     center_distance_tolerance_abs: float = 5.0
     center_distance_tolerance_ratio: float = 0.1
     circularity_tolerance: float = 0.02
-    centroid_tolerance_abs: float = 0.75
-    centroid_tolerance_ratio: float = 0.08
-    grey_ratio_tolerance: float = 0.18
-    grey_centroid_tolerance_abs: float = 0.1
-    grey_centroid_tolerance_ratio: float = 0.04
+    profile_ratio_tolerance: float = 0.2
+    min_contrast_dn: float = 12.0
+    max_profile_residual: float = 0.12
+    min_sectors: int = 7
+    sector_contrast: float = 0.5
     max_markers: int = 100
     subpixel: bool = True
+    gamma: float = 1.0
     identity_bits: int = 0
     identity_min_hamming: int = 1
     identity_samples: int = 360
     track: bool = True
     track_window: float = 2.0
     threshold_retries: int = 3
+    coast_frames: int = 45
     search_interval: int = 5
-    initial_threshold: int = 128
-    search_level: float = 0.35
-    acquisition_passes: int = 5
+    acquisition_passes: int = 3
+    tile_px: int = 16
     search_stride: int = 2
 
     def __post_init__(self) -> None:
@@ -197,24 +174,30 @@ class WhyconConfig:
         self._check_int("min_size_px", 1)
         self._check_int("max_size_px", self.min_size_px)
         self._check_int("min_inner_px", 1)
+        self._check_int("min_sectors", 0, 8)
         self._check_int("max_markers", 1, 10_000)
         self._check_int("identity_min_hamming", 1)
         self._check_int("identity_samples", 8, 100_000)
         self._check_int("threshold_retries", 0, 16)
+        self._check_int("coast_frames", 0, 10_000)
         self._check_int("search_interval", 1)
-        self._check_int("initial_threshold", 1, 255)
-        self._check_int("acquisition_passes", 1, SEQUENCE_LENGTH + 1)
+        self._check_int("acquisition_passes", 1, len(SEARCH_FRACTIONS))
         self._check_int("search_stride", 1, 4)
+        self._check_int("tile_px", 4, 256)
+        if self.tile_px & (self.tile_px - 1):
+            raise VisionInputError(f"tile_px must be a power of two, got {self.tile_px}")
         if self.identity_bits != 0:
             self._check_int("identity_bits", 2, 16)
             if self.identity_samples < 4 * self.identity_bits:
                 raise VisionInputError(
                     f"identity_samples must be >= 4 × identity_bits, got {self.identity_samples}"
                 )
-        if not 0.0 < self.search_level < 1.0:
-            raise VisionInputError(f"search_level must be in (0, 1), got {self.search_level}")
         if not self.track_window >= 0.5:
             raise VisionInputError(f"track_window must be >= 0.5, got {self.track_window}")
+        if not 0.2 <= self.gamma <= 5.0:
+            raise VisionInputError(f"gamma must be in [0.2, 5], got {self.gamma}")
+        if not 0.0 < self.sector_contrast <= 1.0:
+            raise VisionInputError(f"sector_contrast must be in (0, 1], got {self.sector_contrast}")
 
     def _check_int(self, name: str, lo: int, hi: int | None = None) -> None:
         value = getattr(self, name)
@@ -240,6 +223,16 @@ class WhyconConfig:
             return (min(self.ratio, WHYCODE_AREA_RATIO), max(self.ratio, WHYCODE_AREA_RATIO))
         return (self.ratio, self.ratio)
 
+    @property
+    def acquisition_fractions(self) -> tuple[float, ...]:
+        """Local-threshold fractions of a search with nothing tracked (see ``acquisition_passes``)."""
+        return SEARCH_FRACTIONS[: self.acquisition_passes]
+
+
+def grey_to_linear(gamma: float) -> NDArray[np.float64]:
+    """Linear level of each grey value, shape (256,): 255·(g/255)^gamma, DN."""
+    return 255.0 * (np.arange(256) / 255.0) ** gamma
+
 
 def kernel_params(cfg: WhyconConfig) -> NDArray[np.float64]:
     """The options as the kernels' parameter vector.
@@ -259,11 +252,6 @@ def kernel_params(cfg: WhyconConfig) -> NDArray[np.float64]:
     prm[_k.PRM_RATIO] = math.sqrt(lo * hi)
     prm[_k.PRM_RATIO_LO] = lo
     prm[_k.PRM_RATIO_HI] = hi
-    prm[_k.PRM_GREY_TOL] = cfg.grey_ratio_tolerance
-    prm[_k.PRM_GREY_CENTROID_ABS] = cfg.grey_centroid_tolerance_abs
-    # A WhyCode disc's white teeth move its centroid off the centre by up to ~0.05·a.
-    code_slack = _WHYCODE_CENTROID_SLACK if cfg.identity_bits else 0.0
-    prm[_k.PRM_GREY_CENTROID_RATIO] = cfg.grey_centroid_tolerance_ratio + code_slack
     prm[_k.PRM_MIN_SIZE] = cfg.min_size_px
     prm[_k.PRM_MAX_SIZE] = cfg.max_size_px
     prm[_k.PRM_MIN_INNER] = cfg.min_inner_px
@@ -272,12 +260,17 @@ def kernel_params(cfg: WhyconConfig) -> NDArray[np.float64]:
     prm[_k.PRM_CDIST_ABS] = cfg.center_distance_tolerance_abs
     prm[_k.PRM_CDIST_RATIO] = cfg.center_distance_tolerance_ratio
     prm[_k.PRM_CIRC_TOL] = cfg.circularity_tolerance
-    prm[_k.PRM_CENTROID_RATIO] = cfg.centroid_tolerance_ratio
-    prm[_k.PRM_CENTROID_ABS] = cfg.centroid_tolerance_abs
+    prm[_k.PRM_PROFILE_RATIO_TOL] = cfg.profile_ratio_tolerance
+    prm[_k.PRM_MIN_CONTRAST] = cfg.min_contrast_dn
+    prm[_k.PRM_MAX_RESIDUAL] = cfg.max_profile_residual
+    prm[_k.PRM_MIN_SECTORS] = cfg.min_sectors
+    prm[_k.PRM_SECTOR_CONTRAST] = cfg.sector_contrast
+    prm[_k.PRM_OUTER_ONLY] = 1.0 if cfg.identity_bits else 0.0
     prm[_k.PRM_SUBPIXEL] = 1.0 if cfg.subpixel else 0.0
-    prm[_k.PRM_RATIO_NOISE] = _RATIO_NOISE if cfg.subpixel else 0.0
     prm[_k.PRM_WINDOW] = cfg.track_window
     prm[_k.PRM_RETRIES] = cfg.threshold_retries
     prm[_k.PRM_MAX_MARKERS] = cfg.max_markers
     prm[_k.PRM_SEARCH_STRIDE] = cfg.search_stride
+    prm[_k.PRM_TILE_SHIFT] = cfg.tile_px.bit_length() - 1
+    prm[_k.PRM_COAST] = cfg.coast_frames
     return prm

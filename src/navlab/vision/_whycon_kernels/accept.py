@@ -1,8 +1,12 @@
 """The acceptance tests of a ring candidate (whycon.md §3.4) and its verification.
 
-Tests, in order: 0 size, 1 roundness, 2 light centre enclosed by the ring's box,
-3 area ratio, 4 concentric bounding boxes, 5 circularity, then (added) 6 concentric
-centroids and, with refinement, 7 the grey-level ratio and centroids.
+Binary tests, in order: 0 size, 1 roundness, 2 light centre enclosed by the ring's
+box, 3 area ratio, 4 concentric bounding boxes, 5 circularity. Then, with
+sub-pixel measurement, the grey-level tests 6 (profile) and 7 (sectors) of
+:mod:`.measure`.
+
+``ctx`` is the tuple ``(lut, table, bins, sectors, mom)`` the measurement needs: the
+grey → linear level table, the blurred-disc table and scratch arrays.
 """
 
 # Numba kernels take untyped ndarray/scalar arguments; the callers are typed.
@@ -14,13 +18,19 @@ import math
 import numpy as np
 from numba import njit
 
-from navlab.vision._whycon_kernels.fill import classify, flood_fill, grey_sum, new_pass, relabel
+from navlab.vision._whycon_kernels.fill import (
+    classify,
+    flood_fill,
+    grey_sum,
+    new_pass,
+    relabel,
+    scalar_map,
+)
 from navlab.vision._whycon_kernels.layout import (
     C_NEXT,
     F_ABORTED,
     F_ESCAPED,
     FAIL_CENTRE,
-    FAIL_CENTROID,
     FAIL_CIRCULARITY,
     FAIL_CONCENTRIC,
     FAIL_RATIO,
@@ -29,19 +39,13 @@ from navlab.vision._whycon_kernels.layout import (
     PASSED,
     PRM_CDIST_ABS,
     PRM_CDIST_RATIO,
-    PRM_CENTROID_ABS,
-    PRM_CENTROID_RATIO,
     PRM_CIRC_TOL,
-    PRM_GREY_CENTROID_ABS,
-    PRM_GREY_CENTROID_RATIO,
-    PRM_GREY_TOL,
     PRM_MAX_SIZE,
     PRM_MIN_INNER,
     PRM_MIN_SIZE,
     PRM_RATIO,
     PRM_RATIO_HI,
     PRM_RATIO_LO,
-    PRM_RATIO_NOISE,
     PRM_RATIO_TOL,
     PRM_ROUND_TOL,
     PRM_SUBPIXEL,
@@ -86,38 +90,42 @@ from navlab.vision._whycon_kernels.layout import (
     S_X1,
     S_Y0,
     S_Y1,
+    SCALAR_SHIFT,
 )
-from navlab.vision._whycon_kernels.moments import ellipse_from_moments, refine
+from navlab.vision._whycon_kernels.measure import measure
+from navlab.vision._whycon_kernels.moments import ellipse_from_moments
 
 
 @njit(cache=True, error_model="numpy")
-def test_candidate(img, lab, w, h, x, y, thr, base, claim, ctr, runs, prm, limit, st_o, st_i, res):
+def test_candidate(
+    img, lab, w, h, x, y, tmap, tsh, tw, base, claim, ctr, runs, prm, limit, st_o, st_i, res
+):
     """Fill the dark pixel (x, y) as an outer ring, then its centre as the inner disc, and test.
 
-    The tests run in whycon.md §3.4 order: 0 size (and not touching the image border),
-    1 roundness, 2 a light centre whose fill stays inside the ring's bounding box,
-    3 area ratio, 4 concentric bounding boxes, 5 circularity of the moment ellipse,
-    then 6 (added) concentric centroids. The ring fill stops past ``limit`` pixels. On
-    success ``res`` holds the binary-moment measurement, and the ring
-    (``runs[0:st_o[S_END]]``) and disc (up to ``st_i[S_END]``) stay labelled; when a
-    test after the disc's fill fails, the disc goes back to the light class. Returns
-    ``PASSED`` (0) or the ``FAIL_*`` number of the failed test.
+    The binary tests run in whycon.md §3.4 order: 0 size (and not touching the image
+    border), 1 roundness, 2 a light centre whose fill stays inside the ring's
+    bounding box, 3 area ratio, 4 concentric bounding boxes, 5 circularity of the
+    moment ellipse. The ring fill stops past ``limit`` pixels. On success ``res``
+    holds the binary measurement, and the ring (``runs[0:st_o[S_END]]``) and disc (up
+    to ``st_i[S_END]``) stay labelled; when a test after the disc's fill fails, the
+    disc goes back to the light class. Returns ``PASSED`` (0) or the ``FAIL_*`` number
+    of the failed test.
     """
     seg = ctr[C_NEXT]
     ctr[C_NEXT] = seg + 1
     zero = np.int64(0)  # not a literal 0, which numba would compile a callee for
     flood_fill(
-        img, lab, w, h, x, y, base + 1, seg, thr, base, claim, runs, zero, limit, zero, zero, w - 1,
-        h - 1, st_o,
+        img, lab, w, h, x, y, base + 1, seg, tmap, tsh, tw, base, claim, runs, zero, limit,
+        zero, zero, w - 1, h - 1, st_o,
     )  # fmt: skip
     if st_o[S_FLAGS] != 0 or st_o[S_N] < prm[PRM_MIN_SIZE]:
         return FAIL_SIZE
-    return test_ring(img, lab, w, h, thr, base, claim, ctr, runs, prm, st_o, st_i, res)
+    return test_ring(img, lab, w, h, tmap, tsh, tw, base, claim, ctr, runs, prm, st_o, st_i, res)
 
 
 @njit(cache=True, error_model="numpy")
-def test_ring(img, lab, w, h, thr, base, claim, ctr, runs, prm, st_o, st_i, res):
-    """Tests 1 to 6 of a filled ring (``st_o``, big enough); see :func:`test_candidate`."""
+def test_ring(img, lab, w, h, tmap, tsh, tw, base, claim, ctr, runs, prm, st_o, st_i, res):
+    """Tests 1 to 5 of a filled ring (``st_o``, big enough); see :func:`test_candidate`."""
     r = prm[PRM_RATIO]
     n_o = st_o[S_N]
     x0 = st_o[S_X0]
@@ -131,15 +139,15 @@ def test_ring(img, lab, w, h, thr, base, claim, ctr, runs, prm, st_o, st_i, res)
         return FAIL_CENTRE
     cx = (x0 + x1) // 2
     cy = (y0 + y1) // 2
-    if classify(img, lab, cy * w + cx, thr, base, claim) != base:
+    if classify(img, lab, cx, cy, w, tmap, tsh, tw, base, claim) != base:
         return FAIL_CENTRE
     iseg = ctr[C_NEXT]
     ctr[C_NEXT] = iseg + 1
     r0 = st_o[S_END]
     limit = np.int64(prm[PRM_MAX_SIZE])
     flood_fill(
-        img, lab, w, h, cx, cy, base, iseg, thr, base, claim, runs, r0, limit, x0 + 1, y0 + 1,
-        x1 - 1, y1 - 1, st_i,
+        img, lab, w, h, cx, cy, base, iseg, tmap, tsh, tw, base, claim, runs, r0, limit,
+        x0 + 1, y0 + 1, x1 - 1, y1 - 1, st_i,
     )  # fmt: skip
     fail = _test_pair(st_o, st_i, prm, res)
     if fail != PASSED:
@@ -150,14 +158,14 @@ def test_ring(img, lab, w, h, thr, base, claim, ctr, runs, prm, st_o, st_i, res)
     res[R_RING_MEAN] = ring_mean
     res[R_DISC_MEAN] = disc_mean
     res[R_NEXT_THR] = 0.5 * (ring_mean + disc_mean)
-    res[R_THR] = thr
+    res[R_THR] = tmap[(cy >> tsh) * tw + (cx >> tsh)]
     res[R_ROUND] = rho
     return PASSED
 
 
 @njit(cache=True, error_model="numpy")
 def _test_pair(st_o, st_i, prm, res):
-    """Tests 2 (disc enclosed and big enough) to 6 on a ring and its disc; fills ``res``."""
+    """Tests 2 (disc enclosed and big enough) to 5 on a ring and its disc; fills ``res``."""
     n_o = st_o[S_N]
     n_i = st_i[S_N]
     if st_i[S_FLAGS] & (F_ESCAPED | F_ABORTED) or n_i < prm[PRM_MIN_INNER]:
@@ -166,7 +174,7 @@ def _test_pair(st_o, st_i, prm, res):
     lo = prm[PRM_RATIO_LO]
     hi = prm[PRM_RATIO_HI]
     k = n_o / n_i
-    tol = prm[PRM_RATIO_TOL] + prm[PRM_RATIO_NOISE] / math.sqrt(n_i)
+    tol = prm[PRM_RATIO_TOL] + 2.0 / math.sqrt(n_i)  # and the digitisation noise of the disc
     if k * hi * hi / (1.0 - hi * hi) < 1.0 - tol or k * lo * lo / (1.0 - lo * lo) > 1.0 + tol:
         return FAIL_RATIO
     x0 = st_o[S_X0]
@@ -194,8 +202,6 @@ def _test_pair(st_o, st_i, prm, res):
     icxy = st_i[S_SXY] / n_i - imx * imy
     icyy = st_i[S_SYY] / n_i - imy * imy
     ia, ib, _, _ = ellipse_from_moments(float(n_i), icxx, icxy, icyy)
-    if math.hypot(imx - mx, imy - my) > prm[PRM_CENTROID_ABS] + prm[PRM_CENTROID_RATIO] * a:
-        return FAIL_CENTROID
     res[R_CX] = mx
     res[R_CY] = my
     res[R_A] = a
@@ -224,35 +230,22 @@ def _test_pair(st_o, st_i, prm, res):
 
 
 @njit(cache=True, error_model="numpy")
-def accept(img, lab, w, h, thr, base, claim, ctr, runs, prm, st_o, st_i, res):
-    """Refine a candidate that passed (if enabled), run test 7, and claim its pixels.
+def accept(img, lab, w, h, claim, runs, prm, st_i, res, ctx, prior, has_prior):
+    """Measure a candidate that passed the binary tests (if enabled), and claim its pixels.
 
-    Test 7 (added; with refinement only) checks the grey-level measurement: the
-    diameter ratio lies within ``PRM_GREY_TOL`` (relative) of the expected ratios, and
-    the centroids of the pattern and of its white disc lie within
-    ``PRM_GREY_CENTROID_ABS`` + ``PRM_GREY_CENTROID_RATIO``·a of each other. Unlike
-    the binary area ratio, the first does not depend on the threshold: it separates
-    rings of ratio 0.3 or 0.55 from 0.41 even at 8 px across. The second rejects a
-    marker with a part of its ring hidden (the pattern's centroid moves away from the
-    disc's by about as much as the error that would be reported). Returns False
-    (nothing claimed) if test 7 fails.
+    Returns False (nothing claimed) if test 6 or 7 fails; see :mod:`.measure`.
     """
     if prm[PRM_SUBPIXEL] > 0.0:
-        refine(img, lab, w, h, thr, base, claim, ctr, runs, prm, st_o, st_i, res)
-        g = res[R_GREY_RATIO]
-        tol = prm[PRM_GREY_TOL]
-        if g < prm[PRM_RATIO_LO] * (1.0 - tol) or g > prm[PRM_RATIO_HI] * (1.0 + tol):
-            return False
-        offset = math.hypot(res[R_CX] - res[R_ICX], res[R_CY] - res[R_ICY])
-        if offset > prm[PRM_GREY_CENTROID_ABS] + prm[PRM_GREY_CENTROID_RATIO] * res[R_A]:
+        lut, table, bins, sectors, mom = ctx
+        if measure(img, w, h, lut, table, prm, res, prior, has_prior, bins, sectors, mom):
             return False
     relabel(lab, w, runs, np.int64(0), st_i[S_END], claim)
     return True
 
 
 @njit(cache=True, error_model="numpy")
-def verify(img, lab, w, h, x, y, claim, ctr, runs, prm, limit, st_o, st_i, res):
-    """Test a candidate again at its own threshold; on success refine and claim it.
+def verify(img, lab, w, h, x, y, claim, ctr, runs, prm, limit, st_o, st_i, res, ctx, prior):
+    """Test a candidate again at its own threshold; on success measure and claim it.
 
     A candidate found at some search threshold (``res`` holds that measurement) is
     filled again from its darkest ring pixel (x, y), in a fresh pass, at the midpoint
@@ -269,9 +262,11 @@ def verify(img, lab, w, h, x, y, claim, ctr, runs, prm, limit, st_o, st_i, res):
     cy = res[R_BCY]
     tol = 1.0 + 0.1 * res[R_BA]
     base = new_pass(ctr)
+    tmap = scalar_map(own)
     passed = test_candidate(
-        img, lab, w, h, x, y, own, base, claim, ctr, runs, prm, limit, st_o, st_i, res
-    )
+        img, lab, w, h, x, y, tmap, np.int64(SCALAR_SHIFT), np.int64(1), base, claim, ctr, runs,
+        prm, limit, st_o, st_i, res,
+    )  # fmt: skip
     if passed != PASSED or math.hypot(res[R_BCX] - cx, res[R_BCY] - cy) > tol:
         return False
-    return accept(img, lab, w, h, own, base, claim, ctr, runs, prm, st_o, st_i, res)
+    return accept(img, lab, w, h, claim, runs, prm, st_i, res, ctx, prior, False)

@@ -13,6 +13,13 @@ the frame (no marker is reported twice) and are stale, hence free, in the next f
 Resetting the buffer is O(1) (the counter moves on); it is zeroed only when the
 counter nears the int32 limit.
 
+Thresholds
+----------
+A pass classifies against a *threshold map*: ``tmap[(y >> tsh)·tw + (x >> tsh)]`` is
+the threshold of pixel (x, y), dark meaning darker than it. The full search uses one
+threshold per tile of 2^tsh px (local thresholds, see :mod:`.tiles`); every other pass
+a one-entry map with ``tsh = SCALAR_SHIFT`` (one threshold everywhere).
+
 Flood fill
 ----------
 Breadth-first and 4-connected, as WhyCon's (whycon.md §3.3), but over horizontal runs
@@ -72,22 +79,32 @@ def begin_frame(lab, ctr):
 
 
 @njit(cache=True, error_model="numpy")
-def classify(img, lab, p, thr, base, claim):
-    """Code of pixel ``p`` in the pass ``base``: classify it now if needed; −1 if claimed."""
+def scalar_map(thr):
+    """A one-entry threshold map (use with ``tsh = SCALAR_SHIFT``, ``tw = 1``)."""
+    out = np.empty(1, dtype=np.int32)
+    out[0] = thr
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def classify(img, lab, x, y, w, tmap, tsh, tw, base, claim):
+    """Code of pixel (x, y) in the pass ``base``: classify it now if needed; −1 if claimed."""
+    p = y * w + x
     v = lab[p]
     if v >= base:
         return v
     if v == claim:
         return -1
-    c = base + 1 if img[p] < thr else base
+    c = base + 1 if img[p] < tmap[(y >> tsh) * tw + (x >> tsh)] else base
     lab[p] = c
     return c
 
 
 @njit(cache=True, error_model="numpy")
 def flood_fill(
-    img, lab, w, h, x, y, want, seg, thr, base, claim, runs, r0, limit, bx0, by0, bx1, by1, st
-):
+    img, lab, w, h, x, y, want, seg, tmap, tsh, tw, base, claim, runs, r0, limit, bx0, by0,
+    bx1, by1, st,
+):  # fmt: skip
     """4-connected fill of the class ``want`` from (x, y), labelling it ``seg``.
 
     (x, y) must be of the class ``want`` (or not yet classified and of that class).
@@ -124,16 +141,18 @@ def flood_fill(
     ry = y
     rl = x
     rr = x
+    nt = 0
     while True:
         # Grow the run through (gx, gy), label it, queue it, add it to the statistics.
         row = gy * w
+        trow = (gy >> tsh) * tw
         lab[row + gx] = seg
         xl = gx
         while xl > 0:
             q = row + xl - 1
             v = lab[q]
             if v < base and v != claim:
-                v = dark if img[q] < thr else base
+                v = dark if img[q] < tmap[trow + ((xl - 1) >> tsh)] else base
                 if v != want:
                     lab[q] = v
                     break
@@ -148,7 +167,7 @@ def flood_fill(
             q = row + xr + 1
             v = lab[q]
             if v < base and v != claim:
-                v = dark if img[q] < thr else base
+                v = dark if img[q] < tmap[trow + ((xr + 1) >> tsh)] else base
                 if v != want:
                     lab[q] = v
                     break
@@ -193,6 +212,7 @@ def flood_fill(
                 if side == 0:
                     side = 1
                     ny = ry + 1
+                    nt = (ny >> tsh) * tw
                     xx = rl
                     x_end = rr if ny < h else rl - 1
                     continue
@@ -204,13 +224,14 @@ def flood_fill(
                 head += 1
                 side = 0
                 ny = ry - 1
+                nt = (max(ny, 0) >> tsh) * tw
                 xx = rl
                 x_end = rr if ny >= 0 else rl - 1
                 continue
             q = ny * w + xx
             v = lab[q]
             if v < base and v != claim:
-                v = dark if img[q] < thr else base
+                v = dark if img[q] < tmap[nt + (xx >> tsh)] else base
                 if v == want:
                     found = True
                     break

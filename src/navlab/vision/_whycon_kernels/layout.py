@@ -7,7 +7,7 @@ column indices, the fill flags, the counters and the test outcomes.
 from __future__ import annotations
 
 # -- parameter vector (float64) ---------------------------------------------------------
-PRM_RATIO = 0  # nominal inner/outer diameter ratio r (roundness, refinement)
+PRM_RATIO = 0  # nominal inner/outer diameter ratio r
 PRM_MIN_SIZE = 1  # ring pixels, lower bound
 PRM_MAX_SIZE = 2  # ring pixels, upper bound (also the fill limit)
 PRM_MIN_INNER = 3  # inner disc pixels, lower bound
@@ -16,20 +16,22 @@ PRM_RATIO_TOL = 5  # test 3
 PRM_CDIST_ABS = 6  # test 4, px
 PRM_CDIST_RATIO = 7  # test 4, fraction of the ring's bounding-box size
 PRM_CIRC_TOL = 8  # test 5
-PRM_CENTROID_RATIO = 9  # test 6, fraction of the outer semi-major axis
-PRM_CENTROID_ABS = 10  # test 6, px
-PRM_GREY_TOL = 11  # test 7, relative tolerance on the grey-level diameter ratio
-PRM_RATIO_LO = 12  # accepted diameter ratios [lo, hi] (lo = hi = r for one pattern)
-PRM_RATIO_HI = 13
-PRM_SUBPIXEL = 14  # 1: grey-level refinement of the outer ellipse (and test 7)
-PRM_WINDOW = 15  # tracking window half-size in outer semi-major axes
-PRM_RETRIES = 16  # extra thresholds tried per lost marker and frame
-PRM_MAX_MARKERS = 17
-PRM_GREY_CENTROID_ABS = 18  # test 7, centroids of pattern and disc from grey levels, px
-PRM_GREY_CENTROID_RATIO = 19  # … and as a fraction of the outer semi-major axis
-PRM_RATIO_NOISE = 20  # test 3 widened by this / √N_inner (digitisation noise of the disc)
-PRM_SEARCH_STRIDE = 21  # full search visits every k-th row and column
-N_PRM = 22
+PRM_RATIO_LO = 9  # accepted diameter ratios [lo, hi] (lo = hi = r for one pattern)
+PRM_RATIO_HI = 10
+PRM_SUBPIXEL = 11  # 1: measure the marker by its grey-level profile (and test it)
+PRM_WINDOW = 12  # tracking window half-size in outer semi-major axes
+PRM_RETRIES = 13  # extra thresholds tried per lost marker and frame
+PRM_MAX_MARKERS = 14
+PRM_SEARCH_STRIDE = 15  # full search visits every k-th row and column
+PRM_PROFILE_RATIO_TOL = 16  # test 6: fitted R_i/R_o within this fraction of [lo, hi]
+PRM_MIN_CONTRAST = 17  # test 6: paper − ink, DN (linear), and local contrast of the search
+PRM_MAX_RESIDUAL = 18  # test 6: rms misfit of the profile, fraction of the contrast
+PRM_MIN_SECTORS = 19  # test 7: sectors that show disc, ring and margin
+PRM_SECTOR_CONTRAST = 20  # test 7: fraction of the contrast each step must show
+PRM_OUTER_ONLY = 21  # 1: size from the outer edge alone (WhyCode centres)
+PRM_TILE_SHIFT = 22  # search tiles are 2^k px
+PRM_COAST = 23  # frames a lost marker is still looked for where it should be
+N_PRM = 24
 
 # -- result row (float64) ---------------------------------------------------------------
 R_CX = 0  # outer ellipse centre (refined), px
@@ -39,7 +41,7 @@ R_B = 3
 R_ANGLE = 4  # major axis from +u toward +v, rad
 R_ICX = 5  # inner disc centroid, px
 R_ICY = 6
-R_IA = 7  # inner semi-axes, px
+R_IA = 7  # inner semi-axes (binary), px
 R_IB = 8
 R_NO = 9  # ring pixels
 R_NI = 10  # inner pixels
@@ -51,7 +53,7 @@ R_BY0 = 15
 R_BX1 = 16
 R_BY1 = 17
 R_TRACKED = 18  # 1 found by tracking, 0 by the full search
-R_NEXT_THR = 19  # threshold for the next frame: (ring mean + disc mean)/2
+R_NEXT_THR = 19  # threshold for the next frame, DN
 R_BCX = 20  # binary-moment ellipse: centre, semi-axes, angle
 R_BCY = 21
 R_BA = 22
@@ -59,19 +61,43 @@ R_BB = 23
 R_BANGLE = 24
 R_RING_MEAN = 25  # mean grey of the ring, DN
 R_DISC_MEAN = 26  # mean grey of the inner disc, DN
-R_GREY_RATIO = 27  # inner/outer diameter ratio from grey levels (refinement)
+R_GREY_RATIO = 27  # fitted inner/outer radius ratio R_i/R_o
 R_SRC = 28  # index of the track this marker continues, −1 for a new one
-N_RES = 29
+R_BLUR = 29  # fitted blur s (Gaussian σ of optics, motion and pixel), px
+R_WHITE = 30  # fitted paper level, DN (linear)
+R_BLACK = 31  # fitted ink level, DN (linear)
+R_FLOOR = 32  # fitted level beyond the paper's edge, DN (linear)
+R_PAPER = 33  # paper edge over outer radius (0: white as far as measured)
+R_FIT_RO = 34  # fitted outer and inner radii, px
+R_FIT_RI = 35
+R_RESIDUAL = 36  # rms misfit of the profile over the contrast
+R_SECTORS = 37  # sectors that show disc, ring and margin
+R_PAPER_BLUR = 38  # fitted blur of the paper's edge, px
+R_RATIO_SE = 39  # standard error of the fitted R_i/R_o
+R_PAPER_SHAPE = 40  # 0 disc, 1 square
+N_RES = 41
 
 # -- track row (float64) ----------------------------------------------------------------
 T_CX = 0  # centre, px
 T_CY = 1
-T_VX = 2  # centre displacement over the last frame, px
+T_VX = 2  # centre displacement per frame, px
 T_VY = 3
 T_THR = 4  # threshold, DN
 T_A = 5  # outer semi-major axis, px
 T_N = 6  # ring pixels
-N_TRACK = 7
+T_B = 7  # outer semi-minor axis, px
+T_ANGLE = 8
+T_BLUR = 9  # fit state carried to the next frame (see R_BLUR …)
+T_WHITE = 10
+T_BLACK = 11
+T_FLOOR = 12
+T_PAPER = 13
+T_RO = 14
+T_RI = 15
+T_LOST = 16  # frames since the marker was last seen (0: seen in the last frame)
+T_PAPER_BLUR = 17
+T_PAPER_SHAPE = 18
+N_TRACK = 19
 
 # -- fill statistics (int64) ------------------------------------------------------------
 S_N = 0  # pixels
@@ -96,7 +122,8 @@ F_TOUCH = 8  # met another segment of the pass (a piece of an aborted fill)
 # -- counters (int64) -------------------------------------------------------------------
 C_NEXT = 0  # next free label code
 C_LOST = 1  # tracks lost in the last frame
-N_CTR = 2
+C_SEARCHED = 2  # 1 if the last frame ran a full search
+N_CTR = 3
 
 # -- results of test_candidate: 0 or the number of the failed test -----------------------
 PASSED = 0
@@ -106,12 +133,12 @@ FAIL_CENTRE = 3  # test 2: light centre, disc enclosed by the ring's box, disc s
 FAIL_RATIO = 4  # test 3
 FAIL_CONCENTRIC = 5  # test 4
 FAIL_CIRCULARITY = 6  # test 5
-FAIL_CENTROID = 7  # test 6
+FAIL_PROFILE = 7  # test 6: the grey-level profile is not a blurred ring of the ratio
+FAIL_SECTORS = 8  # test 7: too few directions show disc, ring and margin
 
 CODE_LIMIT = 2_000_000_000
 MAX_WINDOW_CANDIDATES = 16  # candidates passing in a tracking window (the nearest wins)
-FAR_PX = 1.0  # band pixels farther outside the binary ellipse do not count
-BOX_VAR = 1.0 / 12.0  # variance a pixel's box filter adds to grey-level moments
+SCALAR_SHIFT = 30  # tile shift of a one-entry threshold map (one threshold everywhere)
 
 
 def queue_capacity(height: int, width: int) -> int:

@@ -1,7 +1,11 @@
 """Full search, tracking and the per-frame driver of the WhyCon detector.
 
 A frame tracks the known markers first, each from its predicted centre, then runs
-at most one full search for new ones (whycon.md §3.2, §3.6).
+at most one full search for new ones (whycon.md §3.2, §3.6), against local
+thresholds (:mod:`.tiles`). A marker that is not found is *coasting*: for up to
+``PRM_COAST`` frames it is looked for again, every frame, in a window around where
+its last motion puts it, so a marker hidden for a moment is reported again in the
+frame it reappears.
 """
 
 # Numba kernels take untyped ndarray/scalar arguments; the callers are typed.
@@ -14,48 +18,84 @@ import numpy as np
 from numba import njit
 
 from navlab.vision._whycon_kernels.accept import accept, test_candidate, test_ring, verify
-from navlab.vision._whycon_kernels.fill import begin_frame, classify, darkest, flood_fill, new_pass
+from navlab.vision._whycon_kernels.fill import (
+    begin_frame,
+    classify,
+    darkest,
+    flood_fill,
+    new_pass,
+    scalar_map,
+)
 from navlab.vision._whycon_kernels.layout import (
     C_LOST,
     C_NEXT,
+    C_SEARCHED,
     MAX_WINDOW_CANDIDATES,
     N_RES,
     N_STAT,
+    N_TRACK,
     PASSED,
+    PRM_COAST,
     PRM_MAX_MARKERS,
     PRM_MAX_SIZE,
+    PRM_MIN_CONTRAST,
     PRM_MIN_SIZE,
     PRM_RETRIES,
     PRM_SEARCH_STRIDE,
+    PRM_TILE_SHIFT,
     PRM_WINDOW,
     R_A,
+    R_ANGLE,
+    R_B,
     R_BCX,
     R_BCY,
+    R_BLACK,
+    R_BLUR,
     R_CX,
     R_CY,
-    R_DISC_MEAN,
+    R_FIT_RI,
+    R_FIT_RO,
+    R_FLOOR,
     R_NEXT_THR,
     R_NO,
-    R_RING_MEAN,
+    R_PAPER,
+    R_PAPER_BLUR,
+    R_PAPER_SHAPE,
     R_SRC,
     R_TRACKED,
+    R_WHITE,
     S_END,
     S_FLAGS,
     S_N,
+    SCALAR_SHIFT,
     T_A,
+    T_ANGLE,
+    T_B,
+    T_BLACK,
+    T_BLUR,
     T_CX,
     T_CY,
+    T_FLOOR,
+    T_LOST,
     T_N,
+    T_PAPER,
+    T_PAPER_BLUR,
+    T_PAPER_SHAPE,
+    T_RI,
+    T_RO,
     T_THR,
     T_VX,
     T_VY,
+    T_WHITE,
 )
+from navlab.vision._whycon_kernels.tiles import local_thresholds
 
 
 @njit(cache=True, error_model="numpy")
 def scan_box(
-    img, lab, w, h, x0, y0, x1, y1, thr, base, claim, ctr, runs, prm, limit, seeds, out, stride
-):
+    img, lab, w, h, x0, y0, x1, y1, tmap, tsh, tw, base, claim, ctr, runs, prm, limit, seeds,
+    out, stride,
+):  # fmt: skip
     """Test every dark component met in the box (x0, y0)–(x1, y1) as a ring candidate.
 
     Scans every ``stride``-th row and column (a dark ring at least ``stride`` px wide
@@ -74,9 +114,10 @@ def scan_box(
     n = 0
     for y in range(y0, y1 + 1, stride):
         row = y * w
+        trow = (y >> tsh) * tw
         for x in range(x0, x1 + 1, stride):
             p = row + x
-            if img[p] >= thr:
+            if img[p] >= tmap[trow + (x >> tsh)]:
                 continue
             v = lab[p]
             if v == claim or (v >= base and v != dark):
@@ -84,12 +125,13 @@ def scan_box(
             seg = ctr[C_NEXT]
             ctr[C_NEXT] = seg + 1
             flood_fill(
-                img, lab, w, h, x, y, dark, seg, thr, base, claim, runs, zero, limit, zero, zero,
-                w - 1, h - 1, st_o,
+                img, lab, w, h, x, y, dark, seg, tmap, tsh, tw, base, claim, runs, zero, limit,
+                zero, zero, w - 1, h - 1, st_o,
             )  # fmt: skip
             if st_o[S_FLAGS] != 0 or st_o[S_N] < min_size:
                 continue
-            if test_ring(img, lab, w, h, thr, base, claim, ctr, runs, prm, st_o, st_i, out[n]):
+            if test_ring(img, lab, w, h, tmap, tsh, tw, base, claim, ctr, runs, prm, st_o, st_i,
+                         out[n]):  # fmt: skip
                 continue
             seeds[n, 0] = x
             seeds[n, 1] = y
@@ -102,14 +144,15 @@ def scan_box(
 
 @njit(cache=True, error_model="numpy")
 def search_region(
-    img, lab, w, h, x0, y0, x1, y1, thr, base, claim, ctr, runs, prm, out, n_out, max_out
-):
+    img, lab, w, h, x0, y0, x1, y1, tmap, tsh, tw, base, claim, ctr, runs, prm, out, n_out,
+    max_out, ctx, prior,
+):  # fmt: skip
     """Full search of the box (x0, y0)–(x1, y1) for new markers.
 
     Every dark component is a candidate (:func:`scan_box`); after the scan, the
     candidates that passed are verified at their own threshold (:func:`verify`, which
-    refines and claims them) and appended to ``out[n_out:]``. Verifying after the scan
-    leaves the scan's labels alone. Returns the new ``n_out``.
+    measures and claims them) and appended to ``out[n_out:]``. Verifying after the
+    scan leaves the scan's labels alone. Returns the new ``n_out``.
     """
     room = max_out - n_out
     if room <= 0:
@@ -121,14 +164,15 @@ def search_region(
     cand = out[n_out:max_out]
     stride = max(np.int64(prm[PRM_SEARCH_STRIDE]), np.int64(1))
     n_cand = scan_box(
-        img, lab, w, h, x0, y0, x1, y1, thr, base, claim, ctr, runs, prm, limit, seeds, cand, stride
-    )
+        img, lab, w, h, x0, y0, x1, y1, tmap, tsh, tw, base, claim, ctr, runs, prm, limit,
+        seeds, cand, stride,
+    )  # fmt: skip
     kept = 0
     for i in range(n_cand):
         res = cand[i]
         if verify(
             img, lab, w, h, seeds[i, 2], seeds[i, 3], claim, ctr, runs, prm, limit, st_o, st_i,
-            res,
+            res, ctx, prior,
         ):  # fmt: skip
             if kept < i:
                 cand[kept] = res
@@ -160,41 +204,45 @@ def van_der_corput(k):
 
 
 @njit(cache=True, error_model="numpy")
-def track_one(img, lab, w, h, trk, claim, ctr, runs, prm, res, st_o, st_i, seeds, cand):
+def track_one(img, lab, w, h, trk, claim, ctr, runs, prm, res, st_o, st_i, seeds, cand, ctx):
     """Find one tracked marker again; returns True with ``res`` filled, or False.
 
-    First, as WhyCon does, scan right from the predicted centre (previous centre plus
-    the previous displacement) to the first dark pixel and test only that candidate.
-    If it fails, search a window around the prediction at the marker's threshold, then
-    at thresholds from the binary subdivision of the window's grey range (midpoint,
-    1/4, 3/4, …), ``PRM_RETRIES`` of them; the passing candidate nearest the
-    prediction wins, preferably verified at its own threshold (:func:`verify`). Ring
-    fills stop at four times the marker's last ring size, so a ring merged with a dark
-    background costs little. ``st_o``, ``st_i``, ``seeds`` (K, 4) and ``cand`` (K,
-    N_RES) are scratch arrays.
+    First, as WhyCon does, scan right from the predicted centre (last centre plus the
+    last motion per frame, times the frames since it was seen) to the first dark
+    pixel and test only that candidate. If it fails, search a window around the
+    prediction at the marker's threshold, then at thresholds from the binary
+    subdivision of the window's grey range (midpoint, 1/4, 3/4, …), ``PRM_RETRIES``
+    of them; the passing candidate nearest the prediction wins, preferably verified at
+    its own threshold (:func:`verify`). Ring fills stop at four times the marker's
+    last ring size, so a ring merged with a dark background costs little. ``st_o``,
+    ``st_i``, ``seeds`` (K, 4) and ``cand`` (K, N_RES) are scratch arrays.
     """
     own = np.int64(trk[T_THR])
     limit = min(np.int64(prm[PRM_MAX_SIZE]), np.int64(4.0 * trk[T_N]) + 64)
-    px = trk[T_CX] + trk[T_VX]
-    py = trk[T_CY] + trk[T_VY]
+    steps = trk[T_LOST] + 1.0
+    px = trk[T_CX] + steps * trk[T_VX]
+    py = trk[T_CY] + steps * trk[T_VY]
     xs = min(max(np.int64(math.floor(px + 0.5)), 0), w - 1)
     ys = min(max(np.int64(math.floor(py + 0.5)), 0), h - 1)
-    half = np.int64(math.ceil(prm[PRM_WINDOW] * trk[T_A] + math.hypot(trk[T_VX], trk[T_VY]))) + 2
+    motion = steps * math.hypot(trk[T_VX], trk[T_VY])
+    half = np.int64(math.ceil(prm[PRM_WINDOW] * trk[T_A] * min(steps, 4.0) + motion)) + 2
     wx0 = max(xs - half, 0)
     wy0 = max(ys - half, 0)
     wx1 = min(xs + half, w - 1)
     wy1 = min(ys + half, h - 1)
     lo = np.int64(0)
     hi = np.int64(255)
+    one = np.int64(1)
+    tsh = np.int64(SCALAR_SHIFT)
     for k in range(-1, np.int64(prm[PRM_RETRIES]) + 1):
         thr = own
         if k == -1:  # WhyCon's walk to the right from the predicted centre
+            tmap = scalar_map(thr)
             base = new_pass(ctr)
-            row = ys * w
             bx = -1
             by = ys
             for x in range(xs, wx1 + 1):
-                if classify(img, lab, row + x, thr, base, claim) == base + 1:
+                if classify(img, lab, x, ys, w, tmap, tsh, one, base, claim) == base + 1:
                     bx = x
                     break
             if bx < 0:
@@ -206,10 +254,11 @@ def track_one(img, lab, w, h, trk, claim, ctr, runs, prm, res, st_o, st_i, seeds
                 if hi - lo < 8:
                     return False
                 thr = lo + np.int64(math.floor(van_der_corput(k) * (hi - lo) + 0.5))
+            tmap = scalar_map(thr)
             base = new_pass(ctr)
             n_cand = scan_box(
-                img, lab, w, h, wx0, wy0, wx1, wy1, thr, base, claim, ctr, runs, prm, limit,
-                seeds, cand, np.int64(1),
+                img, lab, w, h, wx0, wy0, wx1, wy1, tmap, tsh, one, base, claim, ctr, runs, prm,
+                limit, seeds, cand, one,
             )  # fmt: skip
             if n_cand == 0:
                 continue
@@ -225,115 +274,142 @@ def track_one(img, lab, w, h, trk, claim, ctr, runs, prm, res, st_o, st_i, seeds
             res[:] = cand[best]
             if k >= 1 and verify(
                 img, lab, w, h, seeds[best, 2], seeds[best, 3], claim, ctr, runs, prm, limit,
-                st_o, st_i, res,
+                st_o, st_i, res, ctx, trk,
             ):  # fmt: skip
                 return True
             base = new_pass(ctr)
         passed = test_candidate(
-            img, lab, w, h, bx, by, thr, base, claim, ctr, runs, prm, limit, st_o, st_i, res
-        )
+            img, lab, w, h, bx, by, tmap, tsh, one, base, claim, ctr, runs, prm, limit, st_o,
+            st_i, res,
+        )  # fmt: skip
         if passed == PASSED and accept(
-            img, lab, w, h, thr, base, claim, ctr, runs, prm, st_o, st_i, res
+            img, lab, w, h, claim, runs, prm, st_i, res, ctx, trk, trk[T_LOST] == 0.0
         ):
             return True
     return False
 
 
 @njit(cache=True, error_model="numpy")
-def detect_frame(img, lab, w, h, runs, ctr, prm, tracks, n_tracks, search, search_thr, out):
-    """One frame: track the known markers, then (if asked or if one was lost) one full search.
+def full_search(img, lab, w, h, runs, ctr, prm, claim, fractions, out, n_out, tiles, ctx):
+    """Full searches against local thresholds, one per fraction of the tiles' grey range.
 
-    ``tracks[:n_tracks]`` are the markers of the previous frame (``T_*`` columns).
-    Found markers go to ``out`` (``R_*`` columns): tracked ones first, in track order,
-    then new ones in scan order. ``ctr[C_LOST]`` receives the number of lost tracks.
-    Returns the number of rows written.
+    ``tiles`` is ``(tmap, lo, hi)``: int32 scratch arrays of one entry per tile.
+    Returns the new ``n_out``.
+    """
+    tmap, lo, hi = tiles
+    max_out = min(np.int64(prm[PRM_MAX_MARKERS]), out.shape[0])
+    zero = np.int64(0)
+    tsh = np.int64(prm[PRM_TILE_SHIFT])
+    dummy = np.zeros(N_TRACK)
+    for f in fractions:
+        if n_out >= max_out:
+            break
+        tw = local_thresholds(img, w, h, tsh, prm[PRM_MIN_CONTRAST], f, tmap, lo, hi)
+        base = new_pass(ctr)
+        n_out = search_region(
+            img, lab, w, h, zero, zero, w - 1, h - 1, tmap, tsh, tw, base, claim, ctr, runs,
+            prm, out, n_out, max_out, ctx, dummy,
+        )  # fmt: skip
+    return n_out
+
+
+@njit(cache=True, error_model="numpy")
+def detect_frame(
+    img, lab, w, h, runs, ctr, prm, tracks, n_tracks, search, fractions, out, new_tracks, tiles,
+    ctx,
+):  # fmt: skip
+    """One frame: track the known markers, then (if asked or if one was lost) a full search.
+
+    ``tracks[:n_tracks]`` are the markers of the previous frames (``T_*`` columns),
+    coasting ones included. Found markers go to ``out`` (``R_*`` columns): tracked ones
+    first, in track order, then new ones in scan order. ``new_tracks`` receives the
+    tracks for the next frame: one per found marker (in ``out`` order), then the
+    coasting ones. ``ctr[C_LOST]`` receives the number of tracks lost in this frame,
+    ``ctr[C_SEARCHED]`` whether a full search ran. Returns (markers, next tracks).
     """
     claim = begin_frame(lab, ctr)
     max_out = min(np.int64(prm[PRM_MAX_MARKERS]), out.shape[0])
-    zero = np.int64(0)  # not a literal 0, which numba would compile a callee for
-    n_out = zero
+    n_out = np.int64(0)
     lost = 0
     st_o = np.empty(N_STAT, dtype=np.int64)
     st_i = np.empty(N_STAT, dtype=np.int64)
     seeds = np.empty((MAX_WINDOW_CANDIDATES, 4), dtype=np.int64)
     cand = np.empty((MAX_WINDOW_CANDIDATES, N_RES))
+    found = np.zeros(n_tracks, dtype=np.bool_)
     for i in range(n_tracks):
         if n_out >= max_out:
             break
         res = out[n_out]
         if track_one(
-            img, lab, w, h, tracks[i], claim, ctr, runs, prm, res, st_o, st_i, seeds, cand
+            img, lab, w, h, tracks[i], claim, ctr, runs, prm, res, st_o, st_i, seeds, cand, ctx
         ):
             res[R_TRACKED] = 1.0
             res[R_SRC] = i
+            found[i] = True
             n_out += 1
-        else:
+        elif tracks[i, T_LOST] == 0.0:
             lost += 1
     ctr[C_LOST] = lost
+    ctr[C_SEARCHED] = 0
     if (search or lost > 0) and n_out < max_out:
-        base = new_pass(ctr)
-        n_out = search_region(
-            img, lab, w, h, zero, zero, w - 1, h - 1, search_thr, base, claim, ctr, runs, prm, out,
-            n_out, max_out,
-        )  # fmt: skip
-    return n_out
+        n_out = full_search(img, lab, w, h, runs, ctr, prm, claim, fractions, out, n_out, tiles,
+                            ctx)  # fmt: skip
+        ctr[C_SEARCHED] = 1
+    n_new = update_tracks(out, n_out, tracks, n_tracks, found, prm[PRM_COAST], new_tracks)
+    return n_out, n_new
 
 
 @njit(cache=True, error_model="numpy")
-def search_frame(img, lab, w, h, runs, ctr, prm, thresholds, out):
-    """Full searches at each of ``thresholds`` in turn (one frame, claims shared).
-
-    Returns the number of rows written to ``out``.
-    """
+def search_frame(img, lab, w, h, runs, ctr, prm, fractions, out, tiles, ctx):
+    """A stateless detection: full searches at each threshold fraction. Returns the count."""
     claim = begin_frame(lab, ctr)
-    max_out = min(np.int64(prm[PRM_MAX_MARKERS]), out.shape[0])
-    zero = np.int64(0)  # not a literal 0, which numba would compile a callee for
-    n_out = zero
-    for i in range(thresholds.shape[0]):
-        if n_out >= max_out:
-            break
-        base = new_pass(ctr)
-        n_out = search_region(
-            img, lab, w, h, zero, zero, w - 1, h - 1, np.int64(thresholds[i]), base, claim, ctr,
-            runs, prm, out, n_out, max_out,
-        )  # fmt: skip
-    return n_out
+    return full_search(img, lab, w, h, runs, ctr, prm, claim, fractions, out, np.int64(0), tiles,
+                       ctx)  # fmt: skip
 
 
 @njit(cache=True, error_model="numpy")
-def update_tracks(out, n, old, new, level_fraction):
-    """Tracks for the next frame from this frame's ``out[:n]`` (``old``: this frame's tracks).
+def update_tracks(out, n, old, n_old, found, coast, new):
+    """Tracks for the next frame from this frame's ``out[:n]``; returns how many.
 
-    Writes ``new[:n]``: the refined centre, its displacement since the track it
-    continues (0 for a new marker), the next threshold (ring mean + disc mean)/2
-    clipped to 1..255, the semi-major axis and the ring's pixel count. Returns the
-    full-search level, the median over markers of ring + f·(disc − ring) with
-    f = ``level_fraction``, or −1 without markers.
+    One per found marker: its refined ellipse, its motion per frame since the track it
+    continues (0 for a new marker), the next threshold clipped to 1..255, its ring
+    size and its profile fit. Then the tracks of ``old`` not found, with T_LOST + 1,
+    while that stays ≤ ``coast``.
     """
-    level = np.empty(n)
+    k = 0
     for i in range(n):
         row = out[i]
+        trk = new[k]
         src = np.int64(row[R_SRC])
-        new[i, T_CX] = row[R_CX]
-        new[i, T_CY] = row[R_CY]
+        trk[T_CX] = row[R_CX]
+        trk[T_CY] = row[R_CY]
         if src >= 0:
-            new[i, T_VX] = row[R_CX] - old[src, T_CX]
-            new[i, T_VY] = row[R_CY] - old[src, T_CY]
+            steps = old[src, T_LOST] + 1.0
+            trk[T_VX] = (row[R_CX] - old[src, T_CX]) / steps
+            trk[T_VY] = (row[R_CY] - old[src, T_CY]) / steps
         else:
-            new[i, T_VX] = 0.0
-            new[i, T_VY] = 0.0
-        new[i, T_THR] = min(max(math.floor(row[R_NEXT_THR] + 0.5), 1.0), 255.0)
-        new[i, T_A] = row[R_A]
-        new[i, T_N] = row[R_NO]
-        level[i] = row[R_RING_MEAN] + level_fraction * (row[R_DISC_MEAN] - row[R_RING_MEAN])
-    if n == 0:
-        return -1.0
-    for i in range(1, n):  # insertion sort: a handful of markers
-        v = level[i]
-        j = i - 1
-        while j >= 0 and level[j] > v:
-            level[j + 1] = level[j]
-            j -= 1
-        level[j + 1] = v
-    mid = 0.5 * (level[(n - 1) // 2] + level[n // 2])
-    return min(max(math.floor(mid + 0.5), 1.0), 255.0)
+            trk[T_VX] = 0.0
+            trk[T_VY] = 0.0
+        trk[T_THR] = min(max(math.floor(row[R_NEXT_THR] + 0.5), 1.0), 255.0)
+        trk[T_A] = row[R_A]
+        trk[T_B] = max(row[R_B], 0.5)
+        trk[T_ANGLE] = row[R_ANGLE]
+        trk[T_N] = row[R_NO]
+        trk[T_BLUR] = row[R_BLUR]
+        trk[T_WHITE] = row[R_WHITE]
+        trk[T_BLACK] = row[R_BLACK]
+        trk[T_FLOOR] = row[R_FLOOR]
+        trk[T_PAPER] = row[R_PAPER]
+        trk[T_PAPER_BLUR] = row[R_PAPER_BLUR]
+        trk[T_PAPER_SHAPE] = row[R_PAPER_SHAPE]
+        trk[T_RO] = row[R_FIT_RO]
+        trk[T_RI] = row[R_FIT_RI]
+        trk[T_LOST] = 0.0
+        k += 1
+    for i in range(n_old):
+        if found[i] or old[i, T_LOST] + 1.0 > coast or k >= new.shape[0]:
+            continue
+        new[k] = old[i]
+        new[k, T_LOST] = old[i, T_LOST] + 1.0
+        k += 1
+    return k
