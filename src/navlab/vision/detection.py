@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -15,31 +15,14 @@ from navlab.vision.whycode import NecklaceCode, decode_rows
 __all__ = ["MarkerDetection", "detections_from_rows"]
 
 FloatArray = NDArray[np.float64]
-DETECTION_COLUMNS = [  # kernel result columns in MarkerDetection's field order
-    _k.R_CX,
-    _k.R_CY,
-    _k.R_A,
-    _k.R_B,
-    _k.R_ANGLE,
-    _k.R_IA,
-    _k.R_IB,
-    _k.R_ICX,
-    _k.R_ICY,
-    _k.R_NO,
-    _k.R_NI,
-    _k.R_THR,
-    _k.R_ROUND,
-    _k.R_CIRC,
-    _k.R_TRACKED,
-    _k.R_BLUR,
-    _k.R_WHITE,
-    _k.R_BLACK,
-]
 
 
-@dataclass(frozen=True, slots=True)
-class MarkerDetection:
+class MarkerDetection(NamedTuple):
     """One detected marker, in image pixels (u right, v down, pixel centres at integers).
+
+    An immutable value; a :class:`~typing.NamedTuple` rather than a frozen dataclass
+    because a detector builds one per marker per frame: 0.4 µs instead of 2.4 µs, a
+    fifth of a ten-marker frame's budget.
 
     Attributes
     ----------
@@ -170,13 +153,32 @@ def detections_from_rows(
     """
     if len(rows) == 0:
         return ()
-    ids: list[tuple[int | None, float | None]] = [(None, None)] * len(rows)
-    if code is not None:
-        ells = rows[:, [_k.R_CX, _k.R_CY, _k.R_A, _k.R_B, _k.R_ANGLE]]
-        dec = decode_rows(gray, ells, rows[:, _k.R_THR], code, identity_samples)
-        ids = [
-            (int(d[_k.D_ID]), float(d[_k.D_YAW])) if d[_k.D_ID] >= 0 else (None, None) for d in dec
-        ]
+    # The kernels' first N_DETECTION columns are this class's numeric fields, in order.
+    values = rows[:, : _k.N_DETECTION].tolist()
+    if code is None:
+        return tuple(
+            MarkerDetection(
+                (r[0], r[1]),
+                (r[2], r[3]),
+                r[4],
+                (r[5], r[6]),
+                (r[7], r[8]),
+                int(r[9]),
+                int(r[10]),
+                int(r[11]),
+                r[12],
+                r[13],
+                None,
+                None,
+                r[14] > 0.0,
+                r[15],
+                r[16] - r[17],
+            )
+            for r in values
+        )
+    ells = rows[:, [_k.R_CX, _k.R_CY, _k.R_A, _k.R_B, _k.R_ANGLE]]
+    dec = decode_rows(gray, ells, rows[:, _k.R_THR], code, identity_samples)
+    ids = [(int(d[_k.D_ID]), float(d[_k.D_YAW])) if d[_k.D_ID] >= 0 else (None, None) for d in dec]
     return tuple(
         MarkerDetection(
             (r[0], r[1]),
@@ -195,5 +197,5 @@ def detections_from_rows(
             r[15],
             r[16] - r[17],
         )
-        for r, (ident, yaw) in zip(rows[:, DETECTION_COLUMNS].tolist(), ids, strict=True)
+        for r, (ident, yaw) in zip(values, ids, strict=True)
     )

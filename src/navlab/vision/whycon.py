@@ -59,7 +59,6 @@ from navlab.vision.detection import MarkerDetection, detections_from_rows
 from navlab.vision.errors import VisionInputError
 from navlab.vision.whycode import NecklaceCode, necklace_code
 from navlab.vision.whycon_config import (
-    SEARCH_FRACTIONS,
     WhyconConfig,
     grey_to_linear,
     kernel_params,
@@ -97,6 +96,14 @@ def _as_gray(image: Any) -> NDArray[np.uint8]:
     VisionInputError
         If ``image`` is not a uint8 array of one of those shapes.
     """
+    if (
+        type(image) is np.ndarray
+        and image.ndim == 2
+        and image.dtype == np.uint8
+        and image.flags.c_contiguous
+        and image.flags.writeable
+    ):
+        return image  # the common case, checked cheaply
     if not isinstance(image, np.ndarray):
         raise VisionInputError(f"image must be a numpy array, got {type(image).__name__}")
     if image.dtype != np.uint8:
@@ -162,7 +169,8 @@ class WhyconDetector:
             np.zeros(N_MOM),
         )
         self._acquisition = np.array(cfg.acquisition_fractions)
-        self._periodic = np.array(SEARCH_FRACTIONS[:1])
+        self._periodic = tuple(np.array([f]) for f in cfg.acquisition_fractions)
+        self._searches = 0
         self._ctr = np.zeros(_k.N_CTR, dtype=np.int64)
         self._ctr[_k.C_NEXT] = 1
         self._shape = (0, 0)
@@ -172,6 +180,13 @@ class WhyconDetector:
         rows = cfg.max_markers + cfg.max_markers  # found markers, then coasting ones
         self._tracks = np.zeros((rows, _k.N_TRACK))
         self._spare = np.zeros((rows, _k.N_TRACK))
+        from navlab.vision._whycon_kernels.template import TEMPLATE_ROW
+
+        self._slots = (
+            np.zeros((rows, TEMPLATE_ROW)),
+            np.zeros((rows, _k.N_RES)),
+            np.zeros(rows, dtype=np.bool_),
+        )
         self._n_tracks = 0
         self._out = np.zeros((cfg.max_markers, _k.N_RES))
         self._since_search = 0
@@ -199,6 +214,8 @@ class WhyconDetector:
         """Forget the tracked markers (the next frame searches from nothing)."""
         self._n_tracks = 0
         self._since_search = 0
+        self._searches = 0
+        self._slots[2][:] = False
 
     def detect(
         self, image: NDArray[np.uint8], *, full_search: bool | None = None
@@ -250,15 +267,20 @@ class WhyconDetector:
             self._tracks,
             self._n_tracks,
             search,
-            self._acquisition if self._n_tracks == 0 else self._periodic,
+            self._acquisition if self._n_tracks == 0 else self._periodic[self._searches % len(self._periodic)],
             self._out,
             self._spare,
             self._tiles,
             self._ctx,
+            self._slots,
         )
         self._tracks, self._spare = self._spare, self._tracks
         self._n_tracks = n_next
-        self._since_search = 0 if self._ctr[_k.C_SEARCHED] else self._since_search + 1
+        if self._ctr[_k.C_SEARCHED]:
+            self._since_search = 0
+            self._searches += 1
+        else:
+            self._since_search += 1
         return self._assemble(gray, self._out[:n])
 
     # -- internals ---------------------------------------------------------------------

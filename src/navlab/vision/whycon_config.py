@@ -20,7 +20,7 @@ from navlab.vision.whycode import WHYCODE_AREA_RATIO
 __all__ = ["SEARCH_FRACTIONS", "WhyconConfig", "grey_to_linear", "kernel_params"]
 
 # Fractions of the local grey range used as thresholds, in the order passes use them.
-SEARCH_FRACTIONS = (0.5, 0.3, 0.7, 0.2, 0.8)
+SEARCH_FRACTIONS = (0.5, 0.25, 0.75, 0.35, 0.65)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -99,8 +99,10 @@ class WhyconConfig:
         1 searches every frame.
     acquisition_passes : int
         Full searches of a stateless detection (and of a tracking detector with
-        nothing tracked), at local thresholds of 0.5, 0.3, 0.7, 0.2, 0.8 of the
-        tiles' grey range (3). Periodic searches use 0.5 only.
+        nothing tracked), at local thresholds of 0.5, 0.25, 0.75, 0.35, 0.65 of the
+        tiles' grey range (3): the midpoint suits most markers, a lower one small
+        blurred markers whose centre never gets very light. Periodic searches take
+        these fractions in turn, one per search.
     tile_px : int
         Side of the tiles of the full search's local thresholds, px, a power of two
         (16).

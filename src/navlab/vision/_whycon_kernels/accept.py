@@ -249,24 +249,30 @@ def verify(img, lab, w, h, x, y, claim, ctr, runs, prm, limit, st_o, st_i, res, 
 
     A candidate found at some search threshold (``res`` holds that measurement) is
     filled again from its darkest ring pixel (x, y), in a fresh pass, at the midpoint
-    of its ring and disc greys, the threshold it will be tracked with. Thresholds far
-    from that midpoint shift the ring/disc boundary, and so the area ratio: a ring of
-    the wrong ratio can pass at some threshold, hardly at its own. Returns True if the
-    candidate passes there too, nearly at the same place (``res`` then holds the final
-    measurement).
+    of its ring and disc greys. Thresholds far from that midpoint shift the ring/disc
+    boundary, and so the area ratio: a ring of the wrong ratio can pass at some
+    threshold, hardly at its own. A small, blurred marker whose centre does not stay
+    light enough there is filled again at the (local) threshold it was found at. Returns
+    True if the candidate passes the binary tests, nearly at the same place, and the
+    measurement (``res`` then holds the final one).
     """
     own = min(max(np.int64(math.floor(res[R_NEXT_THR] + 0.5)), np.int64(1)), np.int64(255))
-    if img[y * w + x] >= own:
-        return False
+    found_at = np.int64(res[R_THR])
     cx = res[R_BCX]
     cy = res[R_BCY]
     tol = 1.0 + 0.1 * res[R_BA]
-    base = new_pass(ctr)
-    tmap = scalar_map(own)
-    passed = test_candidate(
-        img, lab, w, h, x, y, tmap, np.int64(SCALAR_SHIFT), np.int64(1), base, claim, ctr, runs,
-        prm, limit, st_o, st_i, res,
-    )  # fmt: skip
-    if passed != PASSED or math.hypot(res[R_BCX] - cx, res[R_BCY] - cy) > tol:
-        return False
-    return accept(img, lab, w, h, claim, runs, prm, st_i, res, ctx, prior, False)
+    # At its own threshold, else (a small, blurred centre can vanish there) at the one
+    # it was found at.
+    for k in range(2):
+        thr = own if k == 0 else found_at
+        if (k == 1 and found_at == own) or img[y * w + x] >= thr:
+            continue
+        base = new_pass(ctr)
+        tmap = scalar_map(thr)
+        passed = test_candidate(
+            img, lab, w, h, x, y, tmap, np.int64(SCALAR_SHIFT), np.int64(1), base, claim, ctr,
+            runs, prm, limit, st_o, st_i, res,
+        )  # fmt: skip
+        if passed == PASSED and math.hypot(res[R_BCX] - cx, res[R_BCY] - cy) <= tol:
+            return accept(img, lab, w, h, claim, runs, prm, st_i, res, ctx, prior, False)
+    return False

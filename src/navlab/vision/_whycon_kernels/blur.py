@@ -41,7 +41,7 @@ Y_MAX = 8.0
 Y_STEP = 1.0 / 16.0
 N_KAPPA = round(KAPPA_MAX / KAPPA_STEP) + 1
 N_Y = round((Y_MAX - Y_MIN) / Y_STEP) + 1
-T_VALUE = 0  # table planes: D, ∂D/∂R (s = 1), ∂D/∂r (s = 1)
+T_VALUE = 0  # table entries of a grid point: D, ∂D/∂R (s = 1), ∂D/∂r (s = 1)
 T_DR = 1
 T_DRR = 2
 _GAUSS_POINTS = 48
@@ -122,35 +122,59 @@ def blurred_disc_exact(r, radius, nodes, weights):
 
 @njit(cache=True, error_model="numpy")
 def _fill_table(table, nodes, weights):
-    for i in range(table.shape[1]):
+    for i in range(table.shape[0]):
         kappa = max(i * KAPPA_STEP, 1e-9)
         radius = 1.0 / kappa
-        for j in range(table.shape[2]):
+        for j in range(table.shape[1]):
             y = Y_MIN + j * Y_STEP
             r = max(radius + y, 0.0)
             if kappa < 1e-6:  # straight edge
-                table[T_VALUE, i, j] = 0.5 * math.erfc(y / math.sqrt(2.0))
+                table[i, j, T_VALUE] = 0.5 * math.erfc(y / math.sqrt(2.0))
                 g = math.exp(-0.5 * y * y) * _RSQ2PI
-                table[T_DR, i, j] = g
-                table[T_DRR, i, j] = -g
+                table[i, j, T_DR] = g
+                table[i, j, T_DRR] = -g
                 continue
-            table[T_VALUE, i, j] = blurred_disc_exact(r, radius, nodes, weights)
+            table[i, j, T_VALUE] = blurred_disc_exact(r, radius, nodes, weights)
             e = math.exp(-0.5 * (r - radius) * (r - radius))
-            table[T_DR, i, j] = radius * e * i0e(r * radius)
-            table[T_DRR, i, j] = -radius * e * i1e(r * radius)
+            table[i, j, T_DR] = radius * e * i0e(r * radius)
+            table[i, j, T_DRR] = -radius * e * i1e(r * radius)
 
 
 def blur_table() -> np.ndarray:
-    """The tabulated blurred disc, shape (3, N_KAPPA, N_Y), float64.
+    """The tabulated blurred disc, shape (N_KAPPA, N_Y, 3), float64.
 
-    Planes ``T_VALUE``, ``T_DR``, ``T_DRR``: D, ∂D/∂R and ∂D/∂r for s = 1, on the grid
-    κ = i·KAPPA_STEP (s/R), y = Y_MIN + j·Y_STEP ((r − R)/s). Built in a few tens of
+    Entries ``T_VALUE``, ``T_DR``, ``T_DRR`` of each grid point: D, ∂D/∂R and ∂D/∂r for
+    s = 1, on the grid κ = i·KAPPA_STEP (s/R), y = Y_MIN + j·Y_STEP ((r − R)/s), the
+    three side by side for the interpolation's memory access. Built in a few tens of
     milliseconds; callers keep one.
     """
     nodes, weights = np.polynomial.legendre.leggauss(_GAUSS_POINTS)
-    table = np.zeros((3, N_KAPPA, N_Y))
+    table = np.zeros((N_KAPPA, N_Y, 3))
     _fill_table(table, nodes, weights)
     return table
+
+
+@njit(cache=True, error_model="numpy")
+def _cell(kappa, y):
+    """Grid cell (i, j) and the weights within it of the point (κ, y)."""
+    fk = min(kappa, KAPPA_MAX) / KAPPA_STEP
+    i = min(int(fk), N_KAPPA - 2)
+    tk = fk - i
+    fy = (max(y, Y_MIN) - Y_MIN) / Y_STEP
+    j = min(int(fy), N_Y - 2)
+    return i, j, tk, fy - j
+
+
+@njit(cache=True, error_model="numpy")
+def disc_value(table, r, radius, s):
+    """D(r; R, s), interpolated from :func:`blur_table` (r ≥ 0, R > 0, s > 0, px)."""
+    y = (r - radius) / s
+    if y >= Y_MAX:
+        return 0.0
+    i, j, tk, ty = _cell(s / radius, y)
+    top = table[i, j, T_VALUE] + ty * (table[i, j + 1, T_VALUE] - table[i, j, T_VALUE])
+    low = table[i + 1, j, T_VALUE] + ty * (table[i + 1, j + 1, T_VALUE] - table[i + 1, j, T_VALUE])
+    return top + tk * (low - top)
 
 
 @njit(cache=True, error_model="numpy")
@@ -160,38 +184,29 @@ def disc_profile(table, r, radius, s):
     Returns ``(d, d_radius, d_s)``; r ≥ 0, R > 0, s > 0 (px).
     """
     inv_s = 1.0 / s
-    kappa = s / radius
     y = (r - radius) * inv_s
     if y >= Y_MAX:
         return 0.0, 0.0, 0.0
-    fk = min(kappa, KAPPA_MAX) / KAPPA_STEP
-    i = min(int(fk), N_KAPPA - 2)
-    tk = fk - i
-    fy = (max(y, Y_MIN) - Y_MIN) / Y_STEP
-    j = min(int(fy), N_Y - 2)
-    ty = fy - j
+    i, j, tk, ty = _cell(s / radius, y)
     w00 = (1.0 - tk) * (1.0 - ty)
     w01 = (1.0 - tk) * ty
     w10 = tk * (1.0 - ty)
     w11 = tk * ty
-    d = (
-        w00 * table[T_VALUE, i, j]
-        + w01 * table[T_VALUE, i, j + 1]
-        + w10 * table[T_VALUE, i + 1, j]
-        + w11 * table[T_VALUE, i + 1, j + 1]
-    )
-    dr = (
-        w00 * table[T_DR, i, j]
-        + w01 * table[T_DR, i, j + 1]
-        + w10 * table[T_DR, i + 1, j]
-        + w11 * table[T_DR, i + 1, j + 1]
-    ) * inv_s
-    drr = (
-        w00 * table[T_DRR, i, j]
-        + w01 * table[T_DRR, i, j + 1]
-        + w10 * table[T_DRR, i + 1, j]
-        + w11 * table[T_DRR, i + 1, j + 1]
-    ) * inv_s
+    d = 0.0
+    dr = 0.0
+    drr = 0.0
+    for k in range(3):
+        a00 = table[i, j, k]
+        a01 = table[i, j + 1, k]
+        a10 = table[i + 1, j, k]
+        a11 = table[i + 1, j + 1, k]
+        v = w00 * a00 + w01 * a01 + w10 * a10 + w11 * a11
+        if k == T_VALUE:
+            d = v
+        elif k == T_DR:
+            dr = v * inv_s
+        else:
+            drr = v * inv_s
     # D depends on r/s and R/s only: s·∂D/∂s = −r·∂D/∂r − R·∂D/∂R.
     ds = -(r * drr + radius * dr) * inv_s
     return d, dr, ds

@@ -66,6 +66,7 @@ from navlab.vision._whycon_kernels.layout import (
     R_PAPER,
     R_PAPER_BLUR,
     R_PAPER_SHAPE,
+    R_RATIO_CHI2,
     R_RATIO_SE,
     R_RESIDUAL,
     R_RING_MEAN,
@@ -126,12 +127,12 @@ from navlab.vision._whycon_kernels.profile import (
 )
 
 TRACK_ITERATIONS = 3
-TIED_ITERATIONS = 10
-START_ITERATIONS = 12
-POLISH_ITERATIONS = 30
+TIED_ITERATIONS = 6
+START_ITERATIONS = 6
+POLISH_ITERATIONS = 15
 S_STARTS = (0.5, 1.0, 2.0)
-M_STARTS = (1.2, 1.45, 1.8)
-WIDE = 2.2  # first look at a new candidate out to this many outer radii
+WIDE = 2.2
+RATIO_CHI2 = 9.0  # three standard deviations  # first look at a new candidate out to this many outer radii
 
 
 @njit(cache=True, error_model="numpy")
@@ -220,8 +221,40 @@ def _profile_edges(bins, bin_w, r0, ratio):
 
 
 @njit(cache=True, error_model="numpy")
+def _paper_edge(bins, bin_w, r_out, blur, noise):
+    """Where the profile beyond the ring drops from paper to floor: radius of the half-way
+    crossing, px, or 0 if it does not drop (white as far as measured)."""
+    nb = bins.shape[0]
+    start = int((r_out + 2.5 * blur + 0.5) / bin_w)
+    white = -1.0
+    last = -1.0
+    for i in range(start, min(start + max(int(2.0 / bin_w), 1), nb)):
+        if bins[i, B_N] > 0.0:
+            white = max(white, bins[i, B_SUM] / bins[i, B_N])
+    k_last = -1
+    for i in range(nb - 1, start, -1):
+        if bins[i, B_N] > 0.0:
+            last = bins[i, B_SUM] / bins[i, B_N]
+            k_last = i
+            break
+    if white < 0.0 or k_last < 0 or white - last < 3.0 * math.sqrt(noise) + 2.0:
+        return 0.0
+    half = 0.5 * (white + last)
+    for i in range(start, k_last + 1):
+        if bins[i, B_N] > 0.0 and bins[i, B_SUM] / bins[i, B_N] < half:
+            return (i + 0.5) * bin_w
+    return 0.0
+
+
+@njit(cache=True, error_model="numpy")
 def _fit_new(table, bins, bin_w, r0, ratio, white, black, p, se):
-    """Fit a new candidate from several starts; ``p`` gets the fit. Returns (cost, mode)."""
+    """Fit a new candidate from several starts; ``p`` gets the fit. Returns (cost, mode).
+
+    The plain model (white around the ring) from three blurs; then, if the profile
+    drops beyond the ring, a paper edge of either shape, started where the drop is
+    (a square of half-side H is half covered at r ≈ 1.08·H); the better by the
+    Bayesian information criterion, cost/σ² + k·ln N.
+    """
     hi, lo, n_px = _bin_levels(bins, bin_w, r0)
     white = max(white, hi)
     black = max(min(black, lo), 0.0)
@@ -229,6 +262,9 @@ def _fit_new(table, bins, bin_w, r0, ratio, white, black, p, se):
     if not 0.6 * r0 < e_out < 1.5 * r0 or not 0.05 * e_out < e_in < 0.95 * e_out:
         e_in, e_out = ratio * r0, r0
     r0 = e_out
+    lo_r = 0.6 * r0
+    hi_r = 1.5 * r0
+    no_se = np.empty(0)
     trial = np.empty(N_PAR)
     best_cost = 1e300
     for s0 in S_STARTS:
@@ -241,43 +277,45 @@ def _fit_new(table, bins, bin_w, r0, ratio, white, black, p, se):
         trial[P_M] = 0.0
         trial[P_SP] = s0
         trial[P_SHAPE] = 0.0
-        c = fit_profile(table, bins, trial, PAPER_NONE, START_ITERATIONS, 0.6 * r0, 1.5 * r0, se, 0.0)
+        c = fit_profile(table, bins, trial, PAPER_NONE, START_ITERATIONS, lo_r, hi_r, no_se, 0.0)
         if c < best_cost:
             best_cost = c
             p[:] = trial
-    cost_none = fit_profile(table, bins, p, PAPER_NONE, POLISH_ITERATIONS, 0.6 * r0, 1.5 * r0, se, 0.0)
+    cost_none = fit_profile(table, bins, p, PAPER_NONE, POLISH_ITERATIONS, lo_r, hi_r, se, 0.0)
+    noise = _noise_var(bins)
+    edge = _paper_edge(bins, bin_w, p[P_RO], p[P_S], noise)
+    if edge <= 0.0:
+        return cost_none, PAPER_NONE
     plain = p.copy()
     se_plain = se.copy()
-    # Paper of either shape, each from several starts; the better of the two, polished.
-    nm = len(M_STARTS)
-    # Model choice by the Bayesian information criterion, cost/σ² + k·ln N: the disc
-    # paper has one parameter more (the blur of its edge) than the square.
-    penalty = _noise_var(bins) * math.log(max(n_px, 2.0))
+    penalty = noise * math.log(max(n_px, 2.0))
     cost_paper = 1e300
     score_paper = 1e300
     best = np.empty(N_PAR)
     se_best = np.empty(N_PAR)
     for shape in (SHAPE_DISC, SHAPE_SQUARE):
-        best_cost = 1e300
-        for k in range(2 * nm):
+        best_start = 1e300
+        for k in range(2):  # from the plain fit and from the profile's edges
             trial[:] = plain
-            if k >= nm:  # from the profile's edges too: the plain fit absorbs the floor
+            if k == 1:
                 trial[P_RO] = e_out
                 trial[P_RI] = e_in
-            trial[P_M] = M_STARTS[k % nm]
+            trial[P_M] = edge / trial[P_RO] / (1.0 if shape == SHAPE_DISC else 1.08)
             trial[P_SP] = plain[P_S]
             trial[P_SHAPE] = shape
-            c = fit_profile(table, bins, trial, PAPER_FREE, START_ITERATIONS, 0.6 * r0, 1.5 * r0,
-                            se, 0.0)  # fmt: skip
-            if c < best_cost:
-                best_cost = c
-                p[:] = trial
-        c = fit_profile(table, bins, p, PAPER_FREE, POLISH_ITERATIONS, 0.6 * r0, 1.5 * r0, se, 0.0)
+            c = fit_profile(table, bins, trial, PAPER_FREE, START_ITERATIONS, lo_r, hi_r, no_se,
+                            0.0)  # fmt: skip
+            if c < best_start:
+                best_start = c
+                start = trial.copy()
+        trial[:] = start
+        c = fit_profile(table, bins, trial, PAPER_FREE, POLISH_ITERATIONS, lo_r, hi_r, se, 0.0)
+        # The disc's paper has one parameter more (the blur of its edge) than the square.
         score = c + (penalty if shape == SHAPE_DISC else 0.0)
         if score < score_paper:
             score_paper = score
             cost_paper = c
-            best[:] = p
+            best[:] = trial
             se_best[:] = se
     p[:] = best
     se[:] = se_best
@@ -363,6 +401,7 @@ def measure(img, w, h, lut, table, prm, res, prior, has_prior, bins, sectors, mo
     angle = res[R_BANGLE]
     p = np.empty(N_PAR)
     se = np.zeros(N_PAR)
+    no_se = np.empty(0)
     if has_prior:
         # The track's refined shape about this frame's binary centre, scaled to its size.
         scale = math.sqrt(a * b / (prior[T_A] * prior[T_B]))
@@ -394,6 +433,7 @@ def measure(img, w, h, lut, table, prm, res, prior, has_prior, bins, sectors, mo
     n_px = 0
     g = 0.0
     g_se = 0.0
+    ratio_chi2 = 0.0
     radius = edge_r
     for k in range(passes):
         edge_half = max(1.0, 1.5 * blur)
@@ -412,7 +452,7 @@ def measure(img, w, h, lut, table, prm, res, prior, has_prior, bins, sectors, mo
         lo_r = 0.6 * r0
         hi_r = 1.5 * r0
         if has_prior:
-            cost = fit_profile(table, bins, p, mode, TRACK_ITERATIONS, lo_r, hi_r, se, tie)
+            cost = fit_profile(table, bins, p, mode, TRACK_ITERATIONS, lo_r, hi_r, no_se, tie)
             radius = p[P_RO]
             break
         if k == 0:
@@ -436,8 +476,11 @@ def measure(img, w, h, lut, table, prm, res, prior, has_prior, bins, sectors, mo
         elif tie > 0.0:
             free_cost = cost
             p[P_RI] = tie * p[P_RO]
-            cost = fit_profile(table, bins, p, mode, TIED_ITERATIONS, lo_r, hi_r, se, tie)
+            cost = fit_profile(table, bins, p, mode, TIED_ITERATIONS, lo_r, hi_r, no_se, tie)
             radius = p[P_RO]
+            # How much worse the marker's own ratio explains the profile than the best
+            # ratio does (a likelihood-ratio statistic, χ² with one degree of freedom).
+            ratio_chi2 = max(cost - free_cost, 0.0) / _noise_var(bins)
             cost = min(cost, free_cost)  # the misfit of the better (free) model, for test 6
     contrast = p[P_W] - p[P_K]
     dx, dy, fa, fb, fangle = _ellipse_from_fit(mom, radius)
@@ -460,21 +503,23 @@ def measure(img, w, h, lut, table, prm, res, prior, has_prior, bins, sectors, mo
     res[R_FIT_RI] = p[P_RI]
     res[R_GREY_RATIO] = g
     res[R_RATIO_SE] = g_se
+    res[R_RATIO_CHI2] = ratio_chi2
     rms = math.sqrt(cost / max(n_px, 1)) / max(contrast, 1e-9)
     res[R_RESIDUAL] = rms
     res[R_NEXT_THR] = to_grey(lut, 0.5 * (p[P_W] + p[P_K]))
-    # Test 6: contrast, ratio (within the tolerance and three standard errors; a tracked
-    # marker passed it when it was found), misfit.
+    # Test 6: contrast; ratio (a tracked marker passed it when it was found): the fitted
+    # ratio within the tolerance, or the marker's own ratio explaining the profile about
+    # as well as the best one (a small or very blurred centre measures its ratio poorly);
+    # misfit.
     tol = prm[PRM_PROFILE_RATIO_TOL]
+    ratio_ok = (
+        has_prior
+        or prm[PRM_RATIO_LO] * (1.0 - tol) <= g <= prm[PRM_RATIO_HI] * (1.0 + tol)
+        or (tie > 0.0 and ratio_chi2 <= RATIO_CHI2)
+    )
     if (
         contrast < prm[PRM_MIN_CONTRAST]
-        or (
-            not has_prior
-            and (
-                g < prm[PRM_RATIO_LO] * (1.0 - tol) - 3.0 * g_se
-                or g > prm[PRM_RATIO_HI] * (1.0 + tol) + 3.0 * g_se
-            )
-        )
+        or not ratio_ok
         or rms > prm[PRM_MAX_RESIDUAL]
         or abs(dx) > 2.0
         or abs(dy) > 2.0

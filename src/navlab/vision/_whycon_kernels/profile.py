@@ -41,7 +41,8 @@ import math
 import numpy as np
 from numba import njit
 
-from navlab.vision._whycon_kernels.blur import disc_profile
+from navlab.vision._whycon_kernels.blur import disc_profile, disc_value
+from navlab.vision._whycon_kernels.linalg import inverse_diagonal_spd, solve_spd
 
 N_BINS = 256  # radial bins (bin width adapts to the marker's size)
 N_SECTORS = 8
@@ -239,6 +240,17 @@ def paper_profile(table, r, half, s, shape):
 
 
 @njit(cache=True, error_model="numpy")
+def paper_value(table, r, half, s, shape):
+    """The blurred paper at r (value only, see :func:`paper_profile`)."""
+    if shape == SHAPE_DISC:
+        return disc_value(table, r, half, s)
+    v = 0.0
+    for j in range(4):
+        v += _SQ_WEIGHTS[j] * disc_value(table, r, half / math.cos(_SQ_NODES[j]), s)
+    return v
+
+
+@njit(cache=True, error_model="numpy")
 def model_value(table, r, p, mode, jac):
     """Model value at r and its derivatives by the parameters (into ``jac``); R_i free."""
     ro = p[P_RO]
@@ -322,44 +334,71 @@ def _clamp(p, mode, r_lo, r_hi, tie):
 
 
 @njit(cache=True, error_model="numpy")
-def solve_levels(table, bins, p, mode):
-    """Set the levels (W, K, and F with a paper edge) to their least-squares values.
+def levels_and_cost(table, bins, p, mode, basis):
+    """Set the levels (W, K, and F with a paper edge) to their least-squares values; the cost.
 
-    The model is linear in them for given radii and blurs (variable projection), so
-    the fit never wanders in the levels; they are then kept physical (see _clamp).
+    The model is linear in the levels for given radii and blurs (variable projection),
+    so a fit never wanders in them; they are then kept physical (see _clamp). ``basis``
+    (N_BINS, 3) is scratch. Returns the cost (:func:`profile_cost`) at the new levels.
     """
     nl = 2 if mode == PAPER_NONE else 3
     ata = np.zeros((3, 3))
     atb = np.zeros(3)
-    col = np.zeros(3)
-    for i in range(bins.shape[0]):
+    sol = np.zeros(3)
+    square = p[P_SHAPE] == SHAPE_SQUARE
+    sp = p[P_S] if square else p[P_SP]
+    nb = bins.shape[0]
+    for i in range(nb):
         n = bins[i, B_N]
         if n <= 0.0:
             continue
         r = bins[i, B_R] / n
-        do, _, _ = disc_profile(table, r, p[P_RO], p[P_S])
-        di, _, _ = disc_profile(table, r, p[P_RI], p[P_S])
-        ring = do - di
+        ring = disc_value(table, r, p[P_RO], p[P_S]) - disc_value(table, r, p[P_RI], p[P_S])
         if mode == PAPER_NONE:
-            col[0] = 1.0 - ring
-            col[1] = ring
+            c0 = 1.0 - ring
+            c1 = ring
+            c2 = 0.0
         else:
-            sp = p[P_S] if p[P_SHAPE] == SHAPE_SQUARE else p[P_SP]
-            dp, _, _ = paper_profile(table, r, p[P_M] * p[P_RO], sp, p[P_SHAPE])
-            col[0] = dp - ring
-            col[1] = ring
-            col[2] = 1.0 - dp
-        y = bins[i, B_SUM] / n
-        for u in range(nl):
-            atb[u] += n * col[u] * y
-            for v in range(nl):
-                ata[u, v] += n * col[u] * col[v]
+            dp = paper_value(table, r, p[P_M] * p[P_RO], sp, p[P_SHAPE])
+            c0 = dp - ring
+            c1 = ring
+            c2 = 1.0 - dp
+        basis[i, 0] = c0
+        basis[i, 1] = c1
+        basis[i, 2] = c2
+        y = bins[i, B_SUM]  # n × mean
+        atb[0] += c0 * y
+        atb[1] += c1 * y
+        atb[2] += c2 * y
+        ata[0, 0] += n * c0 * c0
+        ata[0, 1] += n * c0 * c1
+        ata[0, 2] += n * c0 * c2
+        ata[1, 1] += n * c1 * c1
+        ata[1, 2] += n * c1 * c2
+        ata[2, 2] += n * c2 * c2
+    ata[1, 0] = ata[0, 1]
+    ata[2, 0] = ata[0, 2]
+    ata[2, 1] = ata[1, 2]
     for u in range(nl):
         ata[u, u] += 1e-6 * (ata[u, u] + 1.0)
-    sol = np.linalg.solve(ata[:nl, :nl], atb[:nl])
+    if not solve_spd(ata, atb, nl, sol):
+        return 1e300
     p[P_W] = sol[0]
     p[P_K] = sol[1]
     p[P_F] = sol[2] if nl == 3 else sol[0]
+    p[P_K] = min(max(p[P_K], 0.0), LEVEL_MAX)
+    p[P_W] = min(max(p[P_W], p[P_K] + 1.0), LEVEL_MAX)
+    p[P_F] = min(max(p[P_F], 0.0), LEVEL_MAX) if nl == 3 else p[P_W]
+    cost = 0.0
+    for i in range(nb):
+        n = bins[i, B_N]
+        if n <= 0.0:
+            continue
+        d = bins[i, B_SUM] / n - (
+            p[P_W] * basis[i, 0] + p[P_K] * basis[i, 1] + p[P_F] * basis[i, 2]
+        )
+        cost += n * d * d
+    return cost
 
 
 @njit(cache=True, error_model="numpy")
@@ -368,36 +407,49 @@ def fit_profile(table, bins, p, mode, iterations, r_lo, r_hi, se, tie):
 
     ``p`` (N_PAR,) holds the start and receives the fit; ``mode`` is PAPER_NONE,
     PAPER_FIXED or PAPER_FREE; R_o is kept in [r_lo, r_hi] px; ``tie`` > 0 holds
-    R_i = tie·R_o (the marker's known ratio), 0 fits R_i freely. ``se`` (N_PAR,) receives
-    the standard errors of the free parameters (0 for held ones) from the curvature of
-    the last iteration and the residual variance. Returns the final cost
-    (:func:`profile_cost`).
+    R_i = tie·R_o (the marker's known ratio), 0 fits R_i freely. The steps move the
+    radii and blurs; the levels are solved exactly at every trial (variable
+    projection, with Kaufman's Jacobian). ``se`` (N_PAR,) receives the standard
+    errors of the free parameters, levels included (0 for held ones), from the final
+    curvature and the residual variance. Returns the final cost (:func:`profile_cost`).
     """
-    free = np.zeros(N_PAR, dtype=np.bool_)
-    free[P_RO] = True
-    free[P_RI] = tie <= 0.0
-    free[P_S] = True
-    free[P_W] = True
-    free[P_K] = True
-    free[P_F] = mode != PAPER_NONE
-    free[P_M] = mode == PAPER_FREE
-    free[P_SP] = mode == PAPER_FREE and p[P_SHAPE] == SHAPE_DISC
+    # The nonlinear parameters moved by the steps.
     idx = np.empty(N_PAR, dtype=np.int64)
     nf = 0
-    for j in range(N_PAR):
-        if free[j]:
-            idx[nf] = j
+    idx[nf] = P_RO
+    nf += 1
+    if tie <= 0.0:
+        idx[nf] = P_RI
+        nf += 1
+    idx[nf] = P_S
+    nf += 1
+    if mode == PAPER_FREE:
+        idx[nf] = P_M
+        nf += 1
+        if p[P_SHAPE] == SHAPE_DISC:
+            idx[nf] = P_SP
             nf += 1
+    # The levels join the normal equations (their part of each step is discarded, as
+    # they are solved exactly): the nonlinear part of the joint step is the variable
+    # projection's Gauss–Newton step (Schur complement).
+    nj = nf
+    idx[nj] = P_W
+    nj += 1
+    idx[nj] = P_K
+    nj += 1
+    if mode != PAPER_NONE:
+        idx[nj] = P_F
+        nj += 1
+    basis = np.empty((bins.shape[0], 3))
     jac = np.empty(N_PAR)
-    jtj = np.empty((nf, nf))
-    jtr = np.empty(nf)
+    jtj = np.empty((N_PAR, N_PAR))
+    jtr = np.empty(N_PAR)
+    step = np.empty(N_PAR)
+    sys = np.empty((N_PAR, N_PAR))
     trial = p.copy()
     _clamp(p, mode, r_lo, r_hi, tie)
-    solve_levels(table, bins, p, mode)
-    _clamp(p, mode, r_lo, r_hi, tie)
-    cost = profile_cost(table, bins, p, mode)
+    cost = levels_and_cost(table, bins, p, mode, basis)
     lam = 1e-3
-    converged = False
     for _ in range(iterations):
         jtj[:] = 0.0
         jtr[:] = 0.0
@@ -409,30 +461,32 @@ def fit_profile(table, bins, p, mode, iterations, r_lo, r_hi, se, tie):
             res = bins[i, B_SUM] / n - model_value(table, r, p, mode, jac)
             if tie > 0.0:
                 jac[P_RO] += tie * jac[P_RI]
-            for u in range(nf):
+            for u in range(nj):
                 ju = jac[idx[u]] * n
                 jtr[u] += ju * res
                 for v in range(u + 1):
                     jtj[u, v] += ju * jac[idx[v]]
-        for u in range(nf):
+        for u in range(nj):
             for v in range(u):
                 jtj[v, u] = jtj[u, v]
         improved = False
+        converged = False
         for _attempt in range(6):
-            sys = jtj.copy()
-            for u in range(nf):
-                sys[u, u] += lam * (jtj[u, u] + 1e-9)
-            step = np.linalg.solve(sys, jtr)
+            for u in range(nj):
+                for v in range(nj):
+                    sys[u, v] = jtj[u, v]
+                sys[u, u] += lam * jtj[u, u] + 1e-12
+            if not solve_spd(sys, jtr, nj, step):
+                lam *= 8.0
+                continue
             trial[:] = p
             for u in range(nf):
                 trial[idx[u]] += step[u]
             _clamp(trial, mode, r_lo, r_hi, tie)
-            solve_levels(table, bins, trial, mode)
-            _clamp(trial, mode, r_lo, r_hi, tie)
-            c = profile_cost(table, bins, trial, mode)
+            c = levels_and_cost(table, bins, trial, mode, basis)
             if c < cost:
+                converged = cost - c < 1e-7 * (cost + 1e-12)
                 p[:] = trial
-                converged = cost - c < 1e-9 * (cost + 1e-12)
                 cost = c
                 lam = max(lam * 0.3, 1e-7)
                 improved = True
@@ -440,12 +494,48 @@ def fit_profile(table, bins, p, mode, iterations, r_lo, r_hi, se, tie):
             lam *= 8.0
         if not improved or converged:
             break
-    se[:] = 0.0
+    levels_and_cost(table, bins, p, mode, basis)  # the levels of p (a failed trial moved them)
+    if se.shape[0] >= N_PAR:
+        _standard_errors(table, bins, p, mode, tie, cost, idx, nf, se)
+    return cost
+
+
+@njit(cache=True, error_model="numpy")
+def _standard_errors(table, bins, p, mode, tie, cost, idx, nf, se):
+    """Standard errors of the moved parameters and the levels at ``p`` into ``se``."""
+    full = idx.copy()
+    nt = nf
+    full[nt] = P_W
+    nt += 1
+    full[nt] = P_K
+    nt += 1
+    if mode != PAPER_NONE:
+        full[nt] = P_F
+        nt += 1
+    jac = np.empty(N_PAR)
+    a = np.zeros((nt, nt))
     n_px = 0.0
     for i in range(bins.shape[0]):
-        n_px += bins[i, B_N]
-    var = cost / max(n_px - nf, 1.0)
-    cov = np.linalg.inv(jtj + 1e-9 * np.eye(nf))
-    for u in range(nf):
-        se[idx[u]] = math.sqrt(max(cov[u, u], 0.0) * var)
-    return cost
+        n = bins[i, B_N]
+        if n <= 0.0:
+            continue
+        n_px += n
+        model_value(table, bins[i, B_R] / n, p, mode, jac)
+        if tie > 0.0:
+            jac[P_RO] += tie * jac[P_RI]
+        for u in range(nt):
+            ju = jac[full[u]] * n
+            for v in range(u + 1):
+                a[u, v] += ju * jac[full[v]]
+    for u in range(nt):
+        for v in range(u):
+            a[v, u] = a[u, v]
+        a[u, u] += 1e-9 * (a[u, u] + 1.0)
+    se[:] = 0.0
+    diag = np.empty(nt)
+    scratch = np.empty(nt)
+    if not inverse_diagonal_spd(a, nt, scratch, diag):
+        return
+    var = cost / max(n_px - nt, 1.0)
+    for u in range(nt):
+        se[full[u]] = math.sqrt(max(diag[u], 0.0) * var)

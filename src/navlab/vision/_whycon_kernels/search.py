@@ -39,9 +39,11 @@ from navlab.vision._whycon_kernels.layout import (
     PRM_MAX_MARKERS,
     PRM_MAX_SIZE,
     PRM_MIN_CONTRAST,
+    PRM_MAX_RESIDUAL,
     PRM_MIN_SIZE,
     PRM_RETRIES,
     PRM_SEARCH_STRIDE,
+    PRM_SUBPIXEL,
     PRM_TILE_SHIFT,
     PRM_WINDOW,
     R_A,
@@ -56,12 +58,16 @@ from navlab.vision._whycon_kernels.layout import (
     R_FIT_RI,
     R_FIT_RO,
     R_FLOOR,
+    R_ICX,
+    R_ICY,
     R_NEXT_THR,
     R_NO,
     R_PAPER,
     R_PAPER_BLUR,
     R_PAPER_SHAPE,
+    R_RESIDUAL,
     R_SRC,
+    R_TEMPLATE,
     R_TRACKED,
     R_WHITE,
     S_END,
@@ -69,6 +75,7 @@ from navlab.vision._whycon_kernels.layout import (
     S_N,
     SCALAR_SHIFT,
     T_A,
+    T_AGE,
     T_ANGLE,
     T_B,
     T_BLACK,
@@ -83,12 +90,55 @@ from navlab.vision._whycon_kernels.layout import (
     T_PAPER_SHAPE,
     T_RI,
     T_RO,
+    T_SLOT,
     T_THR,
+    T_TPL_A,
+    T_TPL_ANGLE,
+    T_TPL_B,
+    T_TPL_RO,
     T_VX,
     T_VY,
     T_WHITE,
 )
+from navlab.vision._whycon_kernels.measure import to_grey
+from navlab.vision._whycon_kernels.profile import (
+    N_PAR,
+    P_F,
+    P_K,
+    P_M,
+    P_RI,
+    P_RO,
+    P_S,
+    P_SHAPE,
+    P_SP,
+    P_W,
+    PAPER_FIXED,
+    PAPER_NONE,
+)
+from navlab.vision._whycon_kernels.template import (
+    G_CX,
+    G_CY,
+    G_GAIN,
+    G_OFFSET,
+    G_RMS,
+    G_SCALE,
+    H_BAND,
+    H_BLACK,
+    H_BLUR,
+    H_FLOOR,
+    H_INNER,
+    H_RESIDUAL,
+    H_WHITE,
+    N_G,
+    make_template,
+    paint_claim,
+    track_template,
+)
 from navlab.vision._whycon_kernels.tiles import local_thresholds
+
+TEMPLATE_ITERATIONS = 1
+TEMPLATE_AGE = 150  # frames a template serves before the marker is measured afresh
+TEMPLATE_SCALE = 0.05  # … or before its apparent size has changed by this fraction
 
 
 @njit(cache=True, error_model="numpy")
@@ -314,48 +364,150 @@ def full_search(img, lab, w, h, runs, ctr, prm, claim, fractions, out, n_out, ti
 
 
 @njit(cache=True, error_model="numpy")
+def _fit_params(row, p):
+    """The profile fit of a result row as a parameter vector; returns its paper mode."""
+    p[P_RO] = row[R_FIT_RO]
+    p[P_RI] = row[R_FIT_RI]
+    p[P_S] = row[R_BLUR]
+    p[P_F] = row[R_FLOOR]
+    p[P_W] = row[R_WHITE]
+    p[P_K] = row[R_BLACK]
+    p[P_M] = row[R_PAPER]
+    p[P_SP] = row[R_PAPER_BLUR]
+    p[P_SHAPE] = row[R_PAPER_SHAPE]
+    return PAPER_FIXED if row[R_PAPER] > 0.0 else PAPER_NONE
+
+
+@njit(cache=True, error_model="numpy")
+def _template_due(trk, prm):
+    """Whether the track is followed by its template this frame (not measured afresh)."""
+    if prm[PRM_SUBPIXEL] <= 0.0 or trk[T_LOST] != 0.0 or trk[T_TPL_RO] <= 0.0:
+        return False
+    scale = trk[T_RO] / trk[T_TPL_RO]
+    return trk[T_AGE] < TEMPLATE_AGE and abs(scale - 1.0) < TEMPLATE_SCALE
+
+
+@njit(cache=True, error_model="numpy")
+def _follow(img, w, h, lut, tpl, trk, last, prm, res, g):
+    """Follow a track by its template; ``res`` gets its row. Returns False to measure instead."""
+    px = trk[T_CX] + trk[T_VX]
+    py = trk[T_CY] + trk[T_VY]
+    scale = trk[T_RO] / trk[T_TPL_RO]
+    if not track_template(
+        img, w, h, lut, tpl, px, py, trk[T_TPL_A], trk[T_TPL_B], trk[T_TPL_ANGLE], scale,
+        TEMPLATE_ITERATIONS, g,
+    ):  # fmt: skip
+        return False
+    moved = math.hypot(g[G_CX] - px, g[G_CY] - py)
+    limit = min(prm[PRM_MAX_RESIDUAL], 2.0 * tpl[H_RESIDUAL] + 0.02)
+    if (
+        g[G_RMS] > limit
+        or moved > max(2.0, 0.3 * trk[T_A])
+        or abs(g[G_SCALE] / scale - 1.0) > 0.1
+        or not 0.5 < g[G_GAIN] < 2.0
+    ):
+        return False
+    lam = g[G_SCALE]
+    res[:] = last
+    gain = g[G_GAIN]
+    off = g[G_OFFSET]
+    res[R_CX] = g[G_CX]
+    res[R_CY] = g[G_CY]
+    res[R_ICX] = g[G_CX] + (last[R_ICX] - last[R_CX]) * lam / (last[R_FIT_RO] / trk[T_TPL_RO])
+    res[R_ICY] = g[G_CY] + (last[R_ICY] - last[R_CY]) * lam / (last[R_FIT_RO] / trk[T_TPL_RO])
+    res[R_A] = lam * trk[T_TPL_A]
+    res[R_B] = lam * trk[T_TPL_B]
+    res[R_ANGLE] = trk[T_TPL_ANGLE]
+    ro = lam * trk[T_TPL_RO]
+    res[R_FIT_RI] = ro * tpl[H_INNER]
+    res[R_FIT_RO] = ro
+    res[R_BLUR] = lam * tpl[H_BLUR]
+    res[R_WHITE] = gain * tpl[H_WHITE] + off
+    res[R_BLACK] = gain * tpl[H_BLACK] + off
+    res[R_FLOOR] = gain * tpl[H_FLOOR] + off
+    res[R_RESIDUAL] = g[G_RMS]
+    res[R_NEXT_THR] = to_grey(lut, 0.5 * (res[R_WHITE] + res[R_BLACK]))
+    res[R_TEMPLATE] = 1.0
+    return True
+
+
+@njit(cache=True, error_model="numpy")
 def detect_frame(
     img, lab, w, h, runs, ctr, prm, tracks, n_tracks, search, fractions, out, new_tracks, tiles,
-    ctx,
+    ctx, slots,
 ):  # fmt: skip
     """One frame: track the known markers, then (if asked or if one was lost) a full search.
 
     ``tracks[:n_tracks]`` are the markers of the previous frames (``T_*`` columns),
-    coasting ones included. Found markers go to ``out`` (``R_*`` columns): tracked ones
-    first, in track order, then new ones in scan order. ``new_tracks`` receives the
-    tracks for the next frame: one per found marker (in ``out`` order), then the
-    coasting ones. ``ctr[C_LOST]`` receives the number of tracks lost in this frame,
-    ``ctr[C_SEARCHED]`` whether a full search ran. Returns (markers, next tracks).
+    coasting ones included. A track with a template is first followed by it
+    (:mod:`.template`); the others, and those whose template fails, are found by
+    WhyCon's walk and window search and measured afresh. Found markers go to ``out``
+    (``R_*`` columns): tracked ones first, in track order, then new ones in scan order.
+    ``new_tracks`` receives the tracks for the next frame: one per found marker (in
+    ``out`` order), then the coasting ones. ``slots`` is ``(templates, last rows,
+    used)``, indexed by the tracks' T_SLOT. ``ctr[C_LOST]`` receives the number of
+    tracks lost in this frame, ``ctr[C_SEARCHED]`` whether a full search ran. Returns
+    (markers, next tracks).
     """
+    templates, last, used = slots
+    lut = ctx[0]
     claim = begin_frame(lab, ctr)
     max_out = min(np.int64(prm[PRM_MAX_MARKERS]), out.shape[0])
-    n_out = np.int64(0)
-    lost = 0
-    st_o = np.empty(N_STAT, dtype=np.int64)
-    st_i = np.empty(N_STAT, dtype=np.int64)
-    seeds = np.empty((MAX_WINDOW_CANDIDATES, 4), dtype=np.int64)
-    cand = np.empty((MAX_WINDOW_CANDIDATES, N_RES))
+    pending = np.empty((n_tracks, N_RES))
+    followed = np.zeros(n_tracks, dtype=np.bool_)
     found = np.zeros(n_tracks, dtype=np.bool_)
-    for i in range(n_tracks):
-        if n_out >= max_out:
-            break
-        res = out[n_out]
-        if track_one(
-            img, lab, w, h, tracks[i], claim, ctr, runs, prm, res, st_o, st_i, seeds, cand, ctx
-        ):
-            res[R_TRACKED] = 1.0
-            res[R_SRC] = i
-            found[i] = True
+    g = np.empty(N_G)
+    n_follow = 0
+    for i in range(min(n_tracks, max_out)):
+        trk = tracks[i]
+        if _template_due(trk, prm):
+            slot = np.int64(trk[T_SLOT])
+            if _follow(img, w, h, lut, templates[slot], trk, last[slot], prm, pending[i], g):
+                followed[i] = True
+                found[i] = True
+                n_follow += 1
+    lost = 0
+    if n_follow < min(n_tracks, max_out) or search:
+        # Other passes run this frame: the followed markers' pixels are not theirs.
+        for i in range(n_tracks):
+            if followed[i]:
+                row = pending[i]
+                reach = 1.0 + templates[np.int64(tracks[i, T_SLOT]), H_BAND]
+                paint_claim(lab, w, h, row[R_CX], row[R_CY], row[R_A], row[R_B], row[R_ANGLE],
+                            reach, claim)  # fmt: skip
+        st_o = np.empty(N_STAT, dtype=np.int64)
+        st_i = np.empty(N_STAT, dtype=np.int64)
+        seeds = np.empty((MAX_WINDOW_CANDIDATES, 4), dtype=np.int64)
+        cand = np.empty((MAX_WINDOW_CANDIDATES, N_RES))
+        for i in range(min(n_tracks, max_out)):
+            if followed[i]:
+                continue
+            res = pending[i]
+            if track_one(
+                img, lab, w, h, tracks[i], claim, ctr, runs, prm, res, st_o, st_i, seeds, cand,
+                ctx,
+            ):  # fmt: skip
+                res[R_TEMPLATE] = 0.0
+                found[i] = True
+            elif tracks[i, T_LOST] == 0.0:
+                lost += 1
+    n_out = np.int64(0)
+    for i in range(min(n_tracks, max_out)):
+        if found[i]:
+            out[n_out] = pending[i]
+            out[n_out, R_TRACKED] = 1.0
+            out[n_out, R_SRC] = i
             n_out += 1
-        elif tracks[i, T_LOST] == 0.0:
-            lost += 1
     ctr[C_LOST] = lost
     ctr[C_SEARCHED] = 0
     if (search or lost > 0) and n_out < max_out:
+        start = n_out
         n_out = full_search(img, lab, w, h, runs, ctr, prm, claim, fractions, out, n_out, tiles,
                             ctx)  # fmt: skip
+        for k in range(start, n_out):
+            out[k, R_TEMPLATE] = 0.0
         ctr[C_SEARCHED] = 1
-    n_new = update_tracks(out, n_out, tracks, n_tracks, found, prm[PRM_COAST], new_tracks)
+    n_new = update_tracks(out, n_out, tracks, n_tracks, found, prm, new_tracks, slots, ctx[1])
     return n_out, n_new
 
 
@@ -368,33 +520,52 @@ def search_frame(img, lab, w, h, runs, ctr, prm, fractions, out, tiles, ctx):
 
 
 @njit(cache=True, error_model="numpy")
-def update_tracks(out, n, old, n_old, found, coast, new):
+def update_tracks(out, n, old, n_old, found, prm, new, slots, table):
     """Tracks for the next frame from this frame's ``out[:n]``; returns how many.
 
     One per found marker: its refined ellipse, its motion per frame since the track it
     continues (0 for a new marker), the next threshold clipped to 1..255, its ring
-    size and its profile fit. Then the tracks of ``old`` not found, with T_LOST + 1,
-    while that stays ≤ ``coast``.
+    size and its profile fit; its slot keeps its last row and, when it was measured
+    (not followed by its template), a template made from the measurement. Then the
+    tracks of ``old`` not found, with T_LOST + 1, while that stays ≤ ``PRM_COAST``;
+    the slots of the others are freed.
     """
+    templates, last, used = slots
+    coast = prm[PRM_COAST]
+    subpixel = prm[PRM_SUBPIXEL] > 0.0
+    p = np.empty(N_PAR)
+    keep = np.zeros(n_old, dtype=np.bool_)
+    for i in range(n_old):
+        keep[i] = not found[i] and old[i, T_LOST] + 1.0 <= coast
+    for i in range(n_old):  # free the slots of tracks that end here
+        if not found[i] and not keep[i] and old[i, T_SLOT] >= 0.0:
+            used[np.int64(old[i, T_SLOT])] = False
     k = 0
     for i in range(n):
         row = out[i]
         trk = new[k]
         src = np.int64(row[R_SRC])
-        trk[T_CX] = row[R_CX]
-        trk[T_CY] = row[R_CY]
         if src >= 0:
+            trk[:] = old[src]
             steps = old[src, T_LOST] + 1.0
             trk[T_VX] = (row[R_CX] - old[src, T_CX]) / steps
             trk[T_VY] = (row[R_CY] - old[src, T_CY]) / steps
         else:
-            trk[T_VX] = 0.0
-            trk[T_VY] = 0.0
+            trk[:] = 0.0
+            trk[T_SLOT] = -1.0
+            for j in range(used.shape[0]):
+                if not used[j]:
+                    used[j] = True
+                    trk[T_SLOT] = j
+                    break
+        trk[T_CX] = row[R_CX]
+        trk[T_CY] = row[R_CY]
         trk[T_THR] = min(max(math.floor(row[R_NEXT_THR] + 0.5), 1.0), 255.0)
         trk[T_A] = row[R_A]
         trk[T_B] = max(row[R_B], 0.5)
         trk[T_ANGLE] = row[R_ANGLE]
-        trk[T_N] = row[R_NO]
+        if row[R_TEMPLATE] == 0.0:
+            trk[T_N] = row[R_NO]
         trk[T_BLUR] = row[R_BLUR]
         trk[T_WHITE] = row[R_WHITE]
         trk[T_BLACK] = row[R_BLACK]
@@ -405,9 +576,25 @@ def update_tracks(out, n, old, n_old, found, coast, new):
         trk[T_RO] = row[R_FIT_RO]
         trk[T_RI] = row[R_FIT_RI]
         trk[T_LOST] = 0.0
+        slot = np.int64(trk[T_SLOT])
+        if slot >= 0:
+            last[slot] = row
+            if row[R_TEMPLATE] != 0.0:
+                trk[T_AGE] += 1.0
+            elif subpixel and row[R_FIT_RO] > 0.0:
+                mode = _fit_params(row, p)
+                q_max = 1.0 + 1.2 * (2.5 * p[P_S] + 0.75) / p[P_RO]
+                make_template(table, p, mode, q_max, row[R_RESIDUAL], templates[slot])
+                trk[T_TPL_A] = row[R_A]
+                trk[T_TPL_B] = max(row[R_B], 0.5)
+                trk[T_TPL_ANGLE] = row[R_ANGLE]
+                trk[T_TPL_RO] = row[R_FIT_RO]
+                trk[T_AGE] = 0.0
         k += 1
     for i in range(n_old):
-        if found[i] or old[i, T_LOST] + 1.0 > coast or k >= new.shape[0]:
+        if not keep[i] or k >= new.shape[0]:
+            if not found[i] and keep[i] and old[i, T_SLOT] >= 0.0:
+                used[np.int64(old[i, T_SLOT])] = False
             continue
         new[k] = old[i]
         new[k, T_LOST] = old[i, T_LOST] + 1.0

@@ -1,0 +1,304 @@
+"""Template tracking of a measured marker: its own fitted profile, moved, scaled and lit.
+
+Once a marker has been measured (:mod:`.measure`), its fitted radial profile M(r) is
+a template of how it looks: tabulated in the normalised radius q = r/R_o,
+T(q) = M(q·R_o), with the ellipse (a, b, θ) it was measured on. In the next frames
+the marker is found by fitting the template to the pixels of its two edges
+(Gauss–Newton), with five parameters: the centre c (2), a scale λ (the marker came
+nearer or went away), and a gain α and offset β (the light changed)::
+
+    I(x) ≈ α·T(‖E(x − c)‖/λ) + β,   E the ellipse's normalisation
+
+It is the maximum-likelihood estimate of the centre and size under the marker's own
+profile, so it keeps the profile fit's accuracy (unbiased by blur and threshold) at
+the cost of a few hundred pixels per frame. The template assumes the blur scales
+with the marker; the tracker measures the marker afresh when λ drifts or the
+misfit grows.
+"""
+
+# Numba kernels take untyped ndarray/scalar arguments; the callers are typed.
+# mypy: disable-error-code="no-untyped-def"
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from navlab.vision._whycon_kernels.linalg import solve_spd
+from navlab.vision._whycon_kernels.profile import (
+    N_PAR,
+    P_F,
+    P_K,
+    P_RI,
+    P_RO,
+    P_S,
+    P_W,
+    model_value,
+)
+
+N_TEMPLATE = 256  # samples of the template, uniform in q² over [0, q_max²]
+# template header, stored before the samples in each track's template row
+H_QMAX = 0
+H_INNER = 1  # R_i/R_o of the fit
+H_BAND = 2  # half-width of the edge bands in q
+H_RESIDUAL = 3  # rms misfit when the template was made, fraction of the contrast
+H_CONTRAST = 4  # paper − ink of the template, linear DN
+H_WHITE = 5  # the template's paper, ink and floor levels and blur
+H_BLACK = 6
+H_FLOOR = 7
+H_BLUR = 8
+N_HEADER = 9
+TEMPLATE_ROW = N_HEADER + 2 * N_TEMPLATE  # header, values, derivatives
+# results of track_template
+G_CX = 0
+G_CY = 1
+G_SCALE = 2
+G_GAIN = 3
+G_OFFSET = 4
+G_RMS = 5  # rms misfit over the contrast
+G_PIXELS = 6
+N_G = 7
+
+
+@njit(cache=True, error_model="numpy")
+def make_template(table, p, mode, q_max, residual, out):
+    """Tabulate the fitted profile ``p`` (N_PAR,) as a template row ``out`` (TEMPLATE_ROW,).
+
+    Values and derivatives by q² at N_TEMPLATE points uniform in q² over [0, q_max²].
+    """
+    ro = p[P_RO]
+    jac = np.empty(N_PAR)
+    out[H_QMAX] = q_max
+    out[H_INNER] = p[P_RI] / ro
+    out[H_BAND] = (2.5 * p[P_S] + 0.75) / ro
+    out[H_RESIDUAL] = residual
+    out[H_WHITE] = p[P_W]
+    out[H_BLACK] = p[P_K]
+    out[H_FLOOR] = p[P_F]
+    out[H_BLUR] = p[P_S]
+    step = q_max * q_max / (N_TEMPLATE - 1)
+    lo = 1e30
+    hi = -1e30
+    for k in range(N_TEMPLATE):
+        v = model_value(table, math.sqrt(k * step) * ro, p, mode, jac)
+        out[N_HEADER + k] = v
+        lo = min(lo, v)
+        hi = max(hi, v)
+    out[H_CONTRAST] = hi - lo
+    base = N_HEADER + N_TEMPLATE
+    for k in range(N_TEMPLATE):
+        k0 = max(k - 1, 0)
+        k1 = min(k + 1, N_TEMPLATE - 1)
+        out[base + k] = (out[N_HEADER + k1] - out[N_HEADER + k0]) / ((k1 - k0) * step)
+
+
+@njit(cache=True, error_model="numpy")
+def paint_claim(lab, w, h, cx, cy, a, b, angle, q, claim):
+    """Write ``claim`` over the pixels of the ellipse (cx, cy, q·a, q·b, angle)."""
+    c = math.cos(angle)
+    s = math.sin(angle)
+    ea = c * c / (a * a) + s * s / (b * b)
+    eb = c * s * (1.0 / (a * a) - 1.0 / (b * b))
+    ec = s * s / (a * a) + c * c / (b * b)
+    q2 = q * q
+    half_h = q * math.sqrt((a * s) ** 2 + (b * c) ** 2)
+    y0 = max(int(math.ceil(cy - half_h)), 0)
+    y1 = min(int(math.floor(cy + half_h)), h - 1)
+    for y in range(y0, y1 + 1):
+        fy = y - cy
+        disc = eb * eb * fy * fy - ea * (ec * fy * fy - q2)
+        if disc < 0.0:
+            continue
+        root = math.sqrt(disc)
+        x0 = max(int(math.ceil((-eb * fy - root) / ea + cx)), 0)
+        x1 = min(int(math.floor((-eb * fy + root) / ea + cx)), w - 1)
+        row = y * w
+        for x in range(x0, x1 + 1):
+            lab[row + x] = claim
+
+
+@njit(cache=True, error_model="numpy")
+def _chord(ea, eb, ec, fy, q2):
+    """x offsets (left, right) where the ellipse row at fy meets q² = const; (1, 0) if none."""
+    disc = eb * eb * fy * fy - ea * (ec * fy * fy - q2)
+    if disc < 0.0:
+        return 1.0, 0.0
+    root = math.sqrt(disc)
+    return (-eb * fy - root) / ea, (-eb * fy + root) / ea
+
+
+@njit(cache=True, error_model="numpy", fastmath=True)
+def track_template(img, w, h, lut, tpl, cx, cy, a, b, angle, scale, iterations, out):
+    """Fit the template to the frame from centre (cx, cy) and scale ``scale``.
+
+    ``a``, ``b``, ``angle`` are the template's ellipse (px, rad). The pixels used are
+    those of the two edge bands (q within the template's band of 1 and of R_i/R_o),
+    visited row by row along their chords. ``iterations`` Gauss–Newton steps (≥ 1);
+    the misfit is that of the last step's pixels. ``out`` (N_G,) receives the centre,
+    scale, gain, offset, the rms misfit over the template's contrast and the pixel
+    count. Returns False if the fit breaks down (too few pixels, a singular system, a
+    step that leaves the template).
+    """
+    q_max = tpl[H_QMAX]
+    inner = tpl[H_INNER]
+    band = tpl[H_BAND]
+    inv_step = (N_TEMPLATE - 1) / (q_max * q_max)
+    vals = N_HEADER
+    ders = N_HEADER + N_TEMPLATE
+    c = math.cos(angle)
+    s = math.sin(angle)
+    ia2 = 1.0 / (a * a)
+    ib2 = 1.0 / (b * b)
+    gain = 1.0
+    offset = 0.0
+    jtj = np.empty((5, 5))
+    jtr = np.empty(5)
+    d = np.empty(5)
+    seg = np.empty(8)
+    buf = np.empty((5, 512))  # one row's band pixels: ∂/∂cx, ∂/∂cy, ∂/∂λ, T, residual
+    q_edges = np.empty(4)  # squared normalised radii bounding the two bands
+    q_edges[0] = min(1.0 + band, q_max) ** 2
+    q_edges[1] = (1.0 - band) ** 2
+    q_edges[2] = (inner + band) ** 2
+    q_edges[3] = max(inner - band, 0.0) ** 2
+    n = 0
+    ss = 0.0
+    for _ in range(iterations):
+        s00 = s01 = s02 = s03 = s04 = 0.0
+        s11 = s12 = s13 = s14 = 0.0
+        s22 = s23 = s24 = 0.0
+        s33 = s34 = s44 = 0.0
+        r0 = r1 = r2 = r3 = r4 = 0.0
+        ss = 0.0
+        n = 0
+        inv_l = 1.0 / scale
+        inv_l2 = inv_l * inv_l
+        # The ellipse of radius q·λ in pixels: A·dx² + 2B·dx·dy + C·dy² = q²λ².
+        ea = (c * c * ia2 + s * s * ib2) * inv_l2
+        eb = c * s * (ia2 - ib2) * inv_l2
+        ec = (s * s * ia2 + c * c * ib2) * inv_l2
+        reach = math.sqrt(q_edges[0]) * scale
+        half_h = reach * math.sqrt((a * s) ** 2 + (b * c) ** 2)
+        y0 = max(int(math.ceil(cy - half_h)), 0)
+        y1 = min(int(math.floor(cy + half_h)), h - 1)
+        for y in range(y0, y1 + 1):
+            fy = y - cy
+            base_row = y * w
+            # Segments of the row inside a band: [outer chord] minus [inner chord], twice.
+            nseg = 0
+            for band_k in range(2):
+                ol, orr = _chord(ea, eb, ec, fy, q_edges[2 * band_k])
+                if ol > orr:
+                    continue
+                il, ir = _chord(ea, eb, ec, fy, q_edges[2 * band_k + 1])
+                if il > ir or q_edges[2 * band_k + 1] <= 0.0:
+                    seg[nseg] = ol
+                    seg[nseg + 1] = orr
+                    nseg += 2
+                else:
+                    seg[nseg] = ol
+                    seg[nseg + 1] = il
+                    seg[nseg + 2] = ir
+                    seg[nseg + 3] = orr
+                    nseg += 4
+            # q² = ea·fx² + 2·eb·fx·fy + ec·fy², with the row's constants taken out.
+            row_b = eb * fy
+            row_c = ec * fy * fy
+            row_e = ec * fy
+            m = 0  # the row's band pixels, into the buffers, then summed (vectorised)
+            for k_seg in range(0, nseg, 2):
+                xa = max(int(math.ceil(cx + seg[k_seg])), 0)
+                xb = min(int(math.floor(cx + seg[k_seg + 1])), w - 1)
+                for x in range(xa, xb + 1):
+                    fx = x - cx
+                    gx = ea * fx + row_b  # ½·∂q²/∂x
+                    q2 = fx * (gx + row_b) + row_c
+                    t = q2 * inv_step
+                    k = int(t)
+                    if k >= N_TEMPLATE - 1 or m >= buf.shape[1]:
+                        continue
+                    frac = t - k
+                    t0 = tpl[vals + k]
+                    tv = t0 + frac * (tpl[vals + k + 1] - t0)
+                    d0 = tpl[ders + k]
+                    td = d0 + frac * (tpl[ders + k + 1] - d0)
+                    # ∂q²/∂c = −2·(gx, gy); ∂q²/∂λ = −2·q²/λ.
+                    k2 = -2.0 * gain * td
+                    buf[0, m] = k2 * gx
+                    buf[1, m] = k2 * (eb * fx + row_e)
+                    buf[2, m] = k2 * q2 * inv_l
+                    buf[3, m] = tv
+                    buf[4, m] = lut[img[base_row + x]] - (gain * tv + offset)
+                    m += 1
+            n += m
+            for i in range(m):
+                j0 = buf[0, i]
+                j1 = buf[1, i]
+                j2 = buf[2, i]
+                tv = buf[3, i]
+                res = buf[4, i]
+                ss += res * res
+                s00 += j0 * j0
+                s01 += j0 * j1
+                s02 += j0 * j2
+                s03 += j0 * tv
+                s04 += j0
+                s11 += j1 * j1
+                s12 += j1 * j2
+                s13 += j1 * tv
+                s14 += j1
+                s22 += j2 * j2
+                s23 += j2 * tv
+                s24 += j2
+                s33 += tv * tv
+                s34 += tv
+                r0 += j0 * res
+                r1 += j1 * res
+                r2 += j2 * res
+                r3 += tv * res
+                r4 += res
+            s44 += m
+        if n < 12:
+            return False
+        jtj[0, 0] = s00
+        jtj[0, 1] = jtj[1, 0] = s01
+        jtj[0, 2] = jtj[2, 0] = s02
+        jtj[0, 3] = jtj[3, 0] = s03
+        jtj[0, 4] = jtj[4, 0] = s04
+        jtj[1, 1] = s11
+        jtj[1, 2] = jtj[2, 1] = s12
+        jtj[1, 3] = jtj[3, 1] = s13
+        jtj[1, 4] = jtj[4, 1] = s14
+        jtj[2, 2] = s22
+        jtj[2, 3] = jtj[3, 2] = s23
+        jtj[2, 4] = jtj[4, 2] = s24
+        jtj[3, 3] = s33
+        jtj[3, 4] = jtj[4, 3] = s34
+        jtj[4, 4] = s44
+        jtr[0] = r0
+        jtr[1] = r1
+        jtr[2] = r2
+        jtr[3] = r3
+        jtr[4] = r4
+        for i in range(5):
+            jtj[i, i] += 1e-9 * (jtj[i, i] + 1.0)
+        if not solve_spd(jtj, jtr, 5, d):
+            return False
+        if abs(d[0]) > 3.0 or abs(d[1]) > 3.0 or abs(d[2]) > 0.3:
+            return False
+        cx += d[0]
+        cy += d[1]
+        scale += d[2]
+        gain += d[3]
+        offset += d[4]
+        if not 0.5 < scale < 2.0 or gain <= 0.05:
+            return False
+    out[G_CX] = cx
+    out[G_CY] = cy
+    out[G_SCALE] = scale
+    out[G_GAIN] = gain
+    out[G_OFFSET] = offset
+    out[G_RMS] = math.sqrt(ss / n) / max(gain * tpl[H_CONTRAST], 1e-9)
+    out[G_PIXELS] = n
+    return True
