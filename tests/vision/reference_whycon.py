@@ -1,11 +1,12 @@
 """A slow, readable numpy reference of WhyCon's full search, to check the numba kernel against.
 
-Kept in the tests (as rosbags keeps a reference CDR serialiser). It binarises the
-whole frame up front and labels components with ``scipy.ndimage.label`` instead of
-classifying lazily and flood-filling, and it recomputes every statistic from boolean
-masks; the decisions and formulas are those of ``navlab.vision._whycon_kernels``
-(whycon.md §3.4–3.5, plus the verification at the marker's own threshold and, with
-sub-pixel refinement, test 7). Written for clarity, not speed.
+Kept in the tests (as rosbags keeps a reference CDR serialiser). It computes the local
+threshold map with numpy, binarises the whole frame up front and labels components
+with ``scipy.ndimage.label`` instead of classifying lazily and flood-filling, and it
+recomputes every statistic from boolean masks; the decisions and formulas are those of
+``navlab.vision._whycon_kernels`` for the binary search (whycon.md §3.4–3.5: tests 0 to
+5, then the verification at the marker's own threshold, or at the one it was found at).
+Written for clarity, not speed.
 """
 
 from __future__ import annotations
@@ -46,7 +47,7 @@ class _Measure:
     angle: float
     inner_center: tuple[float, float]
     next_threshold: float
-    disc_mean: float
+    found_at: int
 
 
 def _moments(mask: BoolArray) -> tuple[float, float, float, float, float]:
@@ -76,10 +77,40 @@ def _component(mask: BoolArray, y: int, x: int) -> BoolArray:
     return np.asarray(labels == labels[y, x])
 
 
+def local_threshold_map(img: NDArray[np.uint8], tile: int, min_contrast: float, fraction: float) -> NDArray[np.int64]:
+    """The kernels' per-pixel local thresholds (see ``_whycon_kernels/tiles.py``), shape (H, W)."""
+    h, w = img.shape
+    th, tw = -(-h // tile), -(-w // tile)
+    lo = np.full((th, tw), 255, dtype=np.int64)
+    hi = np.zeros((th, tw), dtype=np.int64)
+    sub = img[::2, ::2].astype(np.int64)
+    ys, xs = np.mgrid[0:h:2, 0:w:2]
+    np.minimum.at(lo, (ys // tile, xs // tile), sub)
+    np.maximum.at(hi, (ys // tile, xs // tile), sub)
+    lo_d = ndimage.grey_erosion(lo, size=3, mode="nearest")
+    hi_d = ndimage.grey_dilation(hi, size=3, mode="nearest")
+    ok = hi_d - lo_d >= min_contrast
+    tmap = np.where(ok, lo_d + np.floor(fraction * (hi_d - lo_d) + 0.5).astype(np.int64), -1)
+    if not ok.any():
+        tmap[:] = 0
+    while (tmap < 0).any():
+        prev = tmap.copy()
+        for ty, tx in zip(*np.nonzero(prev < 0), strict=True):
+            block = prev[max(ty - 1, 0) : ty + 2, max(tx - 1, 0) : tx + 2]
+            known = block[block >= 0]
+            if len(known):
+                tmap[ty, tx] = (int(known.sum()) + len(known) // 2) // len(known)
+    return np.repeat(np.repeat(tmap, tile, axis=0), tile, axis=1)[:h, :w]
+
+
 def _test(
-    img: NDArray[np.uint8], ring: BoolArray, thr: int, claimed: BoolArray, cfg: WhyconConfig
+    img: NDArray[np.uint8],
+    ring: BoolArray,
+    thr: NDArray[np.int64] | int,
+    claimed: BoolArray,
+    cfg: WhyconConfig,
 ) -> tuple[BoolArray, _Measure] | None:
-    """WhyCon's tests 0–6 on a dark component ``ring`` at threshold ``thr``."""
+    """WhyCon's tests 0–5 on a dark component ``ring`` at thresholds ``thr`` (map or one)."""
     h, w = img.shape
     n_o = int(ring.sum())
     ys, xs = np.nonzero(ring)
@@ -100,6 +131,7 @@ def _test(
         return None
     cx, cy = (x0 + x1) // 2, (y0 + y1) // 2
     light = (img >= thr) & ~claimed
+    found_at = int(thr[cy, cx]) if isinstance(thr, np.ndarray) else int(thr)
     if not light[cy, cx]:
         return None
     inner = _component(light, cy, cx)
@@ -111,9 +143,8 @@ def _test(
         return None
     # 3: area ratio, for any expected ratio in [lo, hi]
     k = n_o / n_i
-    # With sub-pixel refinement (test 7a checks the ratio precisely) test 3 is widened
-    # by the digitisation noise of a small disc, 2/√N_inner.
-    tol = cfg.ratio_tolerance + (2.0 / math.sqrt(n_i) if cfg.subpixel else 0.0)
+    # Test 3 is widened by the digitisation noise of a small disc, 2/√N_inner.
+    tol = cfg.ratio_tolerance + 2.0 / math.sqrt(n_i)
     if k * hi * hi / (1.0 - hi * hi) < 1.0 - tol or k * lo * lo / (1.0 - lo * lo) > 1.0 + tol:
         return None
     # 4: concentric bounding boxes
@@ -131,168 +162,77 @@ def _test(
     a, b, angle = _ellipse(cxx, cxy, cyy)
     if abs(math.pi * a * b / (n_o + n_i) - 1.0) > cfg.circularity_tolerance:
         return None
-    # 6: concentric centroids
     imx, imy, *_ = _moments(inner)
-    if math.hypot(imx - mx, imy - my) > (
-        cfg.centroid_tolerance_abs + cfg.centroid_tolerance_ratio * a
-    ):
-        return None
     ring_mean = float(img[ring].mean())
     disc_mean = float(img[inner].mean())
     measure = _Measure(
-        (mx, my), (a, b), angle, (imx, imy), 0.5 * (ring_mean + disc_mean), disc_mean
+        (mx, my), (a, b), angle, (imx, imy), 0.5 * (ring_mean + disc_mean), found_at
     )
     return inner, measure
 
 
-def _half_mean(values: NDArray[np.float64], upper: bool) -> float:
-    mean = values.mean()
-    return float(values[values >= mean].mean() if upper else values[values <= mean].mean())
-
-
-def reference_refine(  # noqa: PLR0917  (the kernel's arguments, for easy comparison)
-    img: NDArray[np.uint8],
-    ring: BoolArray,
-    inner: BoolArray,
-    claimed: BoolArray,
-    binary: _Measure,
-    cfg: WhyconConfig,
-) -> tuple[_Measure, float] | None:
-    """Grey-level moments of the filled outer ellipse and the grey-level diameter ratio."""
-    r = math.sqrt(cfg.ratio_range[0] * cfg.ratio_range[1])
-    band = ndimage.binary_dilation(ring, structure=EIGHT) & ~ring & ~inner & ~claimed
-    if not band.any():
-        return None
-    value = img.astype(np.float64)
-    black = _half_mean(value[ring], upper=False)
-    white = max(_half_mean(value[band], upper=True), binary.disc_mean)
-    span = white - black
-    if span < 4.0:
-        return None
-    ys, xs = np.mgrid[0 : img.shape[0], 0 : img.shape[1]]
-    fx, fy = xs - binary.center[0], ys - binary.center[1]
-    c, s = math.cos(binary.angle), math.sin(binary.angle)
-    u, v = fx * c + fy * s, -fx * s + fy * c
-    rho2 = u * u / binary.axes[0] ** 2 + v * v / max(binary.axes[1] ** 2, 1e-6)
-    split2 = (0.5 * (1.0 + r)) ** 2
-    with np.errstate(divide="ignore", invalid="ignore"):
-        dist = np.hypot(fx, fy) * (1.0 - 1.0 / np.sqrt(rho2))  # px beyond the binary edge
-    darkness = np.clip((white - value) / span, 0.0, 1.0)
-    lightness = np.clip((value - black) / span, 0.0, 1.0)
-    weight = np.zeros_like(value)
-    weight[inner] = 1.0
-    pattern = ring | band
-    outer_side = pattern & (rho2 >= split2)
-    weight[pattern & (rho2 < split2)] = 1.0
-    weight[outer_side & (dist < -1.0)] = 1.0
-    edge = outer_side & (dist >= -1.0) & (dist <= 1.0)
-    weight[edge] = darkness[edge]
-    lit = np.zeros_like(value)
-    lit[inner] = lightness[inner]
-    ring_inner_side = ring & (rho2 < split2)
-    lit[ring_inner_side] = lightness[ring_inner_side]
-    m0 = weight.sum()
-    mx, my = (weight * fx).sum() / m0, (weight * fy).sum() / m0
-    if abs(mx) > 1.0 or abs(my) > 1.0:
-        return None
-    cxx = (weight * fx * fx).sum() / m0 - mx * mx - 1.0 / 12.0
-    cxy = (weight * fx * fy).sum() / m0 - mx * my
-    cyy = (weight * fy * fy).sum() / m0 - my * my - 1.0 / 12.0
-    a, b, angle = _ellipse(cxx, cxy, cyy)
-    light = lit.sum()
-    inner_center = (
-        binary.center[0] + (lit * fx).sum() / light,
-        binary.center[1] + (lit * fy).sum() / light,
-    )
-    refined = _Measure(
-        (binary.center[0] + mx, binary.center[1] + my),
-        (a, b),
-        angle,
-        inner_center,
-        binary.next_threshold,
-        binary.disc_mean,
-    )
-    return refined, math.sqrt(light / m0)
-
-
 def reference_search(
-    img: NDArray[np.uint8], thresholds: list[int], cfg: WhyconConfig
+    img: NDArray[np.uint8], fractions: list[float], cfg: WhyconConfig
 ) -> tuple[list[RefMarker], BoolArray]:
-    """Full searches at ``thresholds`` in turn; returns the markers and the claimed mask.
+    """Binary full searches at the local thresholds of ``fractions``; markers and claims.
 
-    Per threshold: every dark component (raster order of its first pixel) is tested;
-    the candidates that pass are then tested again at their own threshold (the mean
-    of ring and disc greys), from their darkest ring pixel, and with sub-pixel
-    refinement also by test 7; those that pass are claimed.
+    Per pass: every dark component, in the raster order of its first pixel on the
+    search's stride grid, is tested; the candidates that pass are then tested again
+    at their own threshold (the mean of ring and disc greys) from their darkest ring
+    pixel, else at the threshold they were found at, and claimed.
     """
     claimed = np.zeros(img.shape, dtype=bool)
     found: list[RefMarker] = []
-    for thr in thresholds:
-        labels, n = ndimage.label((img < thr) & ~claimed, structure=FOUR)
-        first = ndimage.minimum(
-            np.arange(labels.size).reshape(labels.shape), labels, index=np.arange(1, n + 1)
-        )
+    stride = cfg.search_stride
+    for fraction in fractions:
+        tmap = local_threshold_map(img, cfg.tile_px, cfg.min_contrast_dn, fraction)
+        labels, n = ndimage.label((img < tmap) & ~claimed, structure=FOUR)
+        grid = np.zeros(img.shape, dtype=bool)
+        grid[::stride, ::stride] = True
+        index = np.arange(labels.size).reshape(labels.shape)
+        first = ndimage.minimum(np.where(grid, index, labels.size), labels, np.arange(1, n + 1))
         candidates = []
         for k in np.argsort(first) + 1:
+            if first[k - 1] >= labels.size:
+                continue  # never met by the stride grid
             ring = labels == k
-            if _test(img, ring, thr, claimed, cfg) is None:
+            passed = _test(img, ring, tmap, claimed, cfg)
+            if passed is None:
                 continue
             ys, xs = np.nonzero(ring)
             darkest = int(np.argmin(img[ys, xs]))
-            candidates.append(
-                (int(ys[darkest]), int(xs[darkest]), _test(img, ring, thr, claimed, cfg))
-            )
-        for y, x, first_pass in candidates:
-            assert first_pass is not None
-            measure = first_pass[1]
+            candidates.append((int(ys[darkest]), int(xs[darkest]), passed[1]))
+        for y, x, measure in candidates:
             own = min(max(math.floor(measure.next_threshold + 0.5), 1), 255)
-            if img[y, x] >= own:
-                continue
-            ring = _component((img < own) & ~claimed, y, x)
-            second = _test(img, ring, own, claimed, cfg)
-            if second is None:
-                continue
-            inner, binary = second
             tol = 1.0 + 0.1 * measure.axes[0]
-            if (
-                math.hypot(
+            for thr in dict.fromkeys((own, measure.found_at)):
+                if img[y, x] >= thr:
+                    continue
+                ring = _component((img < thr) & ~claimed, y, x)
+                second = _test(img, ring, thr, claimed, cfg)
+                if second is None:
+                    continue
+                inner, binary = second
+                moved = math.hypot(
                     binary.center[0] - measure.center[0], binary.center[1] - measure.center[1]
                 )
-                > tol
-            ):
-                continue
-            final = binary
-            if cfg.subpixel:
-                refined = reference_refine(img, ring, inner, claimed, binary, cfg)
-                if refined is not None:
-                    final, grey_ratio = refined
-                else:
-                    grey_ratio = math.sqrt(inner.sum() / (inner.sum() + ring.sum()))
-                lo, hi = cfg.ratio_range
-                g_tol = cfg.grey_ratio_tolerance
-                if not lo * (1.0 - g_tol) <= grey_ratio <= hi * (1.0 + g_tol):
+                if moved > tol:
                     continue
-                offset = math.hypot(
-                    final.center[0] - final.inner_center[0], final.center[1] - final.inner_center[1]
+                claimed |= ring | inner
+                found.append(
+                    RefMarker(
+                        binary.center,
+                        binary.axes,
+                        binary.angle,
+                        binary.inner_center,
+                        int(ring.sum()),
+                        int(inner.sum()),
+                        int(thr),
+                        ring,
+                        inner,
+                    )
                 )
-                if (
-                    offset
-                    > cfg.grey_centroid_tolerance_abs
-                    + cfg.grey_centroid_tolerance_ratio * final.axes[0]
-                ):
-                    continue
-            claimed |= ring | inner
-            found.append(
-                RefMarker(
-                    final.center,
-                    final.axes,
-                    final.angle,
-                    final.inner_center,
-                    int(ring.sum()),
-                    int(inner.sum()),
-                    int(own),
-                    ring,
-                    inner,
-                )
-            )
+                break
     return found, claimed
+
+

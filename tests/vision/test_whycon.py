@@ -26,7 +26,6 @@ from navlab.vision import (
     WhyconConfig,
     WhyconDetector,
     detect_markers,
-    subdivision_threshold,
 )
 from navlab.vision import _whycon_kernels as _k
 from navlab.vision.camera import CameraModel
@@ -109,8 +108,10 @@ def test_flood_fill_matches_scipy_components() -> None:
     flat = img.reshape(-1)
     lab = np.zeros(h * w, dtype=np.int32)
     runs = np.zeros((_k.queue_capacity(h, w), 3), dtype=np.int32)
-    ctr = np.array([1, 0], dtype=np.int64)
+    ctr = np.zeros(_k.N_CTR, dtype=np.int64)
+    ctr[_k.C_NEXT] = 1
     st = np.zeros(_k.N_STAT, dtype=np.int64)
+    tmap = _k.scalar_map(100)
     labels, _ = ndimage.label(img < 100, structure=FOUR)
     ys, xs = np.nonzero(img < 100)
     for k in rng.choice(len(ys), 25, replace=False):
@@ -127,7 +128,9 @@ def test_flood_fill_matches_scipy_components() -> None:
             y,
             base + 1,
             seg,
-            100,
+            tmap,
+            _k.SCALAR_SHIFT,
+            1,
             base,
             -5,
             runs,
@@ -138,6 +141,7 @@ def test_flood_fill_matches_scipy_components() -> None:
             w - 1,
             h - 1,
             st,
+            False,
         )
         mine = lab.reshape(h, w) == seg
         ref = labels == labels[y, x]
@@ -160,11 +164,10 @@ def test_flood_fill_matches_scipy_components() -> None:
         assert runs_px == ref.sum()
 
 
-@pytest.mark.parametrize("subpixel", [False, True])
-def test_full_search_matches_reference(webcam_renderer: Renderer, subpixel: bool) -> None:
-    """Lazy classification gives the reference's markers, moments and claimed pixels."""
+def test_full_search_matches_reference(webcam_renderer: Renderer) -> None:
+    """Lazy classification against local thresholds gives the reference's markers and claims."""
     rng = np.random.default_rng(1)
-    config = WhyconConfig(subpixel=subpixel, acquisition_passes=3)
+    config = WhyconConfig(subpixel=False, acquisition_passes=3)
     checked = 0
     for _ in range(3):
         markers = tuple(
@@ -175,9 +178,7 @@ def test_full_search_matches_reference(webcam_renderer: Renderer, subpixel: bool
         image = webcam_renderer.render(Scene(markers=markers + distractors), rng).image
         detector = WhyconDetector(config, image_shape=image.shape)
         rows = detector._acquire(image)
-        ref, ref_claimed = reference_search(
-            image, [int(t) for t in detector._acquisition_thresholds()], config
-        )
+        ref, ref_claimed = reference_search(image, list(config.acquisition_fractions), config)
         assert len(rows) == len(ref) >= 4
         for row, mark in zip(rows, ref, strict=True):
             assert (row[_k.R_NO], row[_k.R_NI], row[_k.R_THR]) == (
@@ -255,6 +256,21 @@ def test_centre_with_sensor_noise(noisy_renderer: Renderer) -> None:
     assert np.median(errors_arr) < 0.1
 
 
+def _axes(a: float, b: float) -> tuple[int, int]:
+    """cv2.ellipse axes in its fixed point (SHIFT fractional bits)."""
+    return (round(a * 2**SHIFT), round(b * 2**SHIFT))
+
+
+def _cv2_growth(a: float, b: float, angle_deg: float) -> float:
+    """How far cv2's anti-aliased fill of an (a, b) ellipse reaches past it: δ of the
+    same-area ellipse (a + δ, b + δ), px."""
+    alone = np.zeros((160, 160), dtype=np.uint8)
+    mid = (80 * 2**SHIFT, 80 * 2**SHIFT)
+    cv2.ellipse(alone, mid, _axes(a, b), angle_deg, 0, 360, 255, -1, cv2.LINE_AA, SHIFT)
+    area = alone.sum() / 255.0
+    return (-(a + b) + math.sqrt((a - b) ** 2 + 4.0 * area / math.pi)) / 2.0
+
+
 @pytest.mark.parametrize("angle_deg", [0.0, 30.0, 60.0, 90.0, 120.0, 150.0])
 def test_rings_drawn_by_opencv(angle_deg: float) -> None:
     """Anti-aliased sub-pixel ellipses drawn by cv2.ellipse, blurred and noisy, are measured."""
@@ -269,15 +285,19 @@ def test_rings_drawn_by_opencv(angle_deg: float) -> None:
         def axes(s: float, a: float = a, b: float = b) -> tuple[int, int]:
             return (round(s * a * 2**SHIFT), round(s * b * 2**SHIFT))
 
-        cv2.ellipse(image, c, axes(1.0), angle_deg, 0, 360, 20, -1, cv2.LINE_AA, SHIFT)
-        cv2.ellipse(image, c, axes(WHYCON_RATIO), angle_deg, 0, 360, 200, -1, cv2.LINE_AA, SHIFT)
         # OpenCV's anti-aliased fill reaches about half a pixel past the nominal axes:
-        # the truth is the ellipse of the same area, with axes a + δ and b + δ.
-        alone = np.zeros((120, 120), dtype=np.uint8)
-        mid = (60 * 2**SHIFT, 60 * 2**SHIFT)
-        cv2.ellipse(alone, mid, axes(1.0), angle_deg, 0, 360, 255, -1, cv2.LINE_AA, SHIFT)
-        area = alone.sum() / 255.0
-        grow = (-(a + b) + math.sqrt((a - b) ** 2 + 4.0 * area / math.pi)) / 2.0
+        # the truth is the ellipse of the same area, with axes a + δ and b + δ. The
+        # white centre's nominal axes are shrunk by its own δ so that its same-area
+        # ellipse is the marker's: r·(a + δ), r·(b + δ).
+        grow = _cv2_growth(a, b, angle_deg)
+        inner = WHYCON_RATIO * (a + grow)
+        inner_b = WHYCON_RATIO * (b + grow)
+        grow_i = _cv2_growth(inner, inner_b, angle_deg)
+        cv2.ellipse(image, c, axes(1.0), angle_deg, 0, 360, 20, -1, cv2.LINE_AA, SHIFT)
+        cv2.ellipse(
+            image, c, _axes(inner - grow_i, inner_b - grow_i), angle_deg, 0, 360, 200, -1,
+            cv2.LINE_AA, SHIFT,
+        )  # fmt: skip
         truths.append((centre, a + grow, b + grow))
     blurred = cv2.GaussianBlur(image, (0, 0), 0.7).astype(np.float64)
     noisy = np.clip(blurred + rng.normal(0.0, 2.0, image.shape), 0, 255).astype(np.uint8)
@@ -622,8 +642,12 @@ def test_max_markers_caps_the_output(webcam_renderer: Renderer) -> None:
         ("max_markers", 0),
         ("identity_bits", 1),
         ("roundness_tolerance", -0.1),
-        ("initial_threshold", 300),
-        ("search_level", 1.0),
+        ("gamma", 10.0),
+        ("tile_px", 12),
+        ("coast_frames", -1),
+        ("acquisition_passes", 9),
+        ("min_sectors", 9),
+        ("sector_contrast", 0.0),
         ("track", 1),
     ],
 )
@@ -633,22 +657,16 @@ def test_config_rejects_bad_values_naming_the_field(field: str, value: object) -
         WhyconConfig(**{field: value})  # type: ignore[arg-type]
 
 
-def test_subdivision_thresholds() -> None:
-    """WhyCon's binary subdivision of 0..256 runs 128, 64, 192, 32, 96, 160, 224, 16."""
-    assert [subdivision_threshold(k) for k in range(1, 10)] == [
-        128,
-        64,
-        192,
-        32,
-        96,
-        160,
-        224,
-        16,
-        48,
-    ]
-    assert subdivision_threshold(16) == 8
-    assert [round(256 * _k.van_der_corput(k)) for k in range(1, 10)] == [
-        subdivision_threshold(k) for k in range(1, 10)
+def test_window_thresholds_subdivide_the_range() -> None:
+    """A lost marker's window is searched at 1/2, 1/4, 3/4, 1/8, … of its grey range."""
+    assert [_k.van_der_corput(k) for k in range(1, 8)] == [
+        0.5,
+        0.25,
+        0.75,
+        0.125,
+        0.375,
+        0.625,
+        0.875,
     ]
 
 

@@ -24,7 +24,7 @@ from navlab.vision.camera import CameraModel, DistortionModel, undistort_points
 FloatArray = NDArray[np.float64]
 CAMERA_HEIGHT_M = 2.5
 DISTRACTOR_ID = 100  # ids from here on are distractors, not markers
-# From 10 cm (12 px across and more); smaller wrong-ratio rings under JPEG: see the xfail below.
+# From 10 cm (12 px across and more); smaller wrong-ratio rings under JPEG: the test below.
 DISTRACTOR_SIZES_M = (0.1, 0.122)
 LENSES = {
     "plumb_bob": (DistortionModel.PLUMB_BOB, None),
@@ -136,11 +136,6 @@ def test_detection_rate_and_no_false_positives(lens: str, condition: str) -> Non
     assert found >= 0.9 * expected
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known weakness: rings of ratio 0.28 about 8 px across pass tests 3 and 7a "
-    "on JPEG frames (3-7 px inner discs); the sweep above uses distractors from 10 cm",
-)
 def test_small_wrong_ratio_rings_under_jpeg_are_not_reported() -> None:
     """6 cm rings of diameter ratio 0.28 at 2.5 m (about 7 px across), JPEG 60: none reported."""
     camera = CameraModel.overhead(CAMERA_HEIGHT_M)

@@ -188,6 +188,7 @@ class WhyconDetector:
             np.zeros(rows, dtype=np.bool_),
         )
         self._n_tracks = 0
+        self._n_seen = 0
         self._out = np.zeros((cfg.max_markers, _k.N_RES))
         self._since_search = 0
         if image_shape is not None:
@@ -207,12 +208,18 @@ class WhyconDetector:
 
     @property
     def tracked(self) -> int:
-        """Number of markers carried over from the last frame, coasting ones included."""
-        return self._n_tracks
+        """Number of markers found in the last frame (tracked in the next one)."""
+        return self._n_seen
+
+    @property
+    def coasting(self) -> int:
+        """Number of markers not found lately that are still looked for where they were."""
+        return self._n_tracks - self._n_seen
 
     def reset(self) -> None:
         """Forget the tracked markers (the next frame searches from nothing)."""
         self._n_tracks = 0
+        self._n_seen = 0
         self._since_search = 0
         self._searches = 0
         self._slots[2][:] = False
@@ -276,6 +283,7 @@ class WhyconDetector:
         )
         self._tracks, self._spare = self._spare, self._tracks
         self._n_tracks = n_next
+        self._n_seen = n
         if self._ctr[_k.C_SEARCHED]:
             self._since_search = 0
             self._searches += 1

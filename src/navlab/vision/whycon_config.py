@@ -20,7 +20,7 @@ from navlab.vision.whycode import WHYCODE_AREA_RATIO
 __all__ = ["SEARCH_FRACTIONS", "WhyconConfig", "grey_to_linear", "kernel_params"]
 
 # Fractions of the local grey range used as thresholds, in the order passes use them.
-SEARCH_FRACTIONS = (0.5, 0.25, 0.75, 0.35, 0.65)
+SEARCH_FRACTIONS = (0.5, 0.25, 0.12, 0.75, 0.35)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -39,6 +39,9 @@ class WhyconConfig:
         Bounds on the ring's pixel count (10, 100 000).
     min_inner_px : int
         Lower bound on the inner disc's pixel count (3).
+    min_semi_axis_px : float
+        Test 6: the measured outer semi-minor axis is at least this, px (3.0): a marker
+        at least 6 px across, whose centre (2.5 px across) the camera still resolves.
     roundness_tolerance : float
         Test 1, |ρ − 1| ≤ τ with ρ = v_x·v_y·π(1 − r²)/(4·N_ring) from the ring's
         bounding box v_x × v_y (0.3).
@@ -61,10 +64,19 @@ class WhyconConfig:
     max_profile_residual : float
         Test 6: the rms misfit of the grey-level profile, as a fraction of the
         contrast, at most this (0.12).
+    centre_offset_tolerance_abs, centre_offset_tolerance_ratio : float
+        Test 6: the grey-level centroid of the white centre lies within abs + ratio·a
+        of the marker's centre, px and fraction of the outer semi-major axis (0.1,
+        0.04). A hidden part of the ring moves the centre by about the error that
+        would be reported, so partly occluded markers are rejected rather than
+        mis-measured; perspective moves it by < 0.02·a. With identity decoding the
+        ratio is widened by 0.06: a WhyCode centre's white teeth move its centroid by
+        up to ~0.05·a.
     min_sectors : int
         Test 7: of the 8 sectors around the centre, at least this many step down from
-        the centre to the ring and up again beyond it by half what the fitted profile
-        predicts (7).
+        the centre to the ring by half what the fitted profile predicts (7).
+    min_margin_sectors : int
+        Test 7: … and at least this many step up again beyond the ring (7).
     sector_contrast : float
         Test 7: that fraction (0.5).
     max_markers : int
@@ -99,7 +111,7 @@ class WhyconConfig:
         1 searches every frame.
     acquisition_passes : int
         Full searches of a stateless detection (and of a tracking detector with
-        nothing tracked), at local thresholds of 0.5, 0.25, 0.75, 0.35, 0.65 of the
+        nothing tracked), at local thresholds of 0.5, 0.25, 0.12, 0.75, 0.35 of the
         tiles' grey range (3): the midpoint suits most markers, a lower one small
         blurred markers whose centre never gets very light. Periodic searches take
         these fractions in turn, one per search.
@@ -123,6 +135,7 @@ class WhyconConfig:
     min_size_px: int = 10
     max_size_px: int = 100_000
     min_inner_px: int = 3
+    min_semi_axis_px: float = 3.0
     roundness_tolerance: float = 0.3
     ratio_tolerance: float = 0.4
     center_distance_tolerance_abs: float = 5.0
@@ -131,7 +144,10 @@ class WhyconConfig:
     profile_ratio_tolerance: float = 0.2
     min_contrast_dn: float = 12.0
     max_profile_residual: float = 0.12
+    centre_offset_tolerance_abs: float = 0.1
+    centre_offset_tolerance_ratio: float = 0.04
     min_sectors: int = 7
+    min_margin_sectors: int = 7
     sector_contrast: float = 0.5
     max_markers: int = 100
     subpixel: bool = True
@@ -177,6 +193,7 @@ class WhyconConfig:
         self._check_int("max_size_px", self.min_size_px)
         self._check_int("min_inner_px", 1)
         self._check_int("min_sectors", 0, 8)
+        self._check_int("min_margin_sectors", 0, 8)
         self._check_int("max_markers", 1, 10_000)
         self._check_int("identity_min_hamming", 1)
         self._check_int("identity_samples", 8, 100_000)
@@ -257,6 +274,7 @@ def kernel_params(cfg: WhyconConfig) -> NDArray[np.float64]:
     prm[_k.PRM_MIN_SIZE] = cfg.min_size_px
     prm[_k.PRM_MAX_SIZE] = cfg.max_size_px
     prm[_k.PRM_MIN_INNER] = cfg.min_inner_px
+    prm[_k.PRM_MIN_SEMI_AXIS] = cfg.min_semi_axis_px
     prm[_k.PRM_ROUND_TOL] = cfg.roundness_tolerance
     prm[_k.PRM_RATIO_TOL] = cfg.ratio_tolerance
     prm[_k.PRM_CDIST_ABS] = cfg.center_distance_tolerance_abs
@@ -265,7 +283,11 @@ def kernel_params(cfg: WhyconConfig) -> NDArray[np.float64]:
     prm[_k.PRM_PROFILE_RATIO_TOL] = cfg.profile_ratio_tolerance
     prm[_k.PRM_MIN_CONTRAST] = cfg.min_contrast_dn
     prm[_k.PRM_MAX_RESIDUAL] = cfg.max_profile_residual
+    prm[_k.PRM_OFFSET_ABS] = cfg.centre_offset_tolerance_abs
+    # A WhyCode centre's white teeth move its centroid off the centre by up to ~0.05·a.
+    prm[_k.PRM_OFFSET_RATIO] = cfg.centre_offset_tolerance_ratio + (0.06 if cfg.identity_bits else 0.0)
     prm[_k.PRM_MIN_SECTORS] = cfg.min_sectors
+    prm[_k.PRM_MIN_MARGIN_SECTORS] = cfg.min_margin_sectors
     prm[_k.PRM_SECTOR_CONTRAST] = cfg.sector_contrast
     prm[_k.PRM_OUTER_ONLY] = 1.0 if cfg.identity_bits else 0.0
     prm[_k.PRM_SUBPIXEL] = 1.0 if cfg.subpixel else 0.0
@@ -275,4 +297,5 @@ def kernel_params(cfg: WhyconConfig) -> NDArray[np.float64]:
     prm[_k.PRM_SEARCH_STRIDE] = cfg.search_stride
     prm[_k.PRM_TILE_SHIFT] = cfg.tile_px.bit_length() - 1
     prm[_k.PRM_COAST] = cfg.coast_frames
+    prm[_k.PRM_DISC_FIRST] = 0.0
     return prm

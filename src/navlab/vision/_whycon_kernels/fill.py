@@ -103,7 +103,7 @@ def classify(img, lab, x, y, w, tmap, tsh, tw, base, claim):
 @njit(cache=True, error_model="numpy")
 def flood_fill(
     img, lab, w, h, x, y, want, seg, tmap, tsh, tw, base, claim, runs, r0, limit, bx0, by0,
-    bx1, by1, st,
+    bx1, by1, st, stop_touch,
 ):  # fmt: skip
     """4-connected fill of the class ``want`` from (x, y), labelling it ``seg``.
 
@@ -112,7 +112,8 @@ def flood_fill(
     early when a run leaves the inclusive box (bx0, by0)–(bx1, by1) (``F_ESCAPED``) or
     the pixel count passes ``limit`` (``F_ABORTED``); the statistics then cover the runs
     found so far. ``F_TOUCH`` is set when a 4-neighbour belongs to another segment of
-    the pass, ``F_BORDER`` when a pixel lies on the image border.
+    the pass (and the fill stops there if ``stop_touch``), ``F_BORDER`` when a pixel
+    lies on the image border.
     """
     dark = base + 1
     cap = runs.shape[0]
@@ -200,6 +201,8 @@ def flood_fill(
             flags |= F_BORDER
         if xl < bx0 or xr > bx1 or gy < by0 or gy > by1:
             flags |= F_ESCAPED
+            break
+        if stop_touch and flags & F_TOUCH:
             break
         if n > limit:
             flags |= F_ABORTED

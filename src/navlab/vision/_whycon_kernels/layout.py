@@ -31,7 +31,12 @@ PRM_SECTOR_CONTRAST = 20  # test 7: fraction of the contrast each step must show
 PRM_OUTER_ONLY = 21  # 1: size from the outer edge alone (WhyCode centres)
 PRM_TILE_SHIFT = 22  # search tiles are 2^k px
 PRM_COAST = 23  # frames a lost marker is still looked for where it should be
-N_PRM = 24
+PRM_MIN_MARGIN_SECTORS = 24  # test 7: sectors with a lighter margin beyond the ring
+PRM_DISC_FIRST = 25  # 1: stateless searches also try light blobs as a marker's centre
+PRM_OFFSET_ABS = 26  # test 6: white centre's centroid within abs + ratio·a of the centre, px
+PRM_OFFSET_RATIO = 27
+PRM_MIN_SEMI_AXIS = 28  # test 6: the measured semi-minor axis at least this, px
+N_PRM = 29
 
 # -- result row (float64) ---------------------------------------------------------------
 # The first N_DETECTION columns are MarkerDetection's numeric fields, in its order.

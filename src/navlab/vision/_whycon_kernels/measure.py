@@ -36,7 +36,11 @@ from navlab.vision._whycon_kernels.layout import (
     PASSED,
     PRM_MAX_RESIDUAL,
     PRM_MIN_CONTRAST,
+    PRM_MIN_MARGIN_SECTORS,
+    PRM_MIN_SEMI_AXIS,
     PRM_MIN_SECTORS,
+    PRM_OFFSET_ABS,
+    PRM_OFFSET_RATIO,
     PRM_OUTER_ONLY,
     PRM_PROFILE_RATIO_TOL,
     PRM_RATIO,
@@ -331,7 +335,8 @@ def _fit_new(table, bins, bin_w, r0, ratio, white, black, p, se):
 
 @njit(cache=True, error_model="numpy")
 def _sectors_good(table, sectors, p, mode, frac):
-    """Sectors whose centre → ring → margin steps reach ``frac`` of the fitted model's.
+    """Sectors whose centre → ring step, and whose ring → margin step, reach ``frac`` of
+    the fitted model's: returns (inner count, margin count).
 
     A sector without pixels in a zone (a tiny marker's centre) takes the zone's mean
     over all sectors.
@@ -345,23 +350,36 @@ def _sectors_good(table, sectors, p, mode, frac):
     model = np.empty(N_ZONES)
     for z in range(N_ZONES):
         if total[z, Z_N] <= 0.0:
-            return 0
+            return 0, 0
         model[z] = model_value(table, total[z, Z_R] / total[z, Z_N], p, mode, jac)
     step_in = frac * (model[Z_DISC] - model[Z_RING])
     step_out = frac * (model[Z_MARGIN] - model[Z_RING])
-    good = 0
+    inner = 0
+    margin = 0
     level = np.empty(N_ZONES)
     for sec in range(sectors.shape[0]):
         for z in range(N_ZONES):
             n = sectors[sec, z, Z_N]
             src = sectors[sec, z] if n > 0.0 else total[z]
             level[z] = src[Z_SUM] / src[Z_N]
-        if (
-            level[Z_DISC] - level[Z_RING] >= step_in
-            and level[Z_MARGIN] - level[Z_RING] >= step_out
-        ):
-            good += 1
-    return good
+        if level[Z_DISC] - level[Z_RING] >= step_in:
+            inner += 1
+        if level[Z_MARGIN] - level[Z_RING] >= step_out:
+            margin += 1
+    return inner, margin
+
+
+@njit(cache=True, error_model="numpy")
+def _shape_agrees(a, b, a_bin, b_bin):
+    """Whether the measured ellipse is the segmented one's, up to the segmentation's error.
+
+    A threshold moves a marker's edge by a fraction of a pixel: the axes agree to 20 %
+    plus a pixel. Look-alikes whose grey levels are not centrally symmetric can give
+    moments of any shape.
+    """
+    tol_a = 0.2 + 1.0 / max(a_bin, 1.0)
+    tol_b = 0.2 + 1.0 / max(b_bin, 1.0)
+    return abs(a / a_bin - 1.0) <= tol_a and abs(b / max(b_bin, 0.5) - 1.0) <= tol_b
 
 
 @njit(cache=True, error_model="numpy")
@@ -439,7 +457,7 @@ def measure(img, w, h, lut, table, prm, res, prior, has_prior, bins, sectors, mo
         edge_half = max(1.0, 1.5 * blur)
         r_max = max(edge_r, r0) + 2.0 * edge_half + 1.5
         if not has_prior and k == 0:  # far enough to see a paper edge and the floor beyond
-            r_max = max(r_max, WIDE * r0 + 3.0)
+            r_max = max(r_max, (1.0 + (WIDE - 1.0) * b / a) * r0 + 3.0)
         elif mode != PAPER_NONE:
             r_max = max(r_max, p[P_M] * p[P_RO] + 2.0 * p[P_SP] + 1.5)
         bin_w = min(max(r0 / 40.0, 0.25), 2.0)
@@ -489,9 +507,11 @@ def measure(img, w, h, lut, table, prm, res, prior, has_prior, bins, sectors, mo
     res[R_A] = fa
     res[R_B] = fb
     res[R_ANGLE] = fangle
+    offset = 1e30
     if mom[M_L] > 0.0:
         res[R_ICX] = cx + mom[M_LX] / mom[M_L]
         res[R_ICY] = cy + mom[M_LY] / mom[M_L]
+        offset = math.hypot(res[R_ICX] - res[R_CX], res[R_ICY] - res[R_CY])
     res[R_BLUR] = p[P_S]
     res[R_WHITE] = p[P_W]
     res[R_BLACK] = p[P_K]
@@ -510,24 +530,32 @@ def measure(img, w, h, lut, table, prm, res, prior, has_prior, bins, sectors, mo
     # Test 6: contrast; ratio (a tracked marker passed it when it was found): the fitted
     # ratio within the tolerance, or the marker's own ratio explaining the profile about
     # as well as the best one (a small or very blurred centre measures its ratio poorly);
-    # misfit.
+    # misfit; the white centre where the outer edge puts the centre (a part of the ring
+    # hidden moves the latter).
     tol = prm[PRM_PROFILE_RATIO_TOL]
     ratio_ok = (
         has_prior
         or prm[PRM_RATIO_LO] * (1.0 - tol) <= g <= prm[PRM_RATIO_HI] * (1.0 + tol)
         or (tie > 0.0 and ratio_chi2 <= RATIO_CHI2)
     )
+    # A WhyCode centre's teeth are not radial: the profile explains them on average only.
+    max_rms = prm[PRM_MAX_RESIDUAL] * (2.0 if tie == 0.0 else 1.0)
     if (
         contrast < prm[PRM_MIN_CONTRAST]
         or not ratio_ok
-        or rms > prm[PRM_MAX_RESIDUAL]
+        or rms > max_rms
+        or offset > prm[PRM_OFFSET_ABS] + prm[PRM_OFFSET_RATIO] * fa
+        or not _shape_agrees(fa, fb, res[R_BA], res[R_BB])
+        or fb < prm[PRM_MIN_SEMI_AXIS]
         or abs(dx) > 2.0
         or abs(dy) > 2.0
     ):
         return FAIL_PROFILE
-    # Test 7: the ring signature in most directions.
-    good = _sectors_good(table, sectors, p, mode, prm[PRM_SECTOR_CONTRAST])
-    res[R_SECTORS] = good
-    if good < prm[PRM_MIN_SECTORS]:
+    # Test 7: the ring signature in most directions: a light centre inside a dark ring in
+    # (nearly) all, a lighter margin outside it in most (a marker may lie on the ground
+    # with its paper torn or folded on one side).
+    inner, margin = _sectors_good(table, sectors, p, mode, prm[PRM_SECTOR_CONTRAST])
+    res[R_SECTORS] = min(inner, margin)
+    if inner < prm[PRM_MIN_SECTORS] or margin < prm[PRM_MIN_MARGIN_SECTORS]:
         return FAIL_SECTORS
     return PASSED

@@ -23,9 +23,12 @@ from navlab.vision._whycon_kernels.fill import (
     classify,
     darkest,
     flood_fill,
+    grey_sum,
     new_pass,
     scalar_map,
 )
+from navlab.vision._whycon_kernels.measure import measure
+from navlab.vision._whycon_kernels.moments import ellipse_from_moments
 from navlab.vision._whycon_kernels.layout import (
     C_LOST,
     C_NEXT,
@@ -35,13 +38,18 @@ from navlab.vision._whycon_kernels.layout import (
     N_STAT,
     N_TRACK,
     PASSED,
+    PRM_CIRC_TOL,
     PRM_COAST,
+    PRM_DISC_FIRST,
     PRM_MAX_MARKERS,
     PRM_MAX_SIZE,
+    PRM_MIN_INNER,
+    PRM_RATIO,
     PRM_MIN_CONTRAST,
     PRM_MAX_RESIDUAL,
     PRM_MIN_SIZE,
     PRM_RETRIES,
+    PRM_ROUND_TOL,
     PRM_SEARCH_STRIDE,
     PRM_SUBPIXEL,
     PRM_TILE_SHIFT,
@@ -49,6 +57,9 @@ from navlab.vision._whycon_kernels.layout import (
     R_A,
     R_ANGLE,
     R_B,
+    R_BA,
+    R_BANGLE,
+    R_BB,
     R_BCX,
     R_BCY,
     R_BLACK,
@@ -57,22 +68,39 @@ from navlab.vision._whycon_kernels.layout import (
     R_CY,
     R_FIT_RI,
     R_FIT_RO,
+    R_CIRC,
+    R_DISC_MEAN,
     R_FLOOR,
+    R_IA,
+    R_IB,
     R_ICX,
     R_ICY,
     R_NEXT_THR,
+    R_NI,
     R_NO,
     R_PAPER,
     R_PAPER_BLUR,
     R_PAPER_SHAPE,
     R_RESIDUAL,
+    R_RING_MEAN,
+    R_ROUND,
     R_SRC,
     R_TEMPLATE,
+    R_THR,
     R_TRACKED,
     R_WHITE,
     S_END,
     S_FLAGS,
     S_N,
+    S_SX,
+    S_SXX,
+    S_SXY,
+    S_SY,
+    S_SYY,
+    S_X0,
+    S_X1,
+    S_Y0,
+    S_Y1,
     SCALAR_SHIFT,
     T_A,
     T_AGE,
@@ -137,6 +165,8 @@ from navlab.vision._whycon_kernels.template import (
 from navlab.vision._whycon_kernels.tiles import local_thresholds
 
 TEMPLATE_ITERATIONS = 1
+DISC_LIMIT = 4000  # light blobs larger than this are not a marker's centre, px
+DISC_BOX = 80  # … nor those wider than twice this, px
 TEMPLATE_AGE = 150  # frames a template serves before the marker is measured afresh
 TEMPLATE_SCALE = 0.05  # … or before its apparent size has changed by this fraction
 
@@ -176,7 +206,7 @@ def scan_box(
             ctr[C_NEXT] = seg + 1
             flood_fill(
                 img, lab, w, h, x, y, dark, seg, tmap, tsh, tw, base, claim, runs, zero, limit,
-                zero, zero, w - 1, h - 1, st_o,
+                zero, zero, w - 1, h - 1, st_o, False,
             )  # fmt: skip
             if st_o[S_FLAGS] != 0 or st_o[S_N] < min_size:
                 continue
@@ -340,11 +370,126 @@ def track_one(img, lab, w, h, trk, claim, ctr, runs, prm, res, st_o, st_i, seeds
 
 
 @njit(cache=True, error_model="numpy")
-def full_search(img, lab, w, h, runs, ctr, prm, claim, fractions, out, n_out, tiles, ctx):
+def scan_discs(
+    img, lab, w, h, tmap, tsh, tw, base, claim, ctr, runs, prm, out, n_out, max_out, ctx,
+):  # fmt: skip
+    """Light blobs as the centres of markers whose ring merges with a dark surround.
+
+    A ring-first search fails when the ring touches something as dark as itself (a
+    marker on grass, a paper folded at one side): the ring's fill spreads into it.
+    The white centre is still a small, round, light blob inside dark. Seeds are the
+    first light pixel after a dark one on every ``PRM_SEARCH_STRIDE``-th row; a seed's
+    light fill stops at DISC_LIMIT pixels, DISC_BOX px from the seed, or where it meets
+    an earlier fill (a large light region); a fill that stays small is tested as a
+    disc (size, bounding-box roundness, circularity of its moments, dark pixels around
+    it) and then as a marker whose outer ellipse is the disc's over the diameter
+    ratio, by the grey-level measurement and tests 6 and 7 (:func:`measure`). Accepted
+    markers are claimed. Returns the new ``n_out``.
+    """
+    lut, table, bins, sectors, mom = ctx
+    st = np.empty(N_STAT, dtype=np.int64)
+    dummy = np.zeros(N_TRACK)
+    dark = base + 1
+    ratio = prm[PRM_RATIO]
+    min_inner = prm[PRM_MIN_INNER]
+    stride = max(np.int64(prm[PRM_SEARCH_STRIDE]), np.int64(1))
+    zero = np.int64(0)
+    for y in range(1, h - 1, stride):
+        row = y * w
+        trow = (y >> tsh) * tw
+        for x in range(1, w - 1):
+            if n_out >= max_out:
+                return n_out
+            p = row + x
+            if img[p] < tmap[trow + (x >> tsh)]:
+                continue
+            v = lab[p]
+            if v == claim or v > dark:
+                continue
+            if classify(img, lab, x - 1, y, w, tmap, tsh, tw, base, claim) != dark:
+                continue
+            seg = ctr[C_NEXT]
+            ctr[C_NEXT] = seg + 1
+            flood_fill(
+                img, lab, w, h, x, y, base, seg, tmap, tsh, tw, base, claim, runs, zero,
+                np.int64(DISC_LIMIT), x - DISC_BOX, y - DISC_BOX, x + DISC_BOX, y + DISC_BOX, st,
+                True,
+            )  # fmt: skip
+            n = st[S_N]
+            if st[S_FLAGS] != 0 or n < min_inner:
+                continue
+            bw = st[S_X1] - st[S_X0] + 1
+            bh = st[S_Y1] - st[S_Y0] + 1
+            if abs(bw * bh * (math.pi / 4.0) / n - 1.0) > prm[PRM_ROUND_TOL]:
+                continue
+            mx = st[S_SX] / n
+            my = st[S_SY] / n
+            cxx = st[S_SXX] / n - mx * mx
+            cxy = st[S_SXY] / n - mx * my
+            cyy = st[S_SYY] / n - my * my
+            ia, ib, angle, c = ellipse_from_moments(float(n), cxx, cxy, cyy)
+            if ib < 0.5 or abs(c - 1.0) > 2.0 * prm[PRM_CIRC_TOL] + 1.0 / math.sqrt(n):
+                continue
+            # Dark all around, just outside the disc, and a ring's width further out
+            # not darker than the ring (a dark blob around a light one is not enough).
+            ring_sum = 0.0
+            ring_dark = 0
+            ca = math.cos(angle)
+            sa = math.sin(angle)
+            for k in range(16):
+                t = k * (math.pi / 8.0)
+                q = 0.5 * (1.0 + 1.0 / ratio)  # the ring's middle
+                px = mx + q * (ia * math.cos(t) * ca - ib * math.sin(t) * sa)
+                py = my + q * (ia * math.cos(t) * sa + ib * math.sin(t) * ca)
+                ix = min(max(np.int64(math.floor(px + 0.5)), 0), w - 1)
+                iy = min(max(np.int64(math.floor(py + 0.5)), 0), h - 1)
+                g = img[iy * w + ix]
+                ring_sum += g
+                if g < tmap[(iy >> tsh) * tw + (ix >> tsh)]:
+                    ring_dark += 1
+            if ring_dark < 13:
+                continue
+            disc_mean = grey_sum(img, w, runs, zero, st[S_END]) / n
+            res = out[n_out]
+            res[:] = 0.0
+            res[R_BCX] = mx
+            res[R_BCY] = my
+            res[R_BA] = ia / ratio
+            res[R_BB] = ib / ratio
+            res[R_BANGLE] = angle
+            res[R_CX] = mx
+            res[R_CY] = my
+            res[R_ICX] = mx
+            res[R_ICY] = my
+            res[R_IA] = ia
+            res[R_IB] = ib
+            res[R_NI] = n
+            res[R_NO] = n * (1.0 - ratio * ratio) / (ratio * ratio)
+            res[R_RING_MEAN] = ring_sum / 16.0
+            res[R_DISC_MEAN] = disc_mean
+            res[R_THR] = tmap[trow + (x >> tsh)]
+            res[R_CIRC] = c
+            res[R_ROUND] = bw * bh * (math.pi / 4.0) / n
+            res[R_SRC] = -1.0
+            if prm[PRM_SUBPIXEL] <= 0.0:
+                continue
+            if measure(img, w, h, lut, table, prm, res, dummy, False, bins, sectors, mom):
+                continue
+            paint_claim(lab, w, h, res[R_CX], res[R_CY], res[R_A], res[R_B], res[R_ANGLE],
+                        1.15, claim)  # fmt: skip
+            n_out += 1
+    return n_out
+
+
+@njit(cache=True, error_model="numpy")
+def full_search(
+    img, lab, w, h, runs, ctr, prm, claim, fractions, out, n_out, tiles, ctx, disc_first
+):
     """Full searches against local thresholds, one per fraction of the tiles' grey range.
 
-    ``tiles`` is ``(tmap, lo, hi)``: int32 scratch arrays of one entry per tile.
-    Returns the new ``n_out``.
+    ``tiles`` is ``(tmap, lo, hi)``: int32 scratch arrays of one entry per tile. With
+    ``disc_first`` (and ``PRM_DISC_FIRST``) each pass also looks for markers from their
+    centres (:func:`scan_discs`). Returns the new ``n_out``.
     """
     tmap, lo, hi = tiles
     max_out = min(np.int64(prm[PRM_MAX_MARKERS]), out.shape[0])
@@ -360,6 +505,12 @@ def full_search(img, lab, w, h, runs, ctr, prm, claim, fractions, out, n_out, ti
             img, lab, w, h, zero, zero, w - 1, h - 1, tmap, tsh, tw, base, claim, ctr, runs,
             prm, out, n_out, max_out, ctx, dummy,
         )  # fmt: skip
+        if disc_first and prm[PRM_DISC_FIRST] > 0.0 and n_out < max_out:
+            base = new_pass(ctr)
+            n_out = scan_discs(
+                img, lab, w, h, tmap, tsh, tw, base, claim, ctr, runs, prm, out, n_out, max_out,
+                ctx,
+            )  # fmt: skip
     return n_out
 
 
@@ -503,7 +654,7 @@ def detect_frame(
     if (search or lost > 0) and n_out < max_out:
         start = n_out
         n_out = full_search(img, lab, w, h, runs, ctr, prm, claim, fractions, out, n_out, tiles,
-                            ctx)  # fmt: skip
+                            ctx, n_tracks == 0)  # fmt: skip
         for k in range(start, n_out):
             out[k, R_TEMPLATE] = 0.0
         ctr[C_SEARCHED] = 1
@@ -515,8 +666,11 @@ def detect_frame(
 def search_frame(img, lab, w, h, runs, ctr, prm, fractions, out, tiles, ctx):
     """A stateless detection: full searches at each threshold fraction. Returns the count."""
     claim = begin_frame(lab, ctr)
-    return full_search(img, lab, w, h, runs, ctr, prm, claim, fractions, out, np.int64(0), tiles,
-                       ctx)  # fmt: skip
+    n = full_search(img, lab, w, h, runs, ctr, prm, claim, fractions, out, np.int64(0), tiles,
+                    ctx, True)  # fmt: skip
+    for k in range(n):
+        out[k, R_TEMPLATE] = 0.0
+    return n
 
 
 @njit(cache=True, error_model="numpy")
