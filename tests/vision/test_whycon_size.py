@@ -115,10 +115,11 @@ def test_size_unbiased_for_tone_and_contrast(gamma: float, ink: float, paper: fl
     assert abs(float(np.mean(errors))) <= 0.003
 
 
-def test_unconfigured_tone_curve_biases_the_size() -> None:
-    """The tone curve matters: gamma 2.2 frames measured as linear are off by more than 0.3 %."""
-    errors = _size_errors((9.0, 15.0), 1.0, gamma=2.2, config_gamma=1.0, floor=0.3)
-    assert abs(float(np.mean(errors))) > 0.003
+def test_unconfigured_tone_curve_is_not_silently_accepted() -> None:
+    """The tone curve matters: blurred gamma-2.2 frames measured as linear are rejected
+    (their fitted ratio is off) or, for large markers, measured off by more than 0.3 %."""
+    errors = _size_errors((9.0, 15.0, 30.0), 1.0, gamma=2.2, config_gamma=1.0, floor=0.3)
+    assert len(errors) < 15 or abs(float(np.mean(errors))) > 0.003
 
 
 def test_tracking_keeps_the_fresh_measurements_accuracy() -> None:

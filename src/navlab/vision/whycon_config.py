@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 
 from navlab.vision import _whycon_kernels as _k
 from navlab.vision.errors import VisionInputError
-from navlab.vision.whycode import WHYCODE_AREA_RATIO
+from navlab.vision.whycode import CODE_OUTER, WHYCODE_AREA_RATIO
 
 __all__ = ["SEARCH_FRACTIONS", "WhyconConfig", "grey_to_linear", "kernel_params"]
 
@@ -55,15 +55,19 @@ class WhyconConfig:
     circularity_tolerance : float
         Test 5, |c − 1| ≤ τ with c = π·a·b/(N_ring + N_inner) for the moment ellipse
         of semi-axes a, b (0.02 = whycon-ros's 2 %).
-    profile_ratio_tolerance : float
-        Test 6 (with ``subpixel``): the fitted inner/outer radius ratio lies within
-        this fraction of r (0.2).
+    profile_ratio_below, profile_ratio_above : float
+        Test 6 (with ``subpixel``): the fitted inner/outer radius ratio lies between
+        (1 − below)·r and (1 + above)·r (0.18, 0.10). Asymmetric, from data: prints of a
+        thicker ring than configured are common (lrse's sheets measure 0.36 against
+        WhyCon's 0.41), while the look-alikes of a screen or a page, a bold letter o, a
+        radio button, a donut icon, have thinner rings (0.45 and up).
     min_contrast_dn : float
         Test 6: paper minus ink, in linear DN, at least this (12); also the least grey
         range of a search tile that gets its own threshold.
     max_profile_residual : float
         Test 6: the rms misfit of the grey-level profile, as a fraction of the
-        contrast, at most this (0.12).
+        contrast, at most this (0.08; markers measure 0.01–0.06 in real photographs and
+        under JPEG 60, a bold letter o 0.1).
     centre_offset_tolerance_abs, centre_offset_tolerance_ratio : float
         Test 6: the grey-level centroid of the white centre lies within abs + ratio·a
         of the marker's centre, px and fraction of the outer semi-major axis (0.1,
@@ -141,9 +145,10 @@ class WhyconConfig:
     center_distance_tolerance_abs: float = 5.0
     center_distance_tolerance_ratio: float = 0.1
     circularity_tolerance: float = 0.02
-    profile_ratio_tolerance: float = 0.2
+    profile_ratio_below: float = 0.18
+    profile_ratio_above: float = 0.10
     min_contrast_dn: float = 12.0
-    max_profile_residual: float = 0.12
+    max_profile_residual: float = 0.08
     centre_offset_tolerance_abs: float = 0.1
     centre_offset_tolerance_ratio: float = 0.04
     min_sectors: int = 7
@@ -280,7 +285,10 @@ def kernel_params(cfg: WhyconConfig) -> NDArray[np.float64]:
     prm[_k.PRM_CDIST_ABS] = cfg.center_distance_tolerance_abs
     prm[_k.PRM_CDIST_RATIO] = cfg.center_distance_tolerance_ratio
     prm[_k.PRM_CIRC_TOL] = cfg.circularity_tolerance
-    prm[_k.PRM_PROFILE_RATIO_TOL] = cfg.profile_ratio_tolerance
+    prm[_k.PRM_PROFILE_RATIO_BELOW] = cfg.profile_ratio_below
+    prm[_k.PRM_PROFILE_RATIO_ABOVE] = cfg.profile_ratio_above
+    if cfg.identity_bits:  # a WhyCode's solid black band starts at 0.6 of the radius
+        prm[_k.PRM_PROFILE_RATIO_ABOVE] = max(cfg.profile_ratio_above, CODE_OUTER / hi - 0.95)
     prm[_k.PRM_MIN_CONTRAST] = cfg.min_contrast_dn
     prm[_k.PRM_MAX_RESIDUAL] = cfg.max_profile_residual
     prm[_k.PRM_OFFSET_ABS] = cfg.centre_offset_tolerance_abs

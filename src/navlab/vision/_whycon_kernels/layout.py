@@ -23,7 +23,7 @@ PRM_WINDOW = 12  # tracking window half-size in outer semi-major axes
 PRM_RETRIES = 13  # extra thresholds tried per lost marker and frame
 PRM_MAX_MARKERS = 14
 PRM_SEARCH_STRIDE = 15  # full search visits every k-th row and column
-PRM_PROFILE_RATIO_TOL = 16  # test 6: fitted R_i/R_o within this fraction of [lo, hi]
+PRM_PROFILE_RATIO_BELOW = 16  # test 6: fitted R_i/R_o ≥ (1 − this)·lo …
 PRM_MIN_CONTRAST = 17  # test 6: paper − ink, DN (linear), and local contrast of the search
 PRM_MAX_RESIDUAL = 18  # test 6: rms misfit of the profile, fraction of the contrast
 PRM_MIN_SECTORS = 19  # test 7: sectors that show disc, ring and margin
@@ -36,7 +36,8 @@ PRM_DISC_FIRST = 25  # 1: stateless searches also try light blobs as a marker's 
 PRM_OFFSET_ABS = 26  # test 6: white centre's centroid within abs + ratio·a of the centre, px
 PRM_OFFSET_RATIO = 27
 PRM_MIN_SEMI_AXIS = 28  # test 6: the measured semi-minor axis at least this, px
-N_PRM = 29
+PRM_PROFILE_RATIO_ABOVE = 29  # … and ≤ (1 + this)·hi
+N_PRM = 30
 
 # -- result row (float64) ---------------------------------------------------------------
 # The first N_DETECTION columns are MarkerDetection's numeric fields, in its order.

@@ -42,7 +42,8 @@ from navlab.vision._whycon_kernels.layout import (
     PRM_OFFSET_ABS,
     PRM_OFFSET_RATIO,
     PRM_OUTER_ONLY,
-    PRM_PROFILE_RATIO_TOL,
+    PRM_PROFILE_RATIO_ABOVE,
+    PRM_PROFILE_RATIO_BELOW,
     PRM_RATIO,
     PRM_RATIO_HI,
     PRM_RATIO_LO,
@@ -532,10 +533,11 @@ def measure(img, w, h, lut, table, prm, res, prior, has_prior, bins, sectors, mo
     # as well as the best one (a small or very blurred centre measures its ratio poorly);
     # misfit; the white centre where the outer edge puts the centre (a part of the ring
     # hidden moves the latter).
-    tol = prm[PRM_PROFILE_RATIO_TOL]
     ratio_ok = (
         has_prior
-        or prm[PRM_RATIO_LO] * (1.0 - tol) <= g <= prm[PRM_RATIO_HI] * (1.0 + tol)
+        or prm[PRM_RATIO_LO] * (1.0 - prm[PRM_PROFILE_RATIO_BELOW])
+        <= g
+        <= prm[PRM_RATIO_HI] * (1.0 + prm[PRM_PROFILE_RATIO_ABOVE])
         or (tie > 0.0 and ratio_chi2 <= RATIO_CHI2)
     )
     # A WhyCode centre's teeth are not radial: the profile explains them on average only.
