@@ -9,6 +9,13 @@ minus the true marker centre. Run for the paper's 55/20 mm markers and WhyCon's
 122/50 mm ones, and for the 55 mm markers again through a fisheye (equidistant) lens
 of the same field of view. A second part measures what the paper's z correction surface still
 adds once the conic pose and calibration are right.
+
+The third part does not use the simulator's renderer, on which the detector was developed:
+frames from :mod:`navlab.bench.raycast` (rays through an OpenCV plumb_bob lens, a Gaussian
+lens blur of σ = 0.5, 1.0 and 1.5 px, 4 DN noise) of 55/20 mm markers printed on 85 mm
+paper, 1–2.5 m from a 640×480 camera with fx = 380 px. ``range_bias_pct`` is the signed
+mean range error over the range, per blur: the bias that a size measurement biased by
+blur (or a threshold) puts on every drone's height.
 """
 
 from __future__ import annotations
@@ -20,6 +27,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from navlab.bench.raycast import PrintedMarker, render_raycast
 from navlab.sim.render import Renderer, RenderOptions
 from navlab.sim.scene import DiscMarker, Scene, rotation_from_normal
 from navlab.vision.calibration import ZCorrection
@@ -29,14 +37,19 @@ from navlab.vision.whycon import WhyconConfig, detect_markers
 
 __all__ = [
     "FISHEYE_COEFFICIENTS",
+    "RAYCAST_BLURS",
     "AccuracyCase",
     "bench_accuracy",
     "fisheye_camera",
     "measure_case",
+    "measure_raycast",
 ]
 
 FloatArray = NDArray[np.float64]
 FISHEYE_COEFFICIENTS = (-0.03, 0.004, 0.0, 0.0)  # k1..k4: a mild real lens, not the ideal r = f·θ
+RAYCAST_BLURS = (0.5, 0.7, 1.0, 1.5)  # lens blur of the second renderer's frames, px
+RAYCAST_FX = 380.0  # px, 640×480
+RAYCAST_DIST = (-0.08, 0.012, 0.0004, -0.0003, 0.0)  # plumb_bob k1, k2, p1, p2, k3
 
 
 @dataclass(frozen=True, slots=True)
@@ -214,8 +227,91 @@ def fisheye_camera(height_m: float = 3.0) -> CameraModel:
     )
 
 
+def measure_raycast(blur_px: float, *, frames: int = 12, seed: int = 0) -> dict[str, Any]:
+    """Range and depth errors of 55/20 mm markers on second-renderer frames (see module doc).
+
+    Parameters
+    ----------
+    blur_px : float
+        Lens blur of the frames, Gaussian σ, px.
+    frames : int
+        Frames of 12 markers each (a 4 × 3 grid, depths uniform in 1–2.5 m, tilts up to 5°).
+    seed : int
+        Seed of the scenes and the noise.
+
+    Returns
+    -------
+    dict
+        ``samples``, ``detected_pct``, ``range_bias_pct`` (signed mean range error over
+        range, %), ``depth_mean_m`` and ``depth_p95_m`` (|depth error|), and
+        ``horizontal_mean_m`` (the error across the ray at the true depth).
+    """
+    width, height = 640, 480
+    k = np.array([[RAYCAST_FX, 0.0, 319.5], [0.0, RAYCAST_FX, 239.5], [0.0, 0.0, 1.0]])
+    dist = np.array(RAYCAST_DIST)
+    camera = CameraModel(
+        width=width,
+        height=height,
+        fx=RAYCAST_FX,
+        fy=RAYCAST_FX,
+        cx=319.5,
+        cy=239.5,
+        distortion=DistortionModel.PLUMB_BOB,
+        coefficients=RAYCAST_DIST,
+    )
+    localizer = MarkerLocalizer(camera, 0.055)
+    config = WhyconConfig(outer_m=0.055, inner_m=0.020)
+    rng = np.random.default_rng(seed)
+    rel: list[float] = []
+    depth: list[float] = []
+    across: list[float] = []
+    samples = 0
+    for _ in range(frames):
+        markers = []
+        for gx in np.linspace(-0.75, 0.75, 4):
+            for gy in np.linspace(-0.65, 0.65, 3):
+                z = rng.uniform(1.0, 2.5)
+                x = (gx + rng.uniform(-0.08, 0.08)) * z * 0.8 * (width / 2) / RAYCAST_FX
+                y = (gy + rng.uniform(-0.08, 0.08)) * z * 0.8 * (height / 2) / RAYCAST_FX
+                tilt = math.radians(rng.uniform(0.0, 5.0))
+                az = rng.uniform(0.0, 2.0 * math.pi)
+                normal = np.array(
+                    [math.sin(tilt) * math.cos(az), math.sin(tilt) * math.sin(az), -math.cos(tilt)]
+                )
+                markers.append(PrintedMarker(np.array([x, y, z]), normal))
+        image = render_raycast(k, dist, width, height, markers, rng, blur_px=blur_px)
+        observations = localizer.locate_all(detect_markers(image, config))
+        for m in markers:
+            samples += 1
+            ray = m.centre_m / np.linalg.norm(m.centre_m)
+            best = min(
+                observations,
+                key=lambda o: float(np.linalg.norm(o.bearing_cam - ray)),
+                default=None,
+            )
+            if best is None or np.linalg.norm(best.bearing_cam - ray) * RAYCAST_FX > 3.0:
+                continue
+            true_range = float(np.linalg.norm(m.centre_m))
+            rel.append((best.range_m - true_range) / true_range)
+            depth.append(float(best.position_cam_m[2] - m.centre_m[2]))
+            at_depth = best.bearing_cam * (m.centre_m[2] / best.bearing_cam[2])
+            across.append(float(np.linalg.norm(at_depth[:2] - m.centre_m[:2])))
+    if not rel:
+        return {"samples": samples, "detected_pct": 0.0}
+    abs_depth = np.abs(depth)
+    return {
+        "samples": samples,
+        "detected_pct": round(100.0 * len(rel) / samples, 2),
+        "range_bias_pct": round(100.0 * float(np.mean(rel)), 4),
+        "depth_mean_m": round(float(abs_depth.mean()), 5),
+        "depth_p95_m": round(float(np.percentile(abs_depth, 95)), 5),
+        "horizontal_mean_m": round(float(np.mean(across)), 6),
+    }
+
+
 def bench_accuracy(*, frames: int = 30, seed: int = 0) -> dict[str, Any]:
-    """Errors for 55/20 and 122/50 mm markers, 55 mm through a fisheye, and the z correction."""
+    """Errors for 55/20 and 122/50 mm markers, 55 mm through a fisheye, the z correction,
+    and the range bias on frames of the second renderer at three blurs."""
     small = measure_case("55mm", 0.055, 0.020, frames=frames, seed=seed)
     large = measure_case("122mm", 0.122, 0.050, frames=frames, seed=seed + 1)
     fisheye = measure_case(
@@ -239,6 +335,10 @@ def bench_accuracy(*, frames: int = 30, seed: int = 0) -> dict[str, Any]:
                 "z_bias_after_m": round(float(after.mean()), 5),
             }
         )
+    raycast = {
+        str(blur): measure_raycast(blur, frames=max(frames // 2, 4), seed=seed + 10 + i)
+        for i, blur in enumerate(RAYCAST_BLURS)
+    }
     return {
         "cases": {
             "55mm": small.to_json(),
@@ -246,5 +346,7 @@ def bench_accuracy(*, frames: int = 30, seed: int = 0) -> dict[str, Any]:
             "55mm_fisheye": fisheye.to_json(),
         },
         "zfit": zfit,
+        "raycast": raycast,
+        "range_bias_pct": {blur: case.get("range_bias_pct") for blur, case in raycast.items()},
         "frames": frames,
     }

@@ -223,6 +223,7 @@ class WhyconDetector:
         self._since_search = 0
         self._searches = 0
         self._slots[2][:] = False
+        self._prm[_k.PRM_BLUR_PRIOR] = 0.0  # the camera's blur, learnt from the markers
 
     def detect(
         self, image: NDArray[np.uint8], *, full_search: bool | None = None
@@ -307,6 +308,7 @@ class WhyconDetector:
     def _acquire(self, gray: NDArray[np.uint8]) -> FloatArray:
         """Stateless detection: full searches at the acquisition fractions."""
         h, w = gray.shape
+        self._prm[_k.PRM_BLUR_PRIOR] = 0.0
         n = _k.search_frame(
             gray.reshape(-1),
             self._lab,

@@ -37,7 +37,8 @@ PRM_OFFSET_ABS = 26  # test 6: white centre's centroid within abs + ratio·a of 
 PRM_OFFSET_RATIO = 27
 PRM_MIN_SEMI_AXIS = 28  # test 6: the measured semi-minor axis at least this, px
 PRM_PROFILE_RATIO_ABOVE = 29  # … and ≤ (1 + this)·hi
-N_PRM = 30
+PRM_BLUR_PRIOR = 30  # the camera's blur from well-resolved markers, px (0: not known)
+N_PRM = 31
 
 # -- result row (float64) ---------------------------------------------------------------
 # The first N_DETECTION columns are MarkerDetection's numeric fields, in its order.

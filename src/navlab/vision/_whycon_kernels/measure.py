@@ -34,6 +34,7 @@ from navlab.vision._whycon_kernels.layout import (
     FAIL_PROFILE,
     FAIL_SECTORS,
     PASSED,
+    PRM_BLUR_PRIOR,
     PRM_MAX_RESIDUAL,
     PRM_MIN_CONTRAST,
     PRM_MIN_MARGIN_SECTORS,
@@ -137,7 +138,8 @@ START_ITERATIONS = 6
 POLISH_ITERATIONS = 15
 S_STARTS = (0.5, 1.0, 2.0)
 WIDE = 2.2
-RATIO_CHI2 = 9.0  # three standard deviations  # first look at a new candidate out to this many outer radii
+RATIO_CHI2 = 9.0  # three standard deviations
+RESOLVED = 2.0  # a white centre of a radius of this many blurs tells its own blur  # first look at a new candidate out to this many outer radii
 
 
 @njit(cache=True, error_model="numpy")
@@ -371,6 +373,13 @@ def _sectors_good(table, sectors, p, mode, frac):
 
 
 @njit(cache=True, error_model="numpy")
+def _unresolved(p, tie, blur_prior):
+    """Whether a marker's white centre is too small against the camera's blur to measure
+    the blur itself (radius under RESOLVED blurs): its fit then holds the camera's."""
+    return blur_prior > 0.0 and tie > 0.0 and tie * p[P_RO] < RESOLVED * blur_prior
+
+
+@njit(cache=True, error_model="numpy")
 def _shape_agrees(a, b, a_bin, b_bin):
     """Whether the measured ellipse is the segmented one's, up to the segmentation's error.
 
@@ -471,7 +480,12 @@ def measure(img, w, h, lut, table, prm, res, prior, has_prior, bins, sectors, mo
         lo_r = 0.6 * r0
         hi_r = 1.5 * r0
         if has_prior:
-            cost = fit_profile(table, bins, p, mode, TRACK_ITERATIONS, lo_r, hi_r, no_se, tie)
+            hold = _unresolved(p, tie, prm[PRM_BLUR_PRIOR])
+            if hold:
+                p[P_S] = prm[PRM_BLUR_PRIOR]
+            cost = fit_profile(
+                table, bins, p, mode, TRACK_ITERATIONS, lo_r, hi_r, no_se, tie, hold
+            )
             radius = p[P_RO]
             break
         if k == 0:
@@ -495,7 +509,14 @@ def measure(img, w, h, lut, table, prm, res, prior, has_prior, bins, sectors, mo
         elif tie > 0.0:
             free_cost = cost
             p[P_RI] = tie * p[P_RO]
-            cost = fit_profile(table, bins, p, mode, TIED_ITERATIONS, lo_r, hi_r, no_se, tie)
+            hold = _unresolved(p, tie, prm[PRM_BLUR_PRIOR])
+            if hold:  # its centre too small to tell its blur: the camera's
+                p[P_S] = prm[PRM_BLUR_PRIOR]
+            # The paper's edge is fitted again with the ring's ratio and blur settled.
+            tied_mode = PAPER_FREE if mode != PAPER_NONE else PAPER_NONE
+            cost = fit_profile(
+                table, bins, p, tied_mode, TIED_ITERATIONS, lo_r, hi_r, no_se, tie, hold
+            )
             radius = p[P_RO]
             # How much worse the marker's own ratio explains the profile than the best
             # ratio does (a likelihood-ratio statistic, χ² with one degree of freedom).

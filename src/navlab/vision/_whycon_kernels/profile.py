@@ -402,12 +402,13 @@ def levels_and_cost(table, bins, p, mode, basis):
 
 
 @njit(cache=True, error_model="numpy")
-def fit_profile(table, bins, p, mode, iterations, r_lo, r_hi, se, tie):
+def fit_profile(table, bins, p, mode, iterations, r_lo, r_hi, se, tie, hold_s=False):
     """Levenberg–Marquardt fit of the marker model to the radial profile, in place.
 
     ``p`` (N_PAR,) holds the start and receives the fit; ``mode`` is PAPER_NONE,
     PAPER_FIXED or PAPER_FREE; R_o is kept in [r_lo, r_hi] px; ``tie`` > 0 holds
-    R_i = tie·R_o (the marker's known ratio), 0 fits R_i freely. The steps move the
+    R_i = tie·R_o (the marker's known ratio), 0 fits R_i freely; ``hold_s`` keeps the
+    blur (the camera's, known from better resolved markers). The steps move the
     radii and blurs; the levels are solved exactly at every trial (variable
     projection, with Kaufman's Jacobian). ``se`` (N_PAR,) receives the standard
     errors of the free parameters, levels included (0 for held ones), from the final
@@ -421,8 +422,9 @@ def fit_profile(table, bins, p, mode, iterations, r_lo, r_hi, se, tie):
     if tie <= 0.0:
         idx[nf] = P_RI
         nf += 1
-    idx[nf] = P_S
-    nf += 1
+    if not hold_s:
+        idx[nf] = P_S
+        nf += 1
     if mode == PAPER_FREE:
         idx[nf] = P_M
         nf += 1

@@ -27,7 +27,7 @@ from navlab.vision._whycon_kernels.fill import (
     new_pass,
     scalar_map,
 )
-from navlab.vision._whycon_kernels.measure import measure
+from navlab.vision._whycon_kernels.measure import RESOLVED, measure
 from navlab.vision._whycon_kernels.moments import ellipse_from_moments
 from navlab.vision._whycon_kernels.layout import (
     C_LOST,
@@ -38,6 +38,7 @@ from navlab.vision._whycon_kernels.layout import (
     N_STAT,
     N_TRACK,
     PASSED,
+    PRM_BLUR_PRIOR,
     PRM_CIRC_TOL,
     PRM_COAST,
     PRM_DISC_FIRST,
@@ -165,6 +166,7 @@ from navlab.vision._whycon_kernels.template import (
 from navlab.vision._whycon_kernels.tiles import local_thresholds
 
 TEMPLATE_ITERATIONS = 1
+WELL_RESOLVED = 2.0  # a white centre of this many blurs measures the camera's blur
 DISC_LIMIT = 4000  # light blobs larger than this are not a marker's centre, px
 DISC_BOX = 80  # … nor those wider than twice this, px
 TEMPLATE_AGE = 150  # frames a template serves before the marker is measured afresh
@@ -515,6 +517,40 @@ def full_search(
 
 
 @njit(cache=True, error_model="numpy")
+def frame_blur(out, n, fallback):
+    """The camera's blur: the median fitted blur of the well-resolved markers of ``out[:n]``
+    (white centre of a radius of WELL_RESOLVED blurs or more), else ``fallback``, px."""
+    values = np.empty(max(n, 1))
+    k = 0
+    for i in range(n):
+        s = out[i, R_BLUR]
+        if s > 0.0 and out[i, R_FIT_RI] >= WELL_RESOLVED * s:
+            values[k] = s
+            k += 1
+    if k == 0:
+        return fallback
+    return np.median(values[:k])
+
+
+@njit(cache=True, error_model="numpy")
+def remeasure_unresolved(img, w, h, prm, out, start, n, ctx):
+    """Measure again, holding the camera's blur, the new markers of ``out[start:n]`` whose
+    centre was too small to measure their own blur (see measure's RESOLVED)."""
+    prior = prm[PRM_BLUR_PRIOR]
+    if prior <= 0.0 or prm[PRM_SUBPIXEL] <= 0.0:
+        return
+    lut, table, bins, sectors, mom = ctx
+    row = np.empty(N_RES)
+    dummy = np.zeros(N_TRACK)
+    for i in range(start, n):
+        if out[i, R_TEMPLATE] != 0.0 or out[i, R_FIT_RI] >= RESOLVED * prior:
+            continue
+        row[:] = out[i]
+        if measure(img, w, h, lut, table, prm, row, dummy, False, bins, sectors, mom) == PASSED:
+            out[i] = row
+
+
+@njit(cache=True, error_model="numpy")
 def _fit_params(row, p):
     """The profile fit of a result row as a parameter vector; returns its paper mode."""
     p[P_RO] = row[R_FIT_RO]
@@ -657,7 +693,12 @@ def detect_frame(
                             ctx, n_tracks == 0)  # fmt: skip
         for k in range(start, n_out):
             out[k, R_TEMPLATE] = 0.0
+        if prm[PRM_BLUR_PRIOR] <= 0.0:
+            prm[PRM_BLUR_PRIOR] = frame_blur(out, n_out, 0.0)
+            remeasure_unresolved(img, w, h, prm, out, start, n_out, ctx)
         ctr[C_SEARCHED] = 1
+    # The camera's blur, for markers too small to tell theirs, follows the resolved ones.
+    prm[PRM_BLUR_PRIOR] = frame_blur(out, n_out, prm[PRM_BLUR_PRIOR])
     n_new = update_tracks(out, n_out, tracks, n_tracks, found, prm, new_tracks, slots, ctx[1])
     return n_out, n_new
 
@@ -670,6 +711,8 @@ def search_frame(img, lab, w, h, runs, ctr, prm, fractions, out, tiles, ctx):
                     ctx, True)  # fmt: skip
     for k in range(n):
         out[k, R_TEMPLATE] = 0.0
+    prm[PRM_BLUR_PRIOR] = frame_blur(out, n, 0.0)
+    remeasure_unresolved(img, w, h, prm, out, np.int64(0), n, ctx)
     return n
 
 
