@@ -16,11 +16,22 @@ cycles the search through its thresholds when it finds nothing new;
 ``aruco_ratio_full`` and ``aruco_ratio_steady`` are ``aruco_ms`` over the full-search
 and the steady-state figures (the ≥ 10× target).
 AprilTag needs ``pupil-apriltags`` (in the ``dev`` extra); without it the field is null.
+
+For the 640×480 cases a *moving sequence* runs too: the markers drift on slow circles
+(0.05–0.3 m/s) through the default sensor model (noise, uneven light, vignetting,
+motion blur), and every frame's ``detect`` call is timed as the detector runs, its
+periodic searches included, over 600 frames after 30 of warm-up: ``whycon_p50_ms``,
+``whycon_p99_ms``, ``whycon_max_ms``. ``reacquire_frames`` hides one marker for 1, 5 or 30
+frames and counts the frames after it reappears until it is reported again (0: in the
+frame it reappears). Other cases give null there. ``load_avg`` is the machine's load
+when the run started: the figures are medians on a shared machine.
 """
 
 from __future__ import annotations
 
 import math
+import os
+import time
 from collections.abc import Callable
 from typing import Any
 
@@ -38,6 +49,9 @@ __all__ = ["RESOLUTIONS", "bench_detect", "bench_detect_case"]
 
 RESOLUTIONS = ((640, 480), (1280, 720), (1920, 1080))
 MARKER_COUNTS = (1, 3, 10, 30)
+MOVING_FRAMES = 600
+WARMUP_FRAMES = 30
+HIDDEN_FRAMES = (1, 5, 30)
 OUTER_M = 0.122
 INNER_M = 0.050
 
@@ -84,6 +98,69 @@ def _leaky_detector(module: Any) -> Any:
             pass
 
     return _Detector(families="tag36h11", nthreads=1)
+
+
+def _moving_scene(
+    starts: list[NDArray[np.float64]], rng_seed: int, t: float, hidden: int | None = None
+) -> Scene:
+    """The markers at time ``t`` on their circles (one of them left out if ``hidden``)."""
+    rng = np.random.default_rng(rng_seed)
+    markers = []
+    for i, p in enumerate(starts):
+        speed = rng.uniform(0.05, 0.3)
+        radius = rng.uniform(0.1, 0.3)
+        phase = rng.uniform(0.0, 2.0 * math.pi)
+        omega = speed / radius
+        angle = phase + omega * t
+        centre = p + radius * np.array(
+            [math.cos(angle) - math.cos(phase), math.sin(angle) - math.sin(phase), 0.0]
+        )
+        velocity = speed * np.array([-math.sin(angle), math.cos(angle), 0.0])
+        if i != hidden:
+            markers.append(
+                DiscMarker(i, centre, outer_m=OUTER_M, inner_m=INNER_M, velocity_m_s=velocity)
+            )
+    return Scene(markers=tuple(markers))
+
+
+def _moving(camera: CameraModel, starts: list[NDArray[np.float64]], seed: int) -> dict[str, Any]:
+    """Per-frame times over a moving sequence, and re-acquisition after hiding a marker."""
+    renderer = Renderer(camera, RenderOptions())
+    rng = np.random.default_rng(seed)
+    fps = 30.0
+    frames = [
+        renderer.render(_moving_scene(starts, seed, k / fps), rng).image
+        for k in range(WARMUP_FRAMES + MOVING_FRAMES)
+    ]
+    detector = WhyconDetector(WhyconConfig(outer_m=OUTER_M, inner_m=INNER_M))
+    times = []
+    for k, image in enumerate(frames):
+        t0 = time.perf_counter()
+        detector.detect(image)
+        if k >= WARMUP_FRAMES:
+            times.append(1000.0 * (time.perf_counter() - t0))
+    reacquire: dict[str, int | None] = {}
+    for hidden in HIDDEN_FRAMES:
+        detector = WhyconDetector(WhyconConfig(outer_m=OUTER_M, inner_m=INNER_M))
+        start = 20
+        late = None
+        for k in range(start + hidden + 30):
+            t = k / fps
+            gone = start <= k < start + hidden
+            frame = renderer.render(_moving_scene(starts, seed, t, hidden=0 if gone else None), rng)
+            found = detector.detect(frame.image)
+            if k >= start + hidden and late is None:
+                truth = next(tr for tr in frame.truth if tr.id == 0)
+                if any(math.dist(d.center_px, truth.center_px) < 2.0 for d in found):
+                    late = k - (start + hidden)
+        reacquire[str(hidden)] = late
+    arr = np.asarray(times)
+    return {
+        "whycon_p50_ms": round(float(np.percentile(arr, 50)), 4),
+        "whycon_p99_ms": round(float(np.percentile(arr, 99)), 4),
+        "whycon_max_ms": round(float(arr.max()), 4),
+        "reacquire_frames": reacquire,
+    }
 
 
 def bench_detect_case(
@@ -144,10 +221,19 @@ def bench_detect_case(
         april = _leaky_detector(pupil_apriltags)
         found_april = len(april.detect(tag_img))
         apriltag_ms = _median_ms(lambda: april.detect(tag_img), repeats)
+    moving: dict[str, Any] = {
+        "whycon_p50_ms": None,
+        "whycon_p99_ms": None,
+        "whycon_max_ms": None,
+        "reacquire_frames": None,
+    }
+    if (width, height) == RESOLUTIONS[0]:
+        moving = _moving(camera, positions, seed)
     return {
         "width": width,
         "height": height,
         "markers": n_markers,
+        **moving,
         "whycon_track_ms": round(track_ms, 4),
         "whycon_full_ms": round(full_ms, 4),
         "whycon_steady_ms": round(steady_ms, 4),
@@ -168,9 +254,10 @@ def bench_detect_case(
 
 def bench_detect(*, repeats: int = 20, seed: int = 0) -> dict[str, Any]:
     """Every resolution × marker count, side by side in one run."""
+    load = tuple(round(v, 2) for v in os.getloadavg())
     cases = [
         bench_detect_case(w, h, n, repeats=repeats, seed=seed)
         for (w, h) in RESOLUTIONS
         for n in MARKER_COUNTS
     ]
-    return {"cases": cases, "repeats": repeats}
+    return {"cases": cases, "repeats": repeats, "load_avg": list(load)}

@@ -28,6 +28,8 @@ import cv2
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from navlab.vision.whycode import PRINT_MARGIN_M
+
 __all__ = [
     "WHYCON_RATIO",
     "DiscMarker",
@@ -168,8 +170,11 @@ class DiscMarker:
         World-frame velocity, m/s, for motion blur over the exposure.
     kind : MarkerKind
         Drone, ground robot or floor reference.
-    paper_scale : float
-        Side of the white paper square over ``outer_m`` (default 1.25).
+    paper_scale : float or None
+        Side of the white paper square over ``outer_m``; None (the default): the paper
+        ``navlab markers make`` prints, a margin of
+        :data:`~navlab.vision.whycode.PRINT_MARGIN_M` around the ring (1.55 for a
+        55 mm marker, 1.25 for a 122 mm one).
     ink_albedo, paper_albedo : float
         Reflectance of the print and of the paper, 0..1 (0.05 and 0.85).
 
@@ -186,7 +191,7 @@ class DiscMarker:
     inner_m: float = 0.055 * WHYCON_RATIO
     velocity_m_s: FloatArray = field(default_factory=_zeros3)
     kind: MarkerKind = MarkerKind.DRONE
-    paper_scale: float = 1.25
+    paper_scale: float | None = None
     ink_albedo: float = 0.05
     paper_albedo: float = 0.85
 
@@ -201,6 +206,8 @@ class DiscMarker:
             raise ValueError(f"inner_m ({inner}) must be smaller than outer_m ({outer})")
         object.__setattr__(self, "outer_m", outer)
         object.__setattr__(self, "inner_m", inner)
+        if self.paper_scale is None:
+            object.__setattr__(self, "paper_scale", 1.0 + 2.0 * PRINT_MARGIN_M / outer)
         scale = _positive(self.paper_scale, "paper_scale")
         if scale < 1.0:
             raise ValueError(f"paper_scale must be >= 1 (paper around the ring), got {scale}")

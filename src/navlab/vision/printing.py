@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 
 from navlab.errors import InputError
 from navlab.files import atomic_target
+from navlab.vision.whycode import PRINT_MARGIN_M
 
 __all__ = ["save_marker"]
 
@@ -61,7 +62,7 @@ def save_marker(
             f"--inner ({inner_m} m) must be positive and smaller than --outer ({outer_m} m)"
         )
     outer_mm = outer_m * 1000.0
-    margin_mm = 15.0
+    margin_mm = PRINT_MARGIN_M * 1000.0
     width_mm = max(outer_mm + 2 * margin_mm, 80.0)
     height_mm = outer_mm + 2 * margin_mm + 25.0
     fig = Figure(figsize=(width_mm / _MM_PER_INCH, height_mm / _MM_PER_INCH))

@@ -50,6 +50,7 @@ if TYPE_CHECKING:
     from navlab.vision.detection import MarkerDetection
 
 __all__ = [
+    "PRINT_MARGIN_M",
     "WHYCODE_AREA_RATIO",
     "WHYCODE_RATIO",
     "NecklaceCode",
@@ -58,6 +59,7 @@ __all__ = [
     "whycode_texture",
 ]
 
+PRINT_MARGIN_M = 0.015  # white paper ``navlab markers make`` prints around a ring, m
 WHYCODE_RATIO = 33.0 / 70.0
 """Nominal inner/outer diameter ratio of a WhyCode marker, and the radius (in outer radii)
 at which its code ring is sampled (the middle of the code annulus, 330/700)."""

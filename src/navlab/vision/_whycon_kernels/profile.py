@@ -85,9 +85,10 @@ SHAPE_DISC = 0.0
 SHAPE_SQUARE = 1.0
 # A square of half-side H seen from its centre: the fraction of the circle of radius r
 # on the paper falls as 1 − (4/π)·acos(H/r) from r = H to √2·H, i.e. the square is the
-# mean of discs of radius H/cos θ for θ uniform in [0, π/4]: Gauss–Legendre nodes there.
-_SQ_NODES = (0.054682016922770, 0.259559063426547, 0.525838098591870, 0.730715145095646)
-_SQ_WEIGHTS = (0.173927422568727, 0.326072577431273, 0.326072577431273, 0.173927422568727)
+# mean of discs of radius H/cos θ for θ uniform in [0, π/4] (midpoint rule, enough nodes
+# that neighbouring radii are closer than the blur).
+SQ_MIN_NODES = 4
+SQ_MAX_NODES = 32
 # fit modes
 PAPER_NONE = 0  # F = W: white around the ring as far as the profile reaches
 PAPER_FIXED = 1  # paper edge at m·R_o with m held
@@ -223,20 +224,29 @@ def sample_marker(
 
 
 @njit(cache=True, error_model="numpy")
+def _square_nodes(half, s):
+    """Nodes of the square's θ quadrature: radii H/cos θ spaced at most ~s/2 apart."""
+    spread = (math.sqrt(2.0) - 1.0) * half
+    return min(max(int(math.ceil(2.0 * spread / s)) + 1, SQ_MIN_NODES), SQ_MAX_NODES)
+
+
+@njit(cache=True, error_model="numpy")
 def paper_profile(table, r, half, s, shape):
     """The blurred paper at r: (value, ∂/∂half, ∂/∂s) for a disc or square of size ``half``."""
     if shape == SHAPE_DISC:
         return disc_profile(table, r, half, s)
+    n = _square_nodes(half, s)
+    step = (0.25 * math.pi) / n
     v = 0.0
     dv_h = 0.0
     dv_s = 0.0
-    for j in range(4):
-        inv_cos = 1.0 / math.cos(_SQ_NODES[j])
+    for j in range(n):
+        inv_cos = 1.0 / math.cos((j + 0.5) * step)
         d, d_r, d_s = disc_profile(table, r, half * inv_cos, s)
-        v += _SQ_WEIGHTS[j] * d
-        dv_h += _SQ_WEIGHTS[j] * d_r * inv_cos
-        dv_s += _SQ_WEIGHTS[j] * d_s
-    return v, dv_h, dv_s
+        v += d
+        dv_h += d_r * inv_cos
+        dv_s += d_s
+    return v / n, dv_h / n, dv_s / n
 
 
 @njit(cache=True, error_model="numpy")
@@ -244,10 +254,12 @@ def paper_value(table, r, half, s, shape):
     """The blurred paper at r (value only, see :func:`paper_profile`)."""
     if shape == SHAPE_DISC:
         return disc_value(table, r, half, s)
+    n = _square_nodes(half, s)
+    step = (0.25 * math.pi) / n
     v = 0.0
-    for j in range(4):
-        v += _SQ_WEIGHTS[j] * disc_value(table, r, half / math.cos(_SQ_NODES[j]), s)
-    return v
+    for j in range(n):
+        v += disc_value(table, r, half / math.cos((j + 0.5) * step), s)
+    return v / n
 
 
 @njit(cache=True, error_model="numpy")
