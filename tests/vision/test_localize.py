@@ -55,6 +55,22 @@ def test_rendered_markers_are_located_to_millimetres() -> None:
         assert obs.center_px == pytest.approx(truth.center_px, abs=0.3)
 
 
+def _fill_growth(a: float, b: float, angle: float, ss: int) -> float:
+    """How far cv2's plain fill of an (a, b) ellipse on an ``ss``-times finer canvas reaches
+    past it: δ of the same-area ellipse (a + δ, b + δ), coarse px."""
+    shift = 4
+    scale = (1 << shift) * ss
+    size = int(2 * (max(a, b) + 4) * ss)
+    canvas = np.zeros((size, size), np.uint8)
+    mid = ((size // 2) << shift, (size // 2) << shift)
+    cv2.ellipse(
+        canvas, mid, (round(a * scale), round(b * scale)), angle, 0, 360, 255, -1, cv2.LINE_8,
+        shift,
+    )  # fmt: skip
+    area = canvas.sum() / 255.0 / (ss * ss)
+    return (-(a + b) + float(np.sqrt((a - b) ** 2 + 4.0 * area / np.pi))) / 2.0
+
+
 def _draw_marker(
     image: np.ndarray, camera: CameraModel, centre_cam: np.ndarray, ss: int = 8
 ) -> None:
@@ -62,6 +78,9 @@ def _draw_marker(
 
     Filled ellipses are drawn without anti-aliasing on a canvas ``ss`` times finer and
     area-averaged down: OpenCV's own LINE_AA fill grows shapes by about half a pixel.
+    Its plain fill grows them too, by about half a fine pixel (its boundary pixels are
+    filled): each ellipse is drawn that much smaller, measured on the fine canvas, so
+    that its area is the projected circle's.
     """
     h, w = image.shape
     canvas = cv2.resize(image, (w * ss, h * ss), interpolation=cv2.INTER_NEAREST)
@@ -79,7 +98,8 @@ def _draw_marker(
             round((cx + 0.5) * scale - (1 << shift) / 2),
             round((cy + 0.5) * scale - (1 << shift) / 2),
         )
-        axes = (round(ew / 2 * scale), round(eh / 2 * scale))
+        grow = _fill_growth(ew / 2, eh / 2, angle, ss)
+        axes = (round((ew / 2 - grow) * scale), round((eh / 2 - grow) * scale))
         cv2.ellipse(canvas, centre, axes, angle, 0, 360, colour, -1, cv2.LINE_8, shift)
     image[:] = cv2.resize(canvas, (w, h), interpolation=cv2.INTER_AREA)
 

@@ -109,12 +109,9 @@ T_LOST = 16  # frames since the marker was last seen (0: seen in the last frame)
 T_PAPER_BLUR = 17
 T_PAPER_SHAPE = 18
 T_SLOT = 19  # row of the track's template and last result in the slot arrays, −1 none
-T_TPL_A = 20  # the ellipse and outer radius the template was made on, px / rad
-T_TPL_B = 21
-T_TPL_ANGLE = 22
-T_TPL_RO = 23  # 0: no template
-T_AGE = 24  # frames since the template was made
-N_TRACK = 25
+T_TPL_RO = 20  # outer radius the template was made at, px; 0: no template
+T_AGE = 21  # frames since the template was made
+N_TRACK = 22
 
 # -- fill statistics (int64) ------------------------------------------------------------
 S_N = 0  # pixels

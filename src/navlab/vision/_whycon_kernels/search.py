@@ -121,9 +121,6 @@ from navlab.vision._whycon_kernels.layout import (
     T_RO,
     T_SLOT,
     T_THR,
-    T_TPL_A,
-    T_TPL_ANGLE,
-    T_TPL_B,
     T_TPL_RO,
     T_VX,
     T_VY,
@@ -145,6 +142,9 @@ from navlab.vision._whycon_kernels.profile import (
     PAPER_NONE,
 )
 from navlab.vision._whycon_kernels.template import (
+    G_A,
+    G_ANGLE,
+    G_B,
     G_CX,
     G_CY,
     G_GAIN,
@@ -579,9 +579,9 @@ def _follow(img, w, h, lut, tpl, trk, last, prm, res, g):
     """Follow a track by its template; ``res`` gets its row. Returns False to measure instead."""
     px = trk[T_CX] + trk[T_VX]
     py = trk[T_CY] + trk[T_VY]
-    scale = trk[T_RO] / trk[T_TPL_RO]
+    # From the last frame's ellipse: the fit follows a marker that tilts or comes nearer.
     if not track_template(
-        img, w, h, lut, tpl, px, py, trk[T_TPL_A], trk[T_TPL_B], trk[T_TPL_ANGLE], scale,
+        img, w, h, lut, tpl, px, py, trk[T_A], trk[T_B], trk[T_ANGLE],
         TEMPLATE_ITERATIONS, g,
     ):  # fmt: skip
         return False
@@ -590,11 +590,11 @@ def _follow(img, w, h, lut, tpl, trk, last, prm, res, g):
     if (
         g[G_RMS] > limit
         or moved > max(2.0, 0.3 * trk[T_A])
-        or abs(g[G_SCALE] / scale - 1.0) > 0.1
+        or abs(g[G_SCALE] - 1.0) > 0.1
         or not 0.5 < g[G_GAIN] < 2.0
     ):
         return False
-    lam = g[G_SCALE]
+    lam = math.sqrt(g[G_A] * g[G_B]) / trk[T_TPL_RO]  # size against the template's
     res[:] = last
     gain = g[G_GAIN]
     off = g[G_OFFSET]
@@ -602,9 +602,9 @@ def _follow(img, w, h, lut, tpl, trk, last, prm, res, g):
     res[R_CY] = g[G_CY]
     res[R_ICX] = g[G_CX] + (last[R_ICX] - last[R_CX]) * lam / (last[R_FIT_RO] / trk[T_TPL_RO])
     res[R_ICY] = g[G_CY] + (last[R_ICY] - last[R_CY]) * lam / (last[R_FIT_RO] / trk[T_TPL_RO])
-    res[R_A] = lam * trk[T_TPL_A]
-    res[R_B] = lam * trk[T_TPL_B]
-    res[R_ANGLE] = trk[T_TPL_ANGLE]
+    res[R_A] = g[G_A]
+    res[R_B] = g[G_B]
+    res[R_ANGLE] = g[G_ANGLE]
     ro = lam * trk[T_TPL_RO]
     res[R_FIT_RI] = ro * tpl[H_INNER]
     res[R_FIT_RO] = ro
@@ -782,9 +782,6 @@ def update_tracks(out, n, old, n_old, found, prm, new, slots, table):
                 mode = _fit_params(row, p)
                 q_max = 1.0 + 1.2 * (2.5 * p[P_S] + 0.75) / p[P_RO]
                 make_template(table, p, mode, q_max, row[R_RESIDUAL], templates[slot])
-                trk[T_TPL_A] = row[R_A]
-                trk[T_TPL_B] = max(row[R_B], 0.5)
-                trk[T_TPL_ANGLE] = row[R_ANGLE]
                 trk[T_TPL_RO] = row[R_FIT_RO]
                 trk[T_AGE] = 0.0
         k += 1

@@ -4,10 +4,10 @@ Once a marker has been measured (:mod:`.measure`), its fitted radial profile M(r
 a template of how it looks: tabulated in the normalised radius q = r/R_o,
 T(q) = M(q·R_o), with the ellipse (a, b, θ) it was measured on. In the next frames
 the marker is found by fitting the template to the pixels of its two edges
-(Gauss–Newton), with five parameters: the centre c (2), a scale λ (the marker came
-nearer or went away), and a gain α and offset β (the light changed)::
+(Gauss–Newton), with seven parameters: the centre c (2), the ellipse E (3: the marker came nearer,
+went away or tilted), and a gain α and offset β (the light changed)::
 
-    I(x) ≈ α·T(‖E(x − c)‖/λ) + β,   E the ellipse's normalisation
+    I(x) ≈ α·T((x − c)ᵀ·E·(x − c)) + β,   E the ellipse's conic (q² = 1 on its edge)
 
 It is the maximum-likelihood estimate of the centre and size under the marker's own
 profile, so it keeps the profile fit's accuracy (unbiased by blur and threshold) at
@@ -53,12 +53,17 @@ TEMPLATE_ROW = N_HEADER + 2 * N_TEMPLATE  # header, values, derivatives
 # results of track_template
 G_CX = 0
 G_CY = 1
-G_SCALE = 2
+G_SCALE = 2  # √(ab) over the starting ellipse's
 G_GAIN = 3
 G_OFFSET = 4
 G_RMS = 5  # rms misfit over the contrast
 G_PIXELS = 6
-N_G = 7
+G_A = 7  # the ellipse, px and rad
+G_B = 8
+G_ANGLE = 9
+N_G = 10
+N_TPAR = 7  # fitted: centre (2), conic (3), gain, offset
+BUFFER = 1024  # pixels buffered between the normal equations' (vectorised) sums
 
 
 @njit(cache=True, error_model="numpy")
@@ -129,16 +134,39 @@ def _chord(ea, eb, ec, fy, q2):
 
 
 @njit(cache=True, error_model="numpy", fastmath=True)
-def track_template(img, w, h, lut, tpl, cx, cy, a, b, angle, scale, iterations, out):
-    """Fit the template to the frame from centre (cx, cy) and scale ``scale``.
+def _accumulate(buf, m, jtj, jtr):
+    """Add the normal equations of ``m`` buffered pixels (rows 0–6 the Jacobian, 7 the
+    residual) to ``jtj`` (7, 7, lower triangle) and ``jtr``; returns Σ residual²."""
+    for u in range(N_TPAR):
+        acc = 0.0
+        for i in range(m):
+            acc += buf[u, i] * buf[N_TPAR, i]
+        jtr[u] += acc
+        for v in range(u + 1):
+            acc = 0.0
+            for i in range(m):
+                acc += buf[u, i] * buf[v, i]
+            jtj[u, v] += acc
+    ss = 0.0
+    for i in range(m):
+        ss += buf[N_TPAR, i] * buf[N_TPAR, i]
+    return ss
 
-    ``a``, ``b``, ``angle`` are the template's ellipse (px, rad). The pixels used are
-    those of the two edge bands (q within the template's band of 1 and of R_i/R_o),
-    visited row by row along their chords. ``iterations`` Gauss–Newton steps (≥ 1);
-    the misfit is that of the last step's pixels. ``out`` (N_G,) receives the centre,
-    scale, gain, offset, the rms misfit over the template's contrast and the pixel
-    count. Returns False if the fit breaks down (too few pixels, a singular system, a
-    step that leaves the template).
+
+@njit(cache=True, error_model="numpy", fastmath=True)
+def track_template(img, w, h, lut, tpl, cx, cy, a, b, angle, iterations, out):
+    """Fit the template to the frame from the ellipse (cx, cy, a, b, angle) (px, rad).
+
+    The ellipse is the marker's outer edge (√(ab) its outer radius R_o, where the
+    template has q = 1), as last seen or predicted; the fit moves the centre, the
+    ellipse (its conic q² = e_a·dx² + 2·e_b·dx·dy + e_c·dy², so a marker that tilts is
+    followed) and the gain and offset of the light. The pixels used are those of the
+    two edge bands (q within the template's band of 1 and of R_i/R_o), visited row by
+    row along their chords. ``iterations`` Gauss–Newton steps (≥ 1); the misfit is that
+    of the last step's pixels. ``out`` (N_G,) receives the centre, the ellipse, its
+    scale against the starting one (√(ab) over the starting √(ab)), gain, offset, the rms
+    misfit over the template's contrast and the pixel count. Returns False if the fit
+    breaks down (too few pixels, a singular system, a step that leaves the template).
     """
     q_max = tpl[H_QMAX]
     inner = tpl[H_INNER]
@@ -148,15 +176,16 @@ def track_template(img, w, h, lut, tpl, cx, cy, a, b, angle, scale, iterations, 
     ders = N_HEADER + N_TEMPLATE
     c = math.cos(angle)
     s = math.sin(angle)
-    ia2 = 1.0 / (a * a)
-    ib2 = 1.0 / (b * b)
+    ea = c * c / (a * a) + s * s / (b * b)
+    eb = c * s * (1.0 / (a * a) - 1.0 / (b * b))
+    ec = s * s / (a * a) + c * c / (b * b)
     gain = 1.0
     offset = 0.0
-    jtj = np.empty((5, 5))
-    jtr = np.empty(5)
-    d = np.empty(5)
+    jtj = np.empty((N_TPAR, N_TPAR))
+    jtr = np.empty(N_TPAR)
+    d = np.empty(N_TPAR)
     seg = np.empty(8)
-    buf = np.empty((5, 512))  # one row's band pixels: ∂/∂cx, ∂/∂cy, ∂/∂λ, T, residual
+    buf = np.empty((N_TPAR + 1, BUFFER))  # buffered pixels: Jacobian rows, residual
     q_edges = np.empty(4)  # squared normalised radii bounding the two bands
     q_edges[0] = min(1.0 + band, q_max) ** 2
     q_edges[1] = (1.0 - band) ** 2
@@ -165,21 +194,16 @@ def track_template(img, w, h, lut, tpl, cx, cy, a, b, angle, scale, iterations, 
     n = 0
     ss = 0.0
     for _ in range(iterations):
-        s00 = s01 = s02 = s03 = s04 = 0.0
-        s11 = s12 = s13 = s14 = 0.0
-        s22 = s23 = s24 = 0.0
-        s33 = s34 = s44 = 0.0
-        r0 = r1 = r2 = r3 = r4 = 0.0
+        jtj[:] = 0.0
+        jtr[:] = 0.0
         ss = 0.0
         n = 0
-        inv_l = 1.0 / scale
-        inv_l2 = inv_l * inv_l
-        # The ellipse of radius q·λ in pixels: A·dx² + 2B·dx·dy + C·dy² = q²λ².
-        ea = (c * c * ia2 + s * s * ib2) * inv_l2
-        eb = c * s * (ia2 - ib2) * inv_l2
-        ec = (s * s * ia2 + c * c * ib2) * inv_l2
-        reach = math.sqrt(q_edges[0]) * scale
-        half_h = reach * math.sqrt((a * s) ** 2 + (b * c) ** 2)
+        m = 0
+        det = ea * ec - eb * eb
+        if det <= 0.0:
+            return False
+        # the ellipse's half-height: q² = 1 reaches dy² = e_a/det
+        half_h = math.sqrt(q_edges[0] * ea / det)
         y0 = max(int(math.ceil(cy - half_h)), 0)
         y1 = min(int(math.floor(cy + half_h)), h - 1)
         for y in range(y0, y1 + 1):
@@ -206,7 +230,7 @@ def track_template(img, w, h, lut, tpl, cx, cy, a, b, angle, scale, iterations, 
             row_b = eb * fy
             row_c = ec * fy * fy
             row_e = ec * fy
-            m = 0  # the row's band pixels, into the buffers, then summed (vectorised)
+            fy2 = fy * fy
             for k_seg in range(0, nseg, 2):
                 xa = max(int(math.ceil(cx + seg[k_seg])), 0)
                 xb = min(int(math.floor(cx + seg[k_seg + 1])), w - 1)
@@ -216,87 +240,66 @@ def track_template(img, w, h, lut, tpl, cx, cy, a, b, angle, scale, iterations, 
                     q2 = fx * (gx + row_b) + row_c
                     t = q2 * inv_step
                     k = int(t)
-                    if k >= N_TEMPLATE - 1 or m >= buf.shape[1]:
+                    if k >= N_TEMPLATE - 1:
                         continue
                     frac = t - k
                     t0 = tpl[vals + k]
                     tv = t0 + frac * (tpl[vals + k + 1] - t0)
                     d0 = tpl[ders + k]
                     td = d0 + frac * (tpl[ders + k + 1] - d0)
-                    # ∂q²/∂c = −2·(gx, gy); ∂q²/∂λ = −2·q²/λ.
-                    k2 = -2.0 * gain * td
-                    buf[0, m] = k2 * gx
-                    buf[1, m] = k2 * (eb * fx + row_e)
-                    buf[2, m] = k2 * q2 * inv_l
-                    buf[3, m] = tv
-                    buf[4, m] = lut[img[base_row + x]] - (gain * tv + offset)
+                    k2 = gain * td
+                    buf[0, m] = -2.0 * k2 * gx  # ∂/∂cx
+                    buf[1, m] = -2.0 * k2 * (eb * fx + row_e)  # ∂/∂cy
+                    buf[2, m] = k2 * fx * fx  # ∂/∂e_a
+                    buf[3, m] = 2.0 * k2 * fx * fy  # ∂/∂e_b
+                    buf[4, m] = k2 * fy2  # ∂/∂e_c
+                    buf[5, m] = tv  # ∂/∂gain
+                    buf[6, m] = 1.0  # ∂/∂offset
+                    buf[7, m] = lut[img[base_row + x]] - (gain * tv + offset)
                     m += 1
-            n += m
-            for i in range(m):
-                j0 = buf[0, i]
-                j1 = buf[1, i]
-                j2 = buf[2, i]
-                tv = buf[3, i]
-                res = buf[4, i]
-                ss += res * res
-                s00 += j0 * j0
-                s01 += j0 * j1
-                s02 += j0 * j2
-                s03 += j0 * tv
-                s04 += j0
-                s11 += j1 * j1
-                s12 += j1 * j2
-                s13 += j1 * tv
-                s14 += j1
-                s22 += j2 * j2
-                s23 += j2 * tv
-                s24 += j2
-                s33 += tv * tv
-                s34 += tv
-                r0 += j0 * res
-                r1 += j1 * res
-                r2 += j2 * res
-                r3 += tv * res
-                r4 += res
-            s44 += m
-        if n < 12:
+                    if m == BUFFER:
+                        ss += _accumulate(buf, m, jtj, jtr)
+                        n += m
+                        m = 0
+        ss += _accumulate(buf, m, jtj, jtr)
+        n += m
+        if n < 16:
             return False
-        jtj[0, 0] = s00
-        jtj[0, 1] = jtj[1, 0] = s01
-        jtj[0, 2] = jtj[2, 0] = s02
-        jtj[0, 3] = jtj[3, 0] = s03
-        jtj[0, 4] = jtj[4, 0] = s04
-        jtj[1, 1] = s11
-        jtj[1, 2] = jtj[2, 1] = s12
-        jtj[1, 3] = jtj[3, 1] = s13
-        jtj[1, 4] = jtj[4, 1] = s14
-        jtj[2, 2] = s22
-        jtj[2, 3] = jtj[3, 2] = s23
-        jtj[2, 4] = jtj[4, 2] = s24
-        jtj[3, 3] = s33
-        jtj[3, 4] = jtj[4, 3] = s34
-        jtj[4, 4] = s44
-        jtr[0] = r0
-        jtr[1] = r1
-        jtr[2] = r2
-        jtr[3] = r3
-        jtr[4] = r4
-        for i in range(5):
-            jtj[i, i] += 1e-9 * (jtj[i, i] + 1.0)
-        if not solve_spd(jtj, jtr, 5, d):
+        for u in range(N_TPAR):
+            for v in range(u):
+                jtj[v, u] = jtj[u, v]
+            jtj[u, u] += 1e-9 * (jtj[u, u] + 1.0)
+        if not solve_spd(jtj, jtr, N_TPAR, d):
             return False
-        if abs(d[0]) > 3.0 or abs(d[1]) > 3.0 or abs(d[2]) > 0.3:
+        if abs(d[0]) > 3.0 or abs(d[1]) > 3.0:
             return False
         cx += d[0]
         cy += d[1]
-        scale += d[2]
-        gain += d[3]
-        offset += d[4]
-        if not 0.5 < scale < 2.0 or gain <= 0.05:
+        ea += d[2]
+        eb += d[3]
+        ec += d[4]
+        gain += d[5]
+        offset += d[6]
+        if gain <= 0.05:
             return False
+    det = ea * ec - eb * eb
+    if det <= 0.0 or ea <= 0.0:
+        return False
+    # The ellipse of the conic: eigenvalues λ₁ ≤ λ₂ of [[e_a, e_b], [e_b, e_c]] are 1/a², 1/b².
+    half_tr = 0.5 * (ea + ec)
+    dd = math.sqrt(max(0.25 * (ea - ec) * (ea - ec) + eb * eb, 0.0))
+    lam1 = half_tr - dd
+    lam2 = half_tr + dd
+    if lam1 <= 0.0:
+        return False
+    fa = 1.0 / math.sqrt(lam1)
+    fb = 1.0 / math.sqrt(lam2)
     out[G_CX] = cx
     out[G_CY] = cy
-    out[G_SCALE] = scale
+    out[G_A] = fa
+    out[G_B] = fb
+    out[G_ANGLE] = 0.5 * math.atan2(-2.0 * eb, ec - ea)
+    out[G_SCALE] = math.sqrt(fa * fb / (a * b))
     out[G_GAIN] = gain
     out[G_OFFSET] = offset
     out[G_RMS] = math.sqrt(ss / n) / max(gain * tpl[H_CONTRAST], 1e-9)
