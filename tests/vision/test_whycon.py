@@ -262,8 +262,10 @@ def _axes(a: float, b: float) -> tuple[int, int]:
 
 
 def _cv2_growth(a: float, b: float, angle_deg: float) -> float:
-    """How far cv2's anti-aliased fill of an (a, b) ellipse reaches past it: δ of the
-    same-area ellipse (a + δ, b + δ), px."""
+    """How far cv2's anti-aliased fill of an (a, b) ellipse reaches past it, px.
+
+    δ of the same-area ellipse (a + δ, b + δ).
+    """
     alone = np.zeros((160, 160), dtype=np.uint8)
     mid = (80 * 2**SHIFT, 80 * 2**SHIFT)
     cv2.ellipse(alone, mid, _axes(a, b), angle_deg, 0, 360, 255, -1, cv2.LINE_AA, SHIFT)
@@ -381,31 +383,47 @@ def test_tracking_touches_only_the_markers_pixels(webcam_renderer: Renderer) -> 
 
 
 def test_markers_appear_and_disappear(webcam_renderer: Renderer) -> None:
-    """The number of markers may change: new ones are found, lost ones dropped."""
+    """The number of markers may change: new ones are found, lost ones dropped.
+
+    New ones within a sweep of the search bands.
+    """
     rng = np.random.default_rng(6)
     spots = _scatter(rng, 8, half_x=0.9, half_y=0.6)
-    detector = WhyconDetector()
-    for count in (2, 2, 2, 5, 5, 5, 8, 8, 8, 3, 3, 0, 0, 4, 4, 4):
+    config = WhyconConfig(search_interval=1, search_bands=3)
+    detector = WhyconDetector(config)
+    sweep = config.search_interval * config.search_bands
+    for count in (2, 5, 8, 3, 0, 4):
         markers = tuple(_marker(i, spots[i]) for i in range(count))
-        found = detector.detect(webcam_renderer.render(Scene(markers=markers), rng).image)
+        for _ in range(sweep):
+            found = detector.detect(webcam_renderer.render(Scene(markers=markers), rng).image)
+        assert len(found) == count
         if count == 0:
             assert found == ()
-    assert len(found) == 4
     assert detector.tracked == 4
     detector.reset()
     assert detector.tracked == 0
 
 
-def test_new_markers_found_within_the_search_interval(webcam_renderer: Renderer) -> None:
-    """While markers are tracked a new one is found by the periodic full search."""
+@pytest.mark.parametrize("bands", [1, 4])
+def test_new_markers_found_within_the_search_interval(
+    webcam_renderer: Renderer, bands: int
+) -> None:
+    """While markers are tracked a new one is found by the periodic search.
+
+    One band per step: within search_interval × search_bands frames, not before its
+    band is searched.
+    """
     rng = np.random.default_rng(7)
     spots = _scatter(rng, 3)
-    detector = WhyconDetector(WhyconConfig(search_interval=4))
+    config = WhyconConfig(search_interval=2, search_bands=bands)
+    detector = WhyconDetector(config)
     for _ in range(3):
         detector.detect(webcam_renderer.render(Scene(markers=(_marker(0, spots[0]),)), rng).image)
     scene = Scene(markers=(_marker(0, spots[0]), _marker(1, spots[1])))
-    counts = [len(detector.detect(webcam_renderer.render(scene, rng).image)) for _ in range(4)]
+    sweep = config.search_interval * config.search_bands
+    counts = [len(detector.detect(webcam_renderer.render(scene, rng).image)) for _ in range(sweep)]
     assert counts[-1] == 2
+    assert counts[0] == 1  # the first frame is not a search step
 
 
 def test_threshold_adapts_to_brightness_change(webcam_renderer: Renderer) -> None:
@@ -430,7 +448,10 @@ def test_threshold_adapts_to_brightness_change(webcam_renderer: Renderer) -> Non
 
 
 def test_lost_marker_found_again_after_a_jump(webcam_renderer: Renderer) -> None:
-    """A marker that jumps far from its prediction is dropped and found by the full search."""
+    """A marker that jumps far from its prediction is found again in the same frame.
+
+    It is lost, and the whole-frame search that the loss triggers finds it.
+    """
     rng = np.random.default_rng(9)
     detector = WhyconDetector()
     for x in (-0.5, -0.5, -0.5, 0.6):

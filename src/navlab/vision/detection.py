@@ -40,7 +40,8 @@ class MarkerDetection(NamedTuple):
     outer_pixels, inner_pixels : int
         Pixel counts of the thresholded ring and inner disc.
     threshold : int
-        Grey threshold the marker was segmented with, DN.
+        Grey threshold the marker was segmented with, DN (for a marker followed by its
+        template, not segmented, the midpoint of its ink and paper levels in the frame).
     roundness : float
         Test 1 value ρ (1 for an upright ellipse).
     circularity : float

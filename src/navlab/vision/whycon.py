@@ -30,9 +30,12 @@ The detector follows Krajník et al. (whycon.md §3), with its core in numba
 Per frame, the known markers are tracked first, each from its predicted centre
 (WhyCon's walk to the right from the last centre). A marker not found is still looked
 for where its last motion puts it for ``coast_frames`` frames, so a marker hidden for
-a moment is reported again in the frame it reappears. Then at most one full-image
-search finds new ones: when a marker was lost, when nothing is tracked, or every
-``search_interval`` frames. Pixels of accepted markers are claimed, so no marker is
+a moment is reported again in the frame it reappears. Then new markers are searched
+for: the whole frame when nothing is tracked or when a marker was lost in this frame
+(it may have jumped); otherwise one horizontal band of it every ``search_interval``
+frames, the bands in turn, so the whole frame is searched every ``search_interval ×
+search_bands`` frames and no steady frame pays for a whole-frame search. Each sweep of
+the bands takes the next threshold fraction. Pixels of accepted markers are claimed, so no marker is
 reported twice.
 
 Image coordinates: u to the right, v down, pixel centres at integers (the centre of a
@@ -55,6 +58,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from navlab.vision import _whycon_kernels as _k
+from navlab.vision._whycon_kernels.profile import N_BINS, N_MOM, N_SECTORS, N_ZONES
+from navlab.vision._whycon_kernels.template import TEMPLATE_ROW
 from navlab.vision.detection import MarkerDetection, detections_from_rows
 from navlab.vision.errors import VisionInputError
 from navlab.vision.whycode import NecklaceCode, necklace_code
@@ -159,8 +164,6 @@ class WhyconDetector:
             if cfg.identity_bits
             else None
         )
-        from navlab.vision._whycon_kernels.profile import N_BINS, N_MOM, N_SECTORS, N_ZONES
-
         self._ctx = (
             grey_to_linear(cfg.gamma),
             _blur_table(),
@@ -180,8 +183,6 @@ class WhyconDetector:
         rows = cfg.max_markers + cfg.max_markers  # found markers, then coasting ones
         self._tracks = np.zeros((rows, _k.N_TRACK))
         self._spare = np.zeros((rows, _k.N_TRACK))
-        from navlab.vision._whycon_kernels.template import TEMPLATE_ROW
-
         self._slots = (
             np.zeros((rows, TEMPLATE_ROW)),
             np.zeros((rows, _k.N_RES)),
@@ -235,9 +236,10 @@ class WhyconDetector:
         image : ndarray of shape (H, W), (H, W, 3) or (H, W, 4), uint8
             Grey, BGR or BGRA frame.
         full_search : bool, optional
-            Force (True) or skip (False) this frame's periodic full search for new
-            markers; by default it runs when nothing is tracked or every
-            ``search_interval`` frames. A marker lost in this frame always triggers one.
+            Force a search of the whole frame for new markers (True) or skip this
+            frame's periodic search (False); by default the whole frame is searched
+            when nothing is tracked, and one band of it every ``search_interval``
+            frames. A marker lost in this frame always triggers a whole-frame search.
 
         Returns
         -------
@@ -260,10 +262,20 @@ class WhyconDetector:
         cfg = self._config
         if not cfg.track:
             return self._assemble(gray, self._acquire(gray))
-        if full_search is None:
-            search = self._n_tracks == 0 or self._since_search + 1 >= cfg.search_interval
+        th = (h + cfg.tile_px - 1) // cfg.tile_px
+        band0, band1, reach = 0, th, 0
+        if self._n_tracks == 0:
+            search = full_search is not False
+            fractions = self._acquisition
         else:
-            search = bool(full_search)
+            fractions = self._periodic[(self._searches // cfg.search_bands) % len(self._periodic)]
+            if full_search is None:
+                search = self._since_search + 1 >= cfg.search_interval
+                band = self._searches % cfg.search_bands
+                band0, band1 = band * th // cfg.search_bands, (band + 1) * th // cfg.search_bands
+                reach = max((band1 - band0 + 1) // 2, 2)  # tile rows a new ring may reach out
+            else:
+                search = bool(full_search)
         n, n_next = _k.detect_frame(
             gray.reshape(-1),
             self._lab,
@@ -275,7 +287,10 @@ class WhyconDetector:
             self._tracks,
             self._n_tracks,
             search,
-            self._acquisition if self._n_tracks == 0 else self._periodic[self._searches % len(self._periodic)],
+            band0,
+            band1,
+            reach,
+            fractions,
             self._out,
             self._spare,
             self._tiles,

@@ -111,8 +111,15 @@ class WhyconConfig:
         Frames a marker that was not found is still looked for around where its last
         motion puts it, every frame (45); 0 forgets it at once.
     search_interval : int
-        A full search runs at least every this many frames, to find new markers (5);
-        1 searches every frame.
+        Frames between the steps of the search for new markers (3); 1 searches every
+        frame. A marker lost in a frame makes that frame search all of it.
+    search_bands : int
+        Each step searches one of this many horizontal bands of the frame, in turn
+        (8), so that no frame pays for a whole-frame search; the whole frame is
+        searched every ``search_interval × search_bands`` frames. A new marker is
+        found from the band its centre lies in if its outer radius is at most half a
+        band or two tiles, whichever is more (32 px at 640×480); larger ones when
+        nothing is tracked. 1 searches the whole frame at every step.
     acquisition_passes : int
         Full searches of a stateless detection (and of a tracking detector with
         nothing tracked), at local thresholds of 0.5, 0.25, 0.12, 0.75, 0.35 of the
@@ -164,7 +171,8 @@ class WhyconConfig:
     track_window: float = 2.0
     threshold_retries: int = 3
     coast_frames: int = 45
-    search_interval: int = 5
+    search_interval: int = 3
+    search_bands: int = 8
     acquisition_passes: int = 3
     tile_px: int = 16
     search_stride: int = 2
@@ -205,6 +213,7 @@ class WhyconConfig:
         self._check_int("threshold_retries", 0, 16)
         self._check_int("coast_frames", 0, 10_000)
         self._check_int("search_interval", 1)
+        self._check_int("search_bands", 1, 64)
         self._check_int("acquisition_passes", 1, len(SEARCH_FRACTIONS))
         self._check_int("search_stride", 1, 4)
         self._check_int("tile_px", 4, 256)
@@ -249,7 +258,7 @@ class WhyconConfig:
 
     @property
     def acquisition_fractions(self) -> tuple[float, ...]:
-        """Local-threshold fractions of a search with nothing tracked (see ``acquisition_passes``)."""
+        """Local-threshold fractions of a search with nothing tracked (``acquisition_passes``)."""
         return SEARCH_FRACTIONS[: self.acquisition_passes]
 
 
@@ -293,7 +302,9 @@ def kernel_params(cfg: WhyconConfig) -> NDArray[np.float64]:
     prm[_k.PRM_MAX_RESIDUAL] = cfg.max_profile_residual
     prm[_k.PRM_OFFSET_ABS] = cfg.centre_offset_tolerance_abs
     # A WhyCode centre's white teeth move its centroid off the centre by up to ~0.05·a.
-    prm[_k.PRM_OFFSET_RATIO] = cfg.centre_offset_tolerance_ratio + (0.06 if cfg.identity_bits else 0.0)
+    prm[_k.PRM_OFFSET_RATIO] = cfg.centre_offset_tolerance_ratio + (
+        0.06 if cfg.identity_bits else 0.0
+    )
     prm[_k.PRM_MIN_SECTORS] = cfg.min_sectors
     prm[_k.PRM_MIN_MARGIN_SECTORS] = cfg.min_margin_sectors
     prm[_k.PRM_SECTOR_CONTRAST] = cfg.sector_contrast

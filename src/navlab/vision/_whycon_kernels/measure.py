@@ -38,8 +38,8 @@ from navlab.vision._whycon_kernels.layout import (
     PRM_MAX_RESIDUAL,
     PRM_MIN_CONTRAST,
     PRM_MIN_MARGIN_SECTORS,
-    PRM_MIN_SEMI_AXIS,
     PRM_MIN_SECTORS,
+    PRM_MIN_SEMI_AXIS,
     PRM_OFFSET_ABS,
     PRM_OFFSET_RATIO,
     PRM_OUTER_ONLY,
@@ -106,6 +106,7 @@ from navlab.vision._whycon_kernels.profile import (
     M_Y,
     M_YY,
     N_PAR,
+    N_ZONES,
     P_F,
     P_K,
     P_M,
@@ -120,15 +121,14 @@ from navlab.vision._whycon_kernels.profile import (
     PAPER_NONE,
     SHAPE_DISC,
     SHAPE_SQUARE,
-    N_ZONES,
     Z_DISC,
     Z_MARGIN,
     Z_N,
     Z_R,
     Z_RING,
     Z_SUM,
-    model_value,
     fit_profile,
+    model_value,
     sample_marker,
 )
 
@@ -139,7 +139,8 @@ POLISH_ITERATIONS = 15
 S_STARTS = (0.5, 1.0, 2.0)
 WIDE = 2.2
 RATIO_CHI2 = 9.0  # three standard deviations
-RESOLVED = 2.0  # a white centre of a radius of this many blurs tells its own blur  # first look at a new candidate out to this many outer radii
+PAPER_APART = 5.0  # a paper edge this many of its blurs beyond the profile does not reach it
+RESOLVED = 2.0  # a white centre of a radius of this many blurs tells its own blur
 
 
 @njit(cache=True, error_model="numpy")
@@ -229,8 +230,10 @@ def _profile_edges(bins, bin_w, r0, ratio):
 
 @njit(cache=True, error_model="numpy")
 def _paper_edge(bins, bin_w, r_out, blur, noise):
-    """Where the profile beyond the ring drops from paper to floor: radius of the half-way
-    crossing, px, or 0 if it does not drop (white as far as measured)."""
+    """Radius where the profile beyond the ring drops from paper to floor, px.
+
+    The half-way crossing, or 0 if it does not drop (white as far as measured).
+    """
     nb = bins.shape[0]
     start = int((r_out + 2.5 * blur + 0.5) / bin_w)
     white = -1.0
@@ -338,8 +341,10 @@ def _fit_new(table, bins, bin_w, r0, ratio, white, black, p, se):
 
 @njit(cache=True, error_model="numpy")
 def _sectors_good(table, sectors, p, mode, frac):
-    """Sectors whose centre → ring step, and whose ring → margin step, reach ``frac`` of
-    the fitted model's: returns (inner count, margin count).
+    """Sectors with the ring's steps: returns (inner count, margin count).
+
+    Counted are the sectors whose centre → ring step, and whose ring → margin step,
+    reach ``frac`` of the fitted model's.
 
     A sector without pixels in a zone (a tiny marker's centre) takes the zone's mean
     over all sectors.
@@ -374,8 +379,10 @@ def _sectors_good(table, sectors, p, mode, frac):
 
 @njit(cache=True, error_model="numpy")
 def _unresolved(p, tie, blur_prior):
-    """Whether a marker's white centre is too small against the camera's blur to measure
-    the blur itself (radius under RESOLVED blurs): its fit then holds the camera's."""
+    """Whether a marker's white centre is too small against the camera's blur to measure it.
+
+    True for a centre radius under RESOLVED blurs: its fit then holds the camera's blur.
+    """
     return blur_prior > 0.0 and tie > 0.0 and tie * p[P_RO] < RESOLVED * blur_prior
 
 
@@ -456,6 +463,7 @@ def measure(img, w, h, lut, table, prm, res, prior, has_prior, bins, sectors, mo
         edge_r = math.sqrt(a * b)
     r0 = math.sqrt(a * b)
     mode = PAPER_FIXED if has_prior and p[P_M] > 0.0 else PAPER_NONE
+    fit_mode = mode  # a paper edge too far out to pull the ring's edge is left out of the fit
     passes = 1 if has_prior else 2
     cost = 0.0
     n_px = 0
@@ -469,7 +477,11 @@ def measure(img, w, h, lut, table, prm, res, prior, has_prior, bins, sectors, mo
         if not has_prior and k == 0:  # far enough to see a paper edge and the floor beyond
             r_max = max(r_max, (1.0 + (WIDE - 1.0) * b / a) * r0 + 3.0)
         elif mode != PAPER_NONE:
-            r_max = max(r_max, p[P_M] * p[P_RO] + 2.0 * p[P_SP] + 1.5)
+            paper_blur = p[P_S] if p[P_SHAPE] == SHAPE_SQUARE else p[P_SP]
+            if p[P_M] * p[P_RO] - r_max < PAPER_APART * paper_blur:
+                r_max = max(r_max, p[P_M] * p[P_RO] + 2.0 * p[P_SP] + 1.5)
+            else:
+                fit_mode = PAPER_NONE
         bin_w = min(max(r0 / 40.0, 0.25), 2.0)
         n_px = sample_marker(
             img, w, h, lut, cx, cy, a, b, angle, r_max / r0, bin_w, ratio, edge_r, edge_half,
@@ -484,8 +496,11 @@ def measure(img, w, h, lut, table, prm, res, prior, has_prior, bins, sectors, mo
             if hold:
                 p[P_S] = prm[PRM_BLUR_PRIOR]
             cost = fit_profile(
-                table, bins, p, mode, TRACK_ITERATIONS, lo_r, hi_r, no_se, tie, hold
+                table, bins, p, fit_mode, TRACK_ITERATIONS, lo_r, hi_r, no_se, tie, hold
             )
+            if fit_mode != mode:  # the paper and the floor beyond it as last measured
+                p[P_M] = prior[T_PAPER]
+                p[P_F] = prior[T_FLOOR]
             radius = p[P_RO]
             break
         if k == 0:

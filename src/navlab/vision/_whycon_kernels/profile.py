@@ -26,7 +26,8 @@ with K the ink level, D(r; m·R_o) replaced by the mean of discs of radius
 m·R_o/cos θ, θ ∈ [0, π/4], for square paper (the radial profile of a square), and the
 edge of disc-shaped paper blurred by its own s_p ≥ s (a ragged cut). Levenberg–Marquardt on
 (R_o, R_i, s, F, W, K[, m, s_p]), the levels solved exactly at every step (variable
-projection). Without a paper edge (F = W) the model has five parameters. The two radii are fitted apart: a
+projection). Without a paper edge (F = W) the model has five parameters. The two radii
+are fitted apart: a
 tone curve, a threshold or a misfit of the edge shape moves both edges of the ring
 by the same amount in opposite directions, so (R_o + R_i)/(1 + r) is the unbiased
 outer radius for a marker of diameter ratio r, and R_i/R_o checks that ratio.
@@ -89,6 +90,7 @@ SHAPE_SQUARE = 1.0
 # that neighbouring radii are closer than the blur).
 SQ_MIN_NODES = 4
 SQ_MAX_NODES = 32
+SQ_REACH = 6.0  # a disc edge this many blurs from r is 0 or 1 there (to 1e-9)
 # fit modes
 PAPER_NONE = 0  # F = W: white around the ring as far as the profile reaches
 PAPER_FIXED = 1  # paper edge at m·R_o with m held
@@ -231,16 +233,33 @@ def _square_nodes(half, s):
 
 
 @njit(cache=True, error_model="numpy")
+def _square_span(r, half, s, n, step):
+    """The nodes j0 ≤ j < j1 of the square's quadrature that need computing at r.
+
+    Their disc edges H/cos θ_j lie within SQ_REACH blurs of r; the nodes below j0 are 0
+    at r, those from j1 on are 1.
+    """
+    lo = r - SQ_REACH * s
+    hi = r + SQ_REACH * s
+    t_lo = math.acos(half / lo) if lo > half else 0.0
+    t_hi = math.acos(half / hi) if hi > half else 0.0
+    j0 = min(max(int(math.floor(t_lo / step - 0.5)), 0), n)
+    j1 = min(int(math.floor(t_hi / step - 0.5)) + 1, n)
+    return j0, max(j1, j0)
+
+
+@njit(cache=True, error_model="numpy")
 def paper_profile(table, r, half, s, shape):
     """The blurred paper at r: (value, ∂/∂half, ∂/∂s) for a disc or square of size ``half``."""
     if shape == SHAPE_DISC:
         return disc_profile(table, r, half, s)
     n = _square_nodes(half, s)
     step = (0.25 * math.pi) / n
-    v = 0.0
+    j0, j1 = _square_span(r, half, s, n, step)
+    v = float(n - j1)
     dv_h = 0.0
     dv_s = 0.0
-    for j in range(n):
+    for j in range(j0, j1):
         inv_cos = 1.0 / math.cos((j + 0.5) * step)
         d, d_r, d_s = disc_profile(table, r, half * inv_cos, s)
         v += d
@@ -256,8 +275,9 @@ def paper_value(table, r, half, s, shape):
         return disc_value(table, r, half, s)
     n = _square_nodes(half, s)
     step = (0.25 * math.pi) / n
-    v = 0.0
-    for j in range(n):
+    j0, j1 = _square_span(r, half, s, n, step)
+    v = float(n - j1)
+    for j in range(j0, j1):
         v += disc_value(table, r, half / math.cos((j + 0.5) * step), s)
     return v / n
 

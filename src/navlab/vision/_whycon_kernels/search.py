@@ -27,8 +27,6 @@ from navlab.vision._whycon_kernels.fill import (
     new_pass,
     scalar_map,
 )
-from navlab.vision._whycon_kernels.measure import RESOLVED, measure
-from navlab.vision._whycon_kernels.moments import ellipse_from_moments
 from navlab.vision._whycon_kernels.layout import (
     C_LOST,
     C_NEXT,
@@ -43,12 +41,12 @@ from navlab.vision._whycon_kernels.layout import (
     PRM_COAST,
     PRM_DISC_FIRST,
     PRM_MAX_MARKERS,
-    PRM_MAX_SIZE,
-    PRM_MIN_INNER,
-    PRM_RATIO,
-    PRM_MIN_CONTRAST,
     PRM_MAX_RESIDUAL,
+    PRM_MAX_SIZE,
+    PRM_MIN_CONTRAST,
+    PRM_MIN_INNER,
     PRM_MIN_SIZE,
+    PRM_RATIO,
     PRM_RETRIES,
     PRM_ROUND_TOL,
     PRM_SEARCH_STRIDE,
@@ -65,12 +63,12 @@ from navlab.vision._whycon_kernels.layout import (
     R_BCY,
     R_BLACK,
     R_BLUR,
+    R_CIRC,
     R_CX,
     R_CY,
+    R_DISC_MEAN,
     R_FIT_RI,
     R_FIT_RO,
-    R_CIRC,
-    R_DISC_MEAN,
     R_FLOOR,
     R_IA,
     R_IB,
@@ -126,7 +124,8 @@ from navlab.vision._whycon_kernels.layout import (
     T_VY,
     T_WHITE,
 )
-from navlab.vision._whycon_kernels.measure import to_grey
+from navlab.vision._whycon_kernels.measure import RESOLVED, measure, to_grey
+from navlab.vision._whycon_kernels.moments import ellipse_from_moments
 from navlab.vision._whycon_kernels.profile import (
     N_PAR,
     P_F,
@@ -176,13 +175,14 @@ TEMPLATE_SCALE = 0.05  # … or before its apparent size has changed by this fra
 @njit(cache=True, error_model="numpy")
 def scan_box(
     img, lab, w, h, x0, y0, x1, y1, tmap, tsh, tw, base, claim, ctr, runs, prm, limit, seeds,
-    out, stride,
+    out, stride, fy0, fy1,
 ):  # fmt: skip
     """Test every dark component met in the box (x0, y0)–(x1, y1) as a ring candidate.
 
     Scans every ``stride``-th row and column (a dark ring at least ``stride`` px wide
     is always met); each dark pixel not yet in a segment of the pass ``base`` starts
-    a candidate: its ring is filled and, if big enough, tested (:func:`test_ring`).
+    a candidate: its ring is filled (within the rows fy0..fy1: a ring reaching beyond
+    them is no candidate) and, if big enough, tested (:func:`test_ring`).
     For each candidate that passes, up to ``len(seeds)``, ``seeds`` gets a row
     (seed x, seed y, darkest ring pixel x, y) and ``out`` its measurement; candidates
     stay labelled, unclaimed. Returns the number of candidates that passed.
@@ -208,7 +208,7 @@ def scan_box(
             ctr[C_NEXT] = seg + 1
             flood_fill(
                 img, lab, w, h, x, y, dark, seg, tmap, tsh, tw, base, claim, runs, zero, limit,
-                zero, zero, w - 1, h - 1, st_o, False,
+                zero, fy0, w - 1, fy1, st_o, False,
             )  # fmt: skip
             if st_o[S_FLAGS] != 0 or st_o[S_N] < min_size:
                 continue
@@ -227,9 +227,9 @@ def scan_box(
 @njit(cache=True, error_model="numpy")
 def search_region(
     img, lab, w, h, x0, y0, x1, y1, tmap, tsh, tw, base, claim, ctr, runs, prm, out, n_out,
-    max_out, ctx, prior,
+    max_out, ctx, prior, fy0, fy1,
 ):  # fmt: skip
-    """Full search of the box (x0, y0)–(x1, y1) for new markers.
+    """Full search of the box (x0, y0)–(x1, y1) for new markers (fills within rows fy0..fy1).
 
     Every dark component is a candidate (:func:`scan_box`); after the scan, the
     candidates that passed are verified at their own threshold (:func:`verify`, which
@@ -247,7 +247,7 @@ def search_region(
     stride = max(np.int64(prm[PRM_SEARCH_STRIDE]), np.int64(1))
     n_cand = scan_box(
         img, lab, w, h, x0, y0, x1, y1, tmap, tsh, tw, base, claim, ctr, runs, prm, limit,
-        seeds, cand, stride,
+        seeds, cand, stride, fy0, fy1,
     )  # fmt: skip
     kept = 0
     for i in range(n_cand):
@@ -340,7 +340,7 @@ def track_one(img, lab, w, h, trk, claim, ctr, runs, prm, res, st_o, st_i, seeds
             base = new_pass(ctr)
             n_cand = scan_box(
                 img, lab, w, h, wx0, wy0, wx1, wy1, tmap, tsh, one, base, claim, ctr, runs, prm,
-                limit, seeds, cand, one,
+                limit, seeds, cand, one, np.int64(0), h - 1,
             )  # fmt: skip
             if n_cand == 0:
                 continue
@@ -485,29 +485,43 @@ def scan_discs(
 
 @njit(cache=True, error_model="numpy")
 def full_search(
-    img, lab, w, h, runs, ctr, prm, claim, fractions, out, n_out, tiles, ctx, disc_first
-):
+    img, lab, w, h, runs, ctr, prm, claim, fractions, out, n_out, tiles, ctx, disc_first,
+    band0, band1, reach,
+):  # fmt: skip
     """Full searches against local thresholds, one per fraction of the tiles' grey range.
 
-    ``tiles`` is ``(tmap, lo, hi)``: int32 scratch arrays of one entry per tile. With
-    ``disc_first`` (and ``PRM_DISC_FIRST``) each pass also looks for markers from their
-    centres (:func:`scan_discs`). Returns the new ``n_out``.
+    ``tiles`` is ``(tmap, lo, hi)``: int32 scratch arrays of one entry per tile. The
+    rows of the tile rows band0 ≤ ty < band1 are searched (all of them: 0, th); a
+    ring met there may reach ``reach`` tile rows beyond it (thresholds are set that
+    far), so a marker up to that radius is found from the band its centre lies in. With
+    ``disc_first`` (and ``PRM_DISC_FIRST``) each pass of a whole-frame search also
+    looks for markers from their centres (:func:`scan_discs`). Returns the new ``n_out``.
     """
     tmap, lo, hi = tiles
     max_out = min(np.int64(prm[PRM_MAX_MARKERS]), out.shape[0])
     zero = np.int64(0)
     tsh = np.int64(prm[PRM_TILE_SHIFT])
+    th = (h + (1 << tsh) - 1) >> tsh
+    band0 = max(band0, zero)
+    band1 = min(band1, th)
+    whole = band0 == 0 and band1 == th
+    ty0 = max(band0 - reach, zero)
+    ty1 = min(band1 + reach, th)
+    y0 = band0 << tsh
+    y1 = min(band1 << tsh, h) - 1
+    fy0 = ty0 << tsh
+    fy1 = min(ty1 << tsh, h) - 1
     dummy = np.zeros(N_TRACK)
     for f in fractions:
-        if n_out >= max_out:
+        if n_out >= max_out or y1 < y0:
             break
-        tw = local_thresholds(img, w, h, tsh, prm[PRM_MIN_CONTRAST], f, tmap, lo, hi)
+        tw = local_thresholds(img, w, h, tsh, prm[PRM_MIN_CONTRAST], f, tmap, lo, hi, ty0, ty1)
         base = new_pass(ctr)
         n_out = search_region(
-            img, lab, w, h, zero, zero, w - 1, h - 1, tmap, tsh, tw, base, claim, ctr, runs,
-            prm, out, n_out, max_out, ctx, dummy,
+            img, lab, w, h, zero, y0, w - 1, y1, tmap, tsh, tw, base, claim, ctr, runs,
+            prm, out, n_out, max_out, ctx, dummy, fy0, fy1,
         )  # fmt: skip
-        if disc_first and prm[PRM_DISC_FIRST] > 0.0 and n_out < max_out:
+        if whole and disc_first and prm[PRM_DISC_FIRST] > 0.0 and n_out < max_out:
             base = new_pass(ctr)
             n_out = scan_discs(
                 img, lab, w, h, tmap, tsh, tw, base, claim, ctr, runs, prm, out, n_out, max_out,
@@ -518,8 +532,11 @@ def full_search(
 
 @njit(cache=True, error_model="numpy")
 def frame_blur(out, n, fallback):
-    """The camera's blur: the median fitted blur of the well-resolved markers of ``out[:n]``
-    (white centre of a radius of WELL_RESOLVED blurs or more), else ``fallback``, px."""
+    """The camera's blur, px: the median fitted blur of the well-resolved markers.
+
+    Those of ``out[:n]`` with a white centre of a radius of WELL_RESOLVED blurs or
+    more; ``fallback`` if there are none.
+    """
     values = np.empty(max(n, 1))
     k = 0
     for i in range(n):
@@ -534,8 +551,11 @@ def frame_blur(out, n, fallback):
 
 @njit(cache=True, error_model="numpy")
 def remeasure_unresolved(img, w, h, prm, out, start, n, ctx):
-    """Measure again, holding the camera's blur, the new markers of ``out[start:n]`` whose
-    centre was too small to measure their own blur (see measure's RESOLVED)."""
+    """Measure again, holding the camera's blur, the new markers too small to tell theirs.
+
+    Those of ``out[start:n]`` whose centre was too small to measure their own blur
+    (see measure's RESOLVED).
+    """
     prior = prm[PRM_BLUR_PRIOR]
     if prior <= 0.0 or prm[PRM_SUBPIXEL] <= 0.0:
         return
@@ -566,12 +586,21 @@ def _fit_params(row, p):
 
 
 @njit(cache=True, error_model="numpy")
-def _template_due(trk, prm):
-    """Whether the track is followed by its template this frame (not measured afresh)."""
+def _template_due(trk, prm, renew):
+    """Whether the track is followed by its template this frame (not measured afresh).
+
+    A template that has served TEMPLATE_AGE frames is renewed by a measurement when
+    ``renew`` (the caller allows one renewal per frame, so that the markers found
+    together are not all measured again in the same frame); returns (follow, renewed).
+    """
     if prm[PRM_SUBPIXEL] <= 0.0 or trk[T_LOST] != 0.0 or trk[T_TPL_RO] <= 0.0:
-        return False
+        return False, False
     scale = trk[T_RO] / trk[T_TPL_RO]
-    return trk[T_AGE] < TEMPLATE_AGE and abs(scale - 1.0) < TEMPLATE_SCALE
+    if abs(scale - 1.0) >= TEMPLATE_SCALE:
+        return False, False
+    if trk[T_AGE] >= TEMPLATE_AGE and renew:
+        return False, True
+    return True, False
 
 
 @njit(cache=True, error_model="numpy")
@@ -614,16 +643,19 @@ def _follow(img, w, h, lut, tpl, trk, last, prm, res, g):
     res[R_FLOOR] = gain * tpl[H_FLOOR] + off
     res[R_RESIDUAL] = g[G_RMS]
     res[R_NEXT_THR] = to_grey(lut, 0.5 * (res[R_WHITE] + res[R_BLACK]))
+    res[R_THR] = res[R_NEXT_THR]  # not segmented: the midpoint of its levels in this frame
     res[R_TEMPLATE] = 1.0
     return True
 
 
 @njit(cache=True, error_model="numpy")
 def detect_frame(
-    img, lab, w, h, runs, ctr, prm, tracks, n_tracks, search, fractions, out, new_tracks, tiles,
-    ctx, slots,
+    img, lab, w, h, runs, ctr, prm, tracks, n_tracks, search, band0, band1, band_reach, fractions,
+    out, new_tracks, tiles, ctx, slots,
 ):  # fmt: skip
-    """One frame: track the known markers, then (if asked or if one was lost) a full search.
+    """One frame: track the known markers, then search a band of it (or all) for new ones.
+
+    The search runs if asked, or over all of the frame if a marker was lost in it.
 
     ``tracks[:n_tracks]`` are the markers of the previous frames (``T_*`` columns),
     coasting ones included. A track with a template is first followed by it
@@ -632,11 +664,13 @@ def detect_frame(
     (``R_*`` columns): tracked ones first, in track order, then new ones in scan order.
     ``new_tracks`` receives the tracks for the next frame: one per found marker (in
     ``out`` order), then the coasting ones. ``slots`` is ``(templates, last rows,
-    used)``, indexed by the tracks' T_SLOT. ``ctr[C_LOST]`` receives the number of
-    tracks lost in this frame, ``ctr[C_SEARCHED]`` whether a full search ran. Returns
-    (markers, next tracks).
+    used)``, indexed by the tracks' T_SLOT. With ``search``, the tile rows band0 ≤ ty <
+    band1 are searched for new markers up to ``band_reach`` tile rows in radius
+    (:func:`full_search`; 0, th the whole frame).
+    ``ctr[C_LOST]`` receives the number of tracks lost in this frame, ``ctr[C_SEARCHED]``
+    whether a search ran. Returns (markers, next tracks).
     """
-    templates, last, used = slots
+    templates, last, _ = slots
     lut = ctx[0]
     claim = begin_frame(lab, ctr)
     max_out = min(np.int64(prm[PRM_MAX_MARKERS]), out.shape[0])
@@ -645,9 +679,12 @@ def detect_frame(
     found = np.zeros(n_tracks, dtype=np.bool_)
     g = np.empty(N_G)
     n_follow = 0
+    renew = True
     for i in range(min(n_tracks, max_out)):
         trk = tracks[i]
-        if _template_due(trk, prm):
+        follow, renewed = _template_due(trk, prm, renew)
+        renew = renew and not renewed
+        if follow:
             slot = np.int64(trk[T_SLOT])
             if _follow(img, w, h, lut, templates[slot], trk, last[slot], prm, pending[i], g):
                 followed[i] = True
@@ -687,10 +724,14 @@ def detect_frame(
             n_out += 1
     ctr[C_LOST] = lost
     ctr[C_SEARCHED] = 0
-    if (search or lost > 0) and n_out < max_out:
+    if lost > 0:  # a marker that jumped: the whole frame, now
+        band0 = np.int64(0)
+        band1 = np.int64(h)
+        search = True
+    if search and n_out < max_out:
         start = n_out
         n_out = full_search(img, lab, w, h, runs, ctr, prm, claim, fractions, out, n_out, tiles,
-                            ctx, n_tracks == 0)  # fmt: skip
+                            ctx, n_tracks == 0, band0, band1, band_reach)  # fmt: skip
         for k in range(start, n_out):
             out[k, R_TEMPLATE] = 0.0
         if prm[PRM_BLUR_PRIOR] <= 0.0:
@@ -708,7 +749,7 @@ def search_frame(img, lab, w, h, runs, ctr, prm, fractions, out, tiles, ctx):
     """A stateless detection: full searches at each threshold fraction. Returns the count."""
     claim = begin_frame(lab, ctr)
     n = full_search(img, lab, w, h, runs, ctr, prm, claim, fractions, out, np.int64(0), tiles,
-                    ctx, True)  # fmt: skip
+                    ctx, True, np.int64(0), np.int64(h), np.int64(0))  # fmt: skip
     for k in range(n):
         out[k, R_TEMPLATE] = 0.0
     prm[PRM_BLUR_PRIOR] = frame_blur(out, n, 0.0)

@@ -125,7 +125,7 @@ def paint_claim(lab, w, h, cx, cy, a, b, angle, q, claim):
 
 @njit(cache=True, error_model="numpy")
 def _chord(ea, eb, ec, fy, q2):
-    """x offsets (left, right) where the ellipse row at fy meets q² = const; (1, 0) if none."""
+    """X offsets (left, right) where the ellipse row at fy meets q² = const; (1, 0) if none."""
     disc = eb * eb * fy * fy - ea * (ec * fy * fy - q2)
     if disc < 0.0:
         return 1.0, 0.0
@@ -135,8 +135,11 @@ def _chord(ea, eb, ec, fy, q2):
 
 @njit(cache=True, error_model="numpy", fastmath=True)
 def _accumulate(buf, m, jtj, jtr):
-    """Add the normal equations of ``m`` buffered pixels (rows 0–6 the Jacobian, 7 the
-    residual) to ``jtj`` (7, 7, lower triangle) and ``jtr``; returns Σ residual²."""
+    """Add the normal equations of ``m`` buffered pixels; returns Σ residual².
+
+    Rows 0–6 of ``buf`` are the Jacobian, 7 the residual; they go to ``jtj`` (7, 7,
+    lower triangle) and ``jtr``.
+    """
     for u in range(N_TPAR):
         acc = 0.0
         for i in range(m):
@@ -163,7 +166,8 @@ def track_template(img, w, h, lut, tpl, cx, cy, a, b, angle, iterations, out):
     followed) and the gain and offset of the light. The pixels used are those of the
     two edge bands (q within the template's band of 1 and of R_i/R_o), visited row by
     row along their chords. ``iterations`` Gauss–Newton steps (≥ 1); the misfit is that
-    of the last step's pixels. ``out`` (N_G,) receives the centre, the ellipse, its
+    of the last step's pixels after the step (to first order). ``out`` (N_G,) receives
+    the centre, the ellipse, its
     scale against the starting one (√(ab) over the starting √(ab)), gain, offset, the rms
     misfit over the template's contrast and the pixel count. Returns False if the fit
     breaks down (too few pixels, a singular system, a step that leaves the template).
@@ -271,6 +275,11 @@ def track_template(img, w, h, lut, tpl, cx, cy, a, b, angle, iterations, out):
             jtj[u, u] += 1e-9 * (jtj[u, u] + 1.0)
         if not solve_spd(jtj, jtr, N_TPAR, d):
             return False
+        # The misfit after the step, to first order (‖r − J·d‖² = ‖r‖² − dᵀ·Jᵀr for the
+        # Gauss–Newton step): no second pass over the pixels.
+        for u in range(N_TPAR):
+            ss -= d[u] * jtr[u]
+        ss = max(ss, 0.0)
         if abs(d[0]) > 3.0 or abs(d[1]) > 3.0:
             return False
         cx += d[0]

@@ -26,21 +26,28 @@ from numba import njit
 
 
 @njit(cache=True, error_model="numpy")
-def local_thresholds(img, w, h, tsh, min_contrast, fraction, tmap, lo, hi):
-    """Fill ``tmap`` (th·tw,) int32 with the tile thresholds of the frame; returns tw.
+def local_thresholds(img, w, h, tsh, min_contrast, fraction, tmap, lo, hi, ty0, ty1):
+    """Fill ``tmap`` (th·tw,) int32 with the thresholds of the tile rows ty0 ≤ ty < ty1; returns tw.
 
     ``img`` is the flat (H·W,) uint8 frame; tiles are 2^tsh px; a tile's threshold is
-    lo + ``fraction``·(hi − lo) of its 3 × 3 neighbourhood's grey range [lo, hi];
-    ``lo`` and ``hi`` are int32 scratch arrays of at least th·tw entries.
+    lo + ``fraction``·(hi − lo) of its 3 × 3 neighbourhood's grey range [lo, hi] (its
+    neighbours within those rows); ``lo`` and ``hi`` are int32 scratch arrays of at
+    least th·tw entries. The other rows of ``tmap`` are left as they were.
     """
     size = 1 << tsh
     tw = (w + size - 1) >> tsh
     th = (h + size - 1) >> tsh
-    n = tw * th
-    for i in range(n):
+    ty0 = max(ty0, 0)
+    ty1 = min(ty1, th)
+    i0 = ty0 * tw
+    i1 = ty1 * tw
+    n = i1 - i0
+    if n <= 0:
+        return tw
+    for i in range(i0, i1):
         lo[i] = 255
         hi[i] = 0
-    for y in range(0, h, 2):
+    for y in range(ty0 << tsh, min(ty1 << tsh, h), 2):
         row = y * w
         trow = (y >> tsh) * tw
         for tx in range(tw):
@@ -55,13 +62,13 @@ def local_thresholds(img, w, h, tsh, min_contrast, fraction, tmap, lo, hi):
             lo[trow + tx] = mn
             hi[trow + tx] = mx
     # 3 × 3 dilation of the ranges, then the thresholds where there is contrast.
-    for ty in range(th):
+    for ty in range(ty0, ty1):
         for tx in range(tw):
             mn = 255
             mx = 0
             for dy in range(-1, 2):
                 yy = ty + dy
-                if yy < 0 or yy >= th:
+                if yy < ty0 or yy >= ty1:
                     continue
                 for dx in range(-1, 2):
                     xx = tx + dx
@@ -75,17 +82,17 @@ def local_thresholds(img, w, h, tsh, min_contrast, fraction, tmap, lo, hi):
                 tmap[ty * tw + tx] = -1
     # Spread thresholds into the tiles without contrast (mean of defined neighbours).
     missing = 0
-    for i in range(n):
+    for i in range(i0, i1):
         if tmap[i] < 0:
             missing += 1
     if missing == n:
-        for i in range(n):
+        for i in range(i0, i1):
             tmap[i] = 0
         return tw
     while missing > 0:
-        for i in range(n):
+        for i in range(i0, i1):
             lo[i] = tmap[i]
-        for ty in range(th):
+        for ty in range(ty0, ty1):
             for tx in range(tw):
                 i = ty * tw + tx
                 if lo[i] >= 0:
@@ -94,7 +101,7 @@ def local_thresholds(img, w, h, tsh, min_contrast, fraction, tmap, lo, hi):
                 count = 0
                 for dy in range(-1, 2):
                     yy = ty + dy
-                    if yy < 0 or yy >= th:
+                    if yy < ty0 or yy >= ty1:
                         continue
                     for dx in range(-1, 2):
                         xx = tx + dx
