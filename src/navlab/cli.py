@@ -909,6 +909,20 @@ def bench_accuracy(
             at2,
         )  # fmt: skip
     err_console.print(table)
+    second = Table(
+        title="second renderer (ray-cast, plumb_bob, fx 380 px): 55 mm markers at 1–2.5 m"
+    )
+    for col in ("lens blur σ", "detected", "range bias", "mean |depth| mm", "p95 |depth| mm"):
+        second.add_column(col)
+    for blur, case in result["raycast"].items():
+        if "range_bias_pct" not in case:
+            second.add_row(f"{blur} px", f"{case['detected_pct']:.1f} %", "-", "-", "-")
+            continue
+        second.add_row(
+            f"{blur} px", f"{case['detected_pct']:.1f} %", f"{case['range_bias_pct']:+.3f} %",
+            f"{case['depth_mean_m'] * 1e3:.1f}", f"{case['depth_p95_m'] * 1e3:.1f}",
+        )  # fmt: skip
+    err_console.print(second)
     z = result["zfit"]
     if "z_mean_abs_before_m" in z:
         err_console.print(
@@ -930,7 +944,8 @@ def bench_detect(
     if as_json:
         _emit(result)
         return
-    table = Table(title=f"marker detection, median of {result['repeats']} (ms)")
+    load = ", ".join(f"{v:.2f}" for v in result["load_avg"])
+    table = Table(title=f"marker detection, median of {result['repeats']} (ms), load {load}")
     for col in (
         "frame",
         "markers",
@@ -953,6 +968,16 @@ def bench_detect(
             f"{c['aruco_ratio_full']}×", f"{c['aruco_ratio_steady']}×",
         )  # fmt: skip
     err_console.print(table)
+    for c in result["cases"]:
+        if c["whycon_p99_ms"] is None:
+            continue
+        reacquire = ", ".join(f"{k}: {v}" for k, v in c["reacquire_frames"].items())
+        err_console.print(
+            f"moving sequence {c['width']}x{c['height']}, {c['markers']} markers: per frame "
+            f"p50 {c['whycon_p50_ms']:.3f}, p99 {c['whycon_p99_ms']:.3f}, "
+            f"max {c['whycon_max_ms']:.3f} ms; frames to re-acquire a marker hidden for "
+            f"1, 5, 30 frames: {reacquire}"
+        )
 
 
 def main() -> None:

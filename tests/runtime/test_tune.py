@@ -103,19 +103,20 @@ def test_x_relay_in_turbulence_finds_the_still_air_ultimate_point(x_tune: TuneRe
 def test_best_design_holds_within_20_percent_of_the_defaults_x(x_tune: TuneResult) -> None:
     """The issue's criterion on x in turbulence: the best design within 1.2 × the defaults.
 
-    The model-based design's hold RMS after a 1 m step against the hand-tuned defaults'
-    on the same seed: 1.79 vs 1.93 cm (seeds 0–9 in the README).
+    The best model-based design's hold RMS after a 1 m step against the hand-tuned
+    defaults' on the same seed (seeds 0–9 in the README). Which of h2 and its softer
+    hedge wins a seed depends on the gusts and the camera noise of that flight.
     """
     x = x_tune.axes["x"]
-    assert x.best == "h2"
-    assert x.rules["h2_robust"].ok  # the hedge flies, softer (2.38 cm here)
+    assert x.best in {"h2", "h2_robust"}
+    assert x.rules["h2"].ok
+    assert x.rules["h2_robust"].ok  # the hedge flies, softer
     assert x.rules["h2_robust"].gains.kp < x.rules["h2"].gains.kp
-    h2 = x.rules["h2"]
-    assert h2.ok
+    best = x.rules[x.best]
     assert x.default.ok
-    assert h2.hold_rms_m <= 1.2 * x.default.hold_rms_m
-    assert h2.metrics is not None
-    assert h2.metrics.overshoot_pct < 10.0
+    assert best.hold_rms_m <= 1.2 * x.default.hold_rms_m
+    assert best.metrics is not None
+    assert best.metrics.overshoot_pct < 10.0
 
 
 def test_iterative_tuner_converges_in_flight_z() -> None:

@@ -77,7 +77,9 @@ def _component(mask: BoolArray, y: int, x: int) -> BoolArray:
     return np.asarray(labels == labels[y, x])
 
 
-def local_threshold_map(img: NDArray[np.uint8], tile: int, min_contrast: float, fraction: float) -> NDArray[np.int64]:
+def local_threshold_map(
+    img: NDArray[np.uint8], tile: int, min_contrast: float, fraction: float
+) -> NDArray[np.int64]:
     """The kernels' per-pixel local thresholds (see ``_whycon_kernels/tiles.py``), shape (H, W)."""
     h, w = img.shape
     th, tw = -(-h // tile), -(-w // tile)
@@ -165,9 +167,7 @@ def _test(
     imx, imy, *_ = _moments(inner)
     ring_mean = float(img[ring].mean())
     disc_mean = float(img[inner].mean())
-    measure = _Measure(
-        (mx, my), (a, b), angle, (imx, imy), 0.5 * (ring_mean + disc_mean), found_at
-    )
+    measure = _Measure((mx, my), (a, b), angle, (imx, imy), 0.5 * (ring_mean + disc_mean), found_at)
     return inner, measure
 
 
@@ -234,5 +234,3 @@ def reference_search(
                 )
                 break
     return found, claimed
-
-

@@ -56,8 +56,10 @@ def test_rendered_markers_are_located_to_millimetres() -> None:
 
 
 def _fill_growth(a: float, b: float, angle: float, ss: int) -> float:
-    """How far cv2's plain fill of an (a, b) ellipse on an ``ss``-times finer canvas reaches
-    past it: δ of the same-area ellipse (a + δ, b + δ), coarse px."""
+    """How far cv2's plain fill of an (a, b) ellipse reaches past it, coarse px.
+
+    Drawn on an ``ss``-times finer canvas: δ of the same-area ellipse (a + δ, b + δ).
+    """
     shift = 4
     scale = (1 << shift) * ss
     size = int(2 * (max(a, b) + 4) * ss)

@@ -114,9 +114,7 @@ def _screen_capture(rng: np.random.Generator) -> NDArray[np.uint8]:
     """A 1280×720 desktop: wallpaper, windows with title bars, text and round icons."""
     h, w = 720, 1280
     yy, xx = np.mgrid[0:h, 0:w]
-    screen = (90 + 60 * xx / w + 30 * np.sin(yy / 90.0) + rng.normal(0, 3, (h, w))).astype(
-        np.uint8
-    )
+    screen = (90 + 60 * xx / w + 30 * np.sin(yy / 90.0) + rng.normal(0, 3, (h, w))).astype(np.uint8)
     fonts = (cv2.FONT_HERSHEY_SIMPLEX, cv2.FONT_HERSHEY_DUPLEX, cv2.FONT_HERSHEY_PLAIN)
     words = ("Open", "Save", "0.00 %", "@home", "Q&A", "cooloo", "OOO", "e-mail", "100", "O_o")
     for _ in range(6):

@@ -42,7 +42,7 @@ def _render(
     paper as far as the frame goes). Linear light: floor, paper and ink albedo; the
     frame's grey is 230·light^(1/gamma) + noise.
     """
-    half = int(math.ceil(2.4 * radius_px + 4.0 * blur_px + 6.0))
+    half = math.ceil(2.4 * radius_px + 4.0 * blur_px + 6.0)
     size = 2 * half + 1
     centre = (half + rng.uniform(-0.5, 0.5), half + rng.uniform(-0.5, 0.5))
     fine = (np.arange(size * SS) + 0.5) / SS - 0.5  # sample positions, px
@@ -66,7 +66,9 @@ def _size_errors(
 ) -> list[float]:
     """Relative errors of the apparent outer radius, one per rendered marker found."""
     rng = np.random.default_rng(seed)
-    config = WhyconConfig(outer_m=0.055, inner_m=0.020, gamma=float(kwargs.pop("config_gamma", 1.0)))  # type: ignore[arg-type]
+    config = WhyconConfig(
+        outer_m=0.055, inner_m=0.020, gamma=float(kwargs.pop("config_gamma", 1.0))
+    )  # type: ignore[arg-type]
     errors = []
     for radius in radii:
         for _ in range(per_size):
@@ -105,7 +107,9 @@ def test_size_unbiased_on_square_paper(blur_px: float) -> None:
     assert abs(float(np.mean(errors))) <= 0.003
 
 
-@pytest.mark.parametrize(("gamma", "ink", "paper"), [(2.2, 0.04, 1.0), (1.0, 0.3, 1.0), (1.0, 0.04, 0.5)])
+@pytest.mark.parametrize(
+    ("gamma", "ink", "paper"), [(2.2, 0.04, 1.0), (1.0, 0.3, 1.0), (1.0, 0.04, 0.5)]
+)
 def test_size_unbiased_for_tone_and_contrast(gamma: float, ink: float, paper: float) -> None:
     """An sRGB-like tone curve (configured), grey ink, greyish paper: still ≤ 0.3 %."""
     errors = _size_errors(
@@ -116,8 +120,11 @@ def test_size_unbiased_for_tone_and_contrast(gamma: float, ink: float, paper: fl
 
 
 def test_unconfigured_tone_curve_is_not_silently_accepted() -> None:
-    """The tone curve matters: blurred gamma-2.2 frames measured as linear are rejected
-    (their fitted ratio is off) or, for large markers, measured off by more than 0.3 %."""
+    """The tone curve matters: blurred gamma-2.2 frames measured as linear are caught.
+
+    They are rejected (their fitted ratio is off) or, for large markers, measured off
+    by more than 0.3 %.
+    """
     errors = _size_errors((9.0, 15.0, 30.0), 1.0, gamma=2.2, config_gamma=1.0, floor=0.3)
     assert len(errors) < 15 or abs(float(np.mean(errors))) > 0.003
 

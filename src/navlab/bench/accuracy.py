@@ -279,7 +279,7 @@ def measure_raycast(blur_px: float, *, frames: int = 12, seed: int = 0) -> dict[
                     [math.sin(tilt) * math.cos(az), math.sin(tilt) * math.sin(az), -math.cos(tilt)]
                 )
                 markers.append(PrintedMarker(np.array([x, y, z]), normal))
-        image = render_raycast(k, dist, width, height, markers, rng, blur_px=blur_px)
+        image = render_raycast(k, dist, width, height, markers, rng=rng, blur_px=blur_px)
         observations = localizer.locate_all(detect_markers(image, config))
         for m in markers:
             samples += 1
@@ -310,8 +310,11 @@ def measure_raycast(blur_px: float, *, frames: int = 12, seed: int = 0) -> dict[
 
 
 def bench_accuracy(*, frames: int = 30, seed: int = 0) -> dict[str, Any]:
-    """Errors for 55/20 and 122/50 mm markers, 55 mm through a fisheye, the z correction,
-    and the range bias on frames of the second renderer at three blurs."""
+    """The accuracy bench: every case, the z correction and the second renderer's range bias.
+
+    Errors for 55/20 and 122/50 mm markers, 55 mm through a fisheye, the z correction,
+    and the range bias on frames of the second renderer at three blurs.
+    """
     small = measure_case("55mm", 0.055, 0.020, frames=frames, seed=seed)
     large = measure_case("122mm", 0.122, 0.050, frames=frames, seed=seed + 1)
     fisheye = measure_case(

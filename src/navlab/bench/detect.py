@@ -42,16 +42,25 @@ from numpy.typing import NDArray
 from navlab.bench.timing import median_time_s
 from navlab.sim.render import Renderer, RenderOptions
 from navlab.sim.scene import DiscMarker, Scene, TexturedPatch, aruco_patch
-from navlab.vision.camera import CameraModel
+from navlab.vision.camera import CameraModel, project_points
+from navlab.vision.whycode import PRINT_MARGIN_M
 from navlab.vision.whycon import WhyconConfig, WhyconDetector, detect_markers
 
-__all__ = ["RESOLUTIONS", "bench_detect", "bench_detect_case"]
+__all__ = [
+    "RESOLUTIONS",
+    "bench_detect",
+    "bench_detect_case",
+    "marker_positions",
+    "moving_sequence",
+]
 
 RESOLUTIONS = ((640, 480), (1280, 720), (1920, 1080))
 MARKER_COUNTS = (1, 3, 10, 30)
 MOVING_FRAMES = 600
 WARMUP_FRAMES = 30
 HIDDEN_FRAMES = (1, 5, 30)
+FPS = 30.0
+CAMERA_HEIGHT_M = 3.0
 OUTER_M = 0.122
 INNER_M = 0.050
 
@@ -64,10 +73,10 @@ def _ratio(baseline_ms: float, ms: float) -> float | None:
     return round(baseline_ms / ms, 1) if ms > 0 else None
 
 
-def _positions(
+def marker_positions(
     rng: np.random.Generator, n: int, width: int, height: int
 ) -> list[NDArray[np.float64]]:
-    """Marker centres 1.5–2.5 m below a 3 m camera, spread on a jittered grid."""
+    """Marker centres 1.5–2.5 m below the camera (CAMERA_HEIGHT_M), spread on a jittered grid."""
     cols = max(1, math.ceil(math.sqrt(n * width / height)))
     rows = max(1, math.ceil(n / cols))
     half_w = 1.6 * math.tan(0.5 * math.radians(80.0))
@@ -100,21 +109,63 @@ def _leaky_detector(module: Any) -> Any:
     return _Detector(families="tag36h11", nthreads=1)
 
 
+def _moving_paths(
+    camera: CameraModel, starts: list[NDArray[np.float64]], seed: int, frames: int
+) -> list[tuple[float, float, float]]:
+    """(radius m, speed m/s, phase rad) of each marker's circle about its start.
+
+    Drawn at random (radius 0.05–0.15 m, speed 0.05–0.3 m/s), then every pair of markers
+    whose papers would touch in the image in some frame (one hiding the other) has its
+    radii halved until none do: the sequence times the detector, not occlusion.
+    """
+    rng = np.random.default_rng(seed)
+    paths = [
+        (rng.uniform(0.05, 0.15), rng.uniform(0.05, 0.3), rng.uniform(0.0, 2.0 * math.pi))
+        for _ in starts
+    ]
+    half = 0.5 * math.sqrt(2.0) * (OUTER_M + 2.0 * PRINT_MARGIN_M)  # the paper's half diagonal
+    fx = float(camera.fx)
+    times = np.arange(frames) / FPS
+    for _ in range(8):
+        centres = []
+        reach = []
+        for p, (radius, speed, phase) in zip(starts, paths, strict=True):
+            angle = phase + speed / radius * times
+            world = np.column_stack(
+                [
+                    p[0] + radius * np.cos(angle),
+                    p[1] + radius * np.sin(angle),
+                    np.full_like(times, p[2]),
+                ]
+            )
+            centres.append(project_points(camera, world))
+            reach.append(half * fx / (CAMERA_HEIGHT_M - p[2]))
+        touching: set[int] = set()
+        for i in range(len(starts)):
+            for j in range(i):
+                gap = np.linalg.norm(centres[i] - centres[j], axis=1).min()
+                if gap < 1.2 * (reach[i] + reach[j]):
+                    touching.update((i, j))
+        if not touching:
+            break
+        paths = [
+            (r / 2.0, v / 2.0, ph) if k in touching else (r, v, ph)
+            for k, (r, v, ph) in enumerate(paths)
+        ]
+    return paths
+
+
 def _moving_scene(
-    starts: list[NDArray[np.float64]], rng_seed: int, t: float, hidden: int | None = None
+    starts: list[NDArray[np.float64]],
+    paths: list[tuple[float, float, float]],
+    t: float,
+    hidden: int | None = None,
 ) -> Scene:
-    """The markers at time ``t`` on their circles (one of them left out if ``hidden``)."""
-    rng = np.random.default_rng(rng_seed)
+    """The markers at time ``t`` s on their circles (one of them left out if ``hidden``)."""
     markers = []
-    for i, p in enumerate(starts):
-        speed = rng.uniform(0.05, 0.3)
-        radius = rng.uniform(0.1, 0.3)
-        phase = rng.uniform(0.0, 2.0 * math.pi)
-        omega = speed / radius
-        angle = phase + omega * t
-        centre = p + radius * np.array(
-            [math.cos(angle) - math.cos(phase), math.sin(angle) - math.sin(phase), 0.0]
-        )
+    for i, (p, (radius, speed, phase)) in enumerate(zip(starts, paths, strict=True)):
+        angle = phase + speed / radius * t
+        centre = p + radius * np.array([math.cos(angle), math.sin(angle), 0.0])
         velocity = speed * np.array([-math.sin(angle), math.cos(angle), 0.0])
         if i != hidden:
             markers.append(
@@ -123,36 +174,49 @@ def _moving_scene(
     return Scene(markers=tuple(markers))
 
 
-def _moving(camera: CameraModel, starts: list[NDArray[np.float64]], seed: int) -> dict[str, Any]:
-    """Per-frame times over a moving sequence, and re-acquisition after hiding a marker."""
+def moving_sequence(
+    camera: CameraModel, starts: list[NDArray[np.float64]], seed: int, frames: int = MOVING_FRAMES
+) -> dict[str, Any]:
+    """The moving fields of a case (module doc): per-frame times and re-acquisition.
+
+    Times every frame of a moving sequence of ``frames`` frames (after WARMUP_FRAMES),
+    then hides one marker for each of HIDDEN_FRAMES and counts the frames until it is
+    reported again.
+    """
     renderer = Renderer(camera, RenderOptions())
     rng = np.random.default_rng(seed)
-    fps = 30.0
-    frames = [
-        renderer.render(_moving_scene(starts, seed, k / fps), rng).image
-        for k in range(WARMUP_FRAMES + MOVING_FRAMES)
+    paths = _moving_paths(camera, starts, seed, WARMUP_FRAMES + frames)
+    rendered = [
+        renderer.render(_moving_scene(starts, paths, k / FPS), rng)
+        for k in range(WARMUP_FRAMES + frames)
     ]
     detector = WhyconDetector(WhyconConfig(outer_m=OUTER_M, inner_m=INNER_M))
     times = []
-    for k, image in enumerate(frames):
+    for k, frame in enumerate(rendered):
         t0 = time.perf_counter()
-        detector.detect(image)
+        detector.detect(frame.image)
         if k >= WARMUP_FRAMES:
             times.append(1000.0 * (time.perf_counter() - t0))
+    # The same sequence with marker 0 left out of frames start … start + hidden − 1 (only
+    # those are rendered again), until it is reported again or 30 frames have passed.
     reacquire: dict[str, int | None] = {}
+    start = 20
     for hidden in HIDDEN_FRAMES:
         detector = WhyconDetector(WhyconConfig(outer_m=OUTER_M, inner_m=INNER_M))
-        start = 20
         late = None
         for k in range(start + hidden + 30):
-            t = k / fps
             gone = start <= k < start + hidden
-            frame = renderer.render(_moving_scene(starts, seed, t, hidden=0 if gone else None), rng)
+            if gone or k >= len(rendered):
+                scene = _moving_scene(starts, paths, k / FPS, hidden=0 if gone else None)
+                frame = renderer.render(scene, rng)
+            else:
+                frame = rendered[k]
             found = detector.detect(frame.image)
-            if k >= start + hidden and late is None:
+            if k >= start + hidden:
                 truth = next(tr for tr in frame.truth if tr.id == 0)
                 if any(math.dist(d.center_px, truth.center_px) < 2.0 for d in found):
                     late = k - (start + hidden)
+                    break
         reacquire[str(hidden)] = late
     arr = np.asarray(times)
     return {
@@ -168,9 +232,9 @@ def bench_detect_case(
 ) -> dict[str, Any]:
     """Time every detector on frames of ``width``×``height`` with ``n_markers`` markers."""
     rng = np.random.default_rng(seed)
-    camera = CameraModel.overhead(3.0, width, height)
+    camera = CameraModel.overhead(CAMERA_HEIGHT_M, width, height)
     renderer = Renderer(camera, RenderOptions(exposure_s=0.0))
-    positions = _positions(rng, n_markers, width, height)
+    positions = marker_positions(rng, n_markers, width, height)
     whycon = Scene(
         markers=tuple(
             DiscMarker(i, p, outer_m=OUTER_M, inner_m=INNER_M) for i, p in enumerate(positions)
@@ -228,7 +292,7 @@ def bench_detect_case(
         "reacquire_frames": None,
     }
     if (width, height) == RESOLUTIONS[0]:
-        moving = _moving(camera, positions, seed)
+        moving = moving_sequence(camera, positions, seed)
     return {
         "width": width,
         "height": height,

@@ -69,8 +69,8 @@ def render_raycast(
     width: int,
     height: int,
     markers: list[PrintedMarker],
-    rng: np.random.Generator,
     *,
+    rng: np.random.Generator,
     blur_px: float = 0.7,
     noise_dn: float = 4.0,
     gamma: float = 1.0,
@@ -111,7 +111,7 @@ def render_raycast(
         The frame.
     """
     light = np.full((height, width), floor)
-    margin = int(math.ceil(4.0 * blur_px)) + 2
+    margin = math.ceil(4.0 * blur_px) + 2
     for m in markers:
         normal = np.asarray(m.normal, dtype=np.float64)
         normal = normal / np.linalg.norm(normal)
@@ -123,10 +123,10 @@ def render_raycast(
         )
         px, _ = cv2.projectPoints(corners, np.zeros(3), np.zeros(3), camera_matrix, dist_coeffs)
         px = px.reshape(-1, 2)
-        u0 = max(int(math.floor(px[:, 0].min())) - margin, 0)
-        v0 = max(int(math.floor(px[:, 1].min())) - margin, 0)
-        u1 = min(int(math.ceil(px[:, 0].max())) + margin + 1, width)
-        v1 = min(int(math.ceil(px[:, 1].max())) + margin + 1, height)
+        u0 = max(math.floor(px[:, 0].min()) - margin, 0)
+        v0 = max(math.floor(px[:, 1].min()) - margin, 0)
+        u1 = min(math.ceil(px[:, 0].max()) + margin + 1, width)
+        v1 = min(math.ceil(px[:, 1].max()) + margin + 1, height)
         if u1 <= u0 or v1 <= v0:
             continue
         offsets = (np.arange(ss) + 0.5) / ss - 0.5
@@ -152,4 +152,5 @@ def render_raycast(
         light[v0:v1, u0:u1] = fine.reshape(v1 - v0, ss, u1 - u0, ss).mean(axis=(1, 3))
     grey = white_dn * np.clip(light, 0.0, None) ** (1.0 / gamma)
     grey += rng.normal(0.0, noise_dn, grey.shape)
-    return np.clip(np.rint(grey), 0, 255).astype(np.uint8)
+    out: NDArray[np.uint8] = np.clip(np.rint(grey), 0, 255).astype(np.uint8)
+    return out

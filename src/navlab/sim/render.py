@@ -530,13 +530,13 @@ class Renderer:
     ) -> tuple[FloatArray, NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]:
         if not markers:
             return _empty_geometry(_k.DISC_COLS)
-        half = np.array([0.5 * m.paper_scale * m.outer_m for m in markers])
+        half = np.array([m.paper_half_m for m in markers])
         extra = np.array(
             [
                 [
                     (0.5 * m.inner_m) ** 2,
                     (0.5 * m.outer_m) ** 2,
-                    0.5 * m.paper_scale * m.outer_m,
+                    m.paper_half_m,
                     m.ink_albedo,
                     m.paper_albedo,
                 ]

@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from enum import Enum
+from typing import cast
 
 import cv2
 import numpy as np
@@ -206,9 +207,8 @@ class DiscMarker:
             raise ValueError(f"inner_m ({inner}) must be smaller than outer_m ({outer})")
         object.__setattr__(self, "outer_m", outer)
         object.__setattr__(self, "inner_m", inner)
-        if self.paper_scale is None:
-            object.__setattr__(self, "paper_scale", 1.0 + 2.0 * PRINT_MARGIN_M / outer)
-        scale = _positive(self.paper_scale, "paper_scale")
+        printed = 1.0 + 2.0 * PRINT_MARGIN_M / outer
+        scale = _positive(printed if self.paper_scale is None else self.paper_scale, "paper_scale")
         if scale < 1.0:
             raise ValueError(f"paper_scale must be >= 1 (paper around the ring), got {scale}")
         object.__setattr__(self, "paper_scale", scale)
@@ -216,6 +216,12 @@ class DiscMarker:
         object.__setattr__(self, "paper_albedo", _albedo(self.paper_albedo, "paper_albedo"))
         if not isinstance(self.kind, MarkerKind):
             raise ValueError(f"kind must be a MarkerKind, got {self.kind!r}")
+
+    @property
+    def paper_half_m(self) -> float:
+        """Half the side of the white paper square, m (``paper_scale`` × ``outer_m`` / 2)."""
+        scale = cast("float", self.paper_scale)  # never None after __post_init__
+        return 0.5 * scale * self.outer_m
 
 
 @dataclass(frozen=True, slots=True, eq=False)
