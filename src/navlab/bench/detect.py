@@ -18,13 +18,14 @@ and the steady-state figures (the ≥ 10× target).
 AprilTag needs ``pupil-apriltags`` (in the ``dev`` extra); without it the field is null.
 
 For the 640×480 cases a *moving sequence* runs too: the markers drift on slow circles
-(0.05–0.3 m/s) through the default sensor model (noise, uneven light, vignetting,
-motion blur), and every frame's ``detect`` call is timed as the detector runs, its
-periodic searches included, over 600 frames after 30 of warm-up: ``whycon_p50_ms``,
-``whycon_p99_ms``, ``whycon_max_ms``. ``reacquire_frames`` hides one marker for 1, 5 or 30
+(0.05–0.3 m/s; circles shrunk where two papers would touch in the image) through the
+default sensor model (noise, uneven light, vignetting, motion blur), and every frame's
+``detect`` call is timed as the detector runs, its periodic searches included, over 600
+frames after 30 of warm-up: ``whycon_p50_ms``, ``whycon_p99_ms``, ``whycon_max_ms``.
+``reacquire_frames`` hides one marker (the first one reported before) for 1, 5 or 30
 frames and counts the frames after it reappears until it is reported again (0: in the
-frame it reappears). Other cases give null there. ``load_avg`` is the machine's load
-when the run started: the figures are medians on a shared machine.
+frame it reappears; null: not within 30). Other cases give null there. ``load_avg`` is
+the machine's load when the run started: the figures are medians on a shared machine.
 """
 
 from __future__ import annotations
@@ -43,6 +44,7 @@ from navlab.bench.timing import median_time_s
 from navlab.sim.render import Renderer, RenderOptions
 from navlab.sim.scene import DiscMarker, Scene, TexturedPatch, aruco_patch
 from navlab.vision.camera import CameraModel, project_points
+from navlab.vision.detection import MarkerDetection
 from navlab.vision.whycode import PRINT_MARGIN_M
 from navlab.vision.whycon import WhyconConfig, WhyconDetector, detect_markers
 
@@ -174,6 +176,11 @@ def _moving_scene(
     return Scene(markers=tuple(markers))
 
 
+def _reported(found: tuple[MarkerDetection, ...], centre_px: NDArray[np.float64]) -> bool:
+    """Whether a detection lies within 2 px of the true centre."""
+    return any(math.dist(d.center_px, centre_px) < 2.0 for d in found)
+
+
 def moving_sequence(
     camera: CameraModel, starts: list[NDArray[np.float64]], seed: int, frames: int = MOVING_FRAMES
 ) -> dict[str, Any]:
@@ -192,29 +199,33 @@ def moving_sequence(
     ]
     detector = WhyconDetector(WhyconConfig(outer_m=OUTER_M, inner_m=INNER_M))
     times = []
+    start = 20
+    target = 0
     for k, frame in enumerate(rendered):
         t0 = time.perf_counter()
-        detector.detect(frame.image)
+        found = detector.detect(frame.image)
         if k >= WARMUP_FRAMES:
             times.append(1000.0 * (time.perf_counter() - t0))
-    # The same sequence with marker 0 left out of frames start … start + hidden − 1 (only
-    # those are rendered again), until it is reported again or 30 frames have passed.
+        if k == start - 1:  # the marker to hide: the first one reported (not hidden by another)
+            seen = [t.id for t in frame.truth if _reported(found, t.center_px)]
+            target = min(seen, default=0)
+    # The same sequence with that marker left out of frames start … start + hidden − 1
+    # (only those are rendered again), until it is reported again or 30 frames have passed.
     reacquire: dict[str, int | None] = {}
-    start = 20
     for hidden in HIDDEN_FRAMES:
         detector = WhyconDetector(WhyconConfig(outer_m=OUTER_M, inner_m=INNER_M))
         late = None
         for k in range(start + hidden + 30):
             gone = start <= k < start + hidden
             if gone or k >= len(rendered):
-                scene = _moving_scene(starts, paths, k / FPS, hidden=0 if gone else None)
+                scene = _moving_scene(starts, paths, k / FPS, hidden=target if gone else None)
                 frame = renderer.render(scene, rng)
             else:
                 frame = rendered[k]
             found = detector.detect(frame.image)
             if k >= start + hidden:
-                truth = next(tr for tr in frame.truth if tr.id == 0)
-                if any(math.dist(d.center_px, truth.center_px) < 2.0 for d in found):
+                truth = next(tr for tr in frame.truth if tr.id == target)
+                if _reported(found, truth.center_px):
                     late = k - (start + hidden)
                     break
         reacquire[str(hidden)] = late
