@@ -23,10 +23,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from enum import Enum
+from typing import cast
 
 import cv2
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from navlab.vision.whycode import PRINT_MARGIN_M
 
 __all__ = [
     "WHYCON_RATIO",
@@ -168,8 +171,11 @@ class DiscMarker:
         World-frame velocity, m/s, for motion blur over the exposure.
     kind : MarkerKind
         Drone, ground robot or floor reference.
-    paper_scale : float
-        Side of the white paper square over ``outer_m`` (default 1.25).
+    paper_scale : float or None
+        Side of the white paper square over ``outer_m``; None (the default): the paper
+        ``navlab markers make`` prints, a margin of
+        :data:`~navlab.vision.whycode.PRINT_MARGIN_M` around the ring (1.55 for a
+        55 mm marker, 1.25 for a 122 mm one).
     ink_albedo, paper_albedo : float
         Reflectance of the print and of the paper, 0..1 (0.05 and 0.85).
 
@@ -186,7 +192,7 @@ class DiscMarker:
     inner_m: float = 0.055 * WHYCON_RATIO
     velocity_m_s: FloatArray = field(default_factory=_zeros3)
     kind: MarkerKind = MarkerKind.DRONE
-    paper_scale: float = 1.25
+    paper_scale: float | None = None
     ink_albedo: float = 0.05
     paper_albedo: float = 0.85
 
@@ -201,7 +207,8 @@ class DiscMarker:
             raise ValueError(f"inner_m ({inner}) must be smaller than outer_m ({outer})")
         object.__setattr__(self, "outer_m", outer)
         object.__setattr__(self, "inner_m", inner)
-        scale = _positive(self.paper_scale, "paper_scale")
+        printed = 1.0 + 2.0 * PRINT_MARGIN_M / outer
+        scale = _positive(printed if self.paper_scale is None else self.paper_scale, "paper_scale")
         if scale < 1.0:
             raise ValueError(f"paper_scale must be >= 1 (paper around the ring), got {scale}")
         object.__setattr__(self, "paper_scale", scale)
@@ -209,6 +216,12 @@ class DiscMarker:
         object.__setattr__(self, "paper_albedo", _albedo(self.paper_albedo, "paper_albedo"))
         if not isinstance(self.kind, MarkerKind):
             raise ValueError(f"kind must be a MarkerKind, got {self.kind!r}")
+
+    @property
+    def paper_half_m(self) -> float:
+        """Half the side of the white paper square, m (``paper_scale`` × ``outer_m`` / 2)."""
+        scale = cast("float", self.paper_scale)  # never None after __post_init__
+        return 0.5 * scale * self.outer_m
 
 
 @dataclass(frozen=True, slots=True, eq=False)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -15,28 +15,14 @@ from navlab.vision.whycode import NecklaceCode, decode_rows
 __all__ = ["MarkerDetection", "detections_from_rows"]
 
 FloatArray = NDArray[np.float64]
-DETECTION_COLUMNS = [  # kernel result columns in MarkerDetection's field order
-    _k.R_CX,
-    _k.R_CY,
-    _k.R_A,
-    _k.R_B,
-    _k.R_ANGLE,
-    _k.R_IA,
-    _k.R_IB,
-    _k.R_ICX,
-    _k.R_ICY,
-    _k.R_NO,
-    _k.R_NI,
-    _k.R_THR,
-    _k.R_ROUND,
-    _k.R_CIRC,
-    _k.R_TRACKED,
-]
 
 
-@dataclass(frozen=True, slots=True)
-class MarkerDetection:
+class MarkerDetection(NamedTuple):
     """One detected marker, in image pixels (u right, v down, pixel centres at integers).
+
+    An immutable value; a :class:`~typing.NamedTuple` rather than a frozen dataclass
+    because a detector builds one per marker per frame: 0.4 µs instead of 2.4 µs, a
+    fifth of a ten-marker frame's budget.
 
     Attributes
     ----------
@@ -54,7 +40,8 @@ class MarkerDetection:
     outer_pixels, inner_pixels : int
         Pixel counts of the thresholded ring and inner disc.
     threshold : int
-        Grey threshold the marker was segmented with, DN.
+        Grey threshold the marker was segmented with, DN (for a marker followed by its
+        template, not segmented, the midpoint of its ink and paper levels in the frame).
     roundness : float
         Test 1 value ρ (1 for an upright ellipse).
     circularity : float
@@ -71,6 +58,11 @@ class MarkerDetection:
         without an id.
     tracked : bool
         Found by tracking a marker of the previous frame (False: by a full search).
+    blur_px : float
+        Standard deviation of the Gaussian blur fitted to the marker's grey-level
+        profile (optics, motion and the pixel together), px; 0 without ``subpixel``.
+    contrast_dn : float
+        Fitted paper level minus ink level, linear DN; 0 without ``subpixel``.
     """
 
     center_px: tuple[float, float]
@@ -86,6 +78,8 @@ class MarkerDetection:
     id: int | None = None
     yaw_rad: float | None = None
     tracked: bool = False
+    blur_px: float = 0.0
+    contrast_dn: float = 0.0
 
     def outer_ellipse_points(self, n: int = 16) -> FloatArray:
         """Points evenly spaced in the ellipse parameter on the outer ellipse.
@@ -160,13 +154,32 @@ def detections_from_rows(
     """
     if len(rows) == 0:
         return ()
-    ids: list[tuple[int | None, float | None]] = [(None, None)] * len(rows)
-    if code is not None:
-        ells = rows[:, [_k.R_CX, _k.R_CY, _k.R_A, _k.R_B, _k.R_ANGLE]]
-        dec = decode_rows(gray, ells, rows[:, _k.R_THR], code, identity_samples)
-        ids = [
-            (int(d[_k.D_ID]), float(d[_k.D_YAW])) if d[_k.D_ID] >= 0 else (None, None) for d in dec
-        ]
+    # The kernels' first N_DETECTION columns are this class's numeric fields, in order.
+    values = rows[:, : _k.N_DETECTION].tolist()
+    if code is None:
+        return tuple(
+            MarkerDetection(
+                (r[0], r[1]),
+                (r[2], r[3]),
+                r[4],
+                (r[5], r[6]),
+                (r[7], r[8]),
+                int(r[9]),
+                int(r[10]),
+                int(r[11]),
+                r[12],
+                r[13],
+                None,
+                None,
+                r[14] > 0.0,
+                r[15],
+                r[16] - r[17],
+            )
+            for r in values
+        )
+    ells = rows[:, [_k.R_CX, _k.R_CY, _k.R_A, _k.R_B, _k.R_ANGLE]]
+    dec = decode_rows(gray, ells, rows[:, _k.R_THR], code, identity_samples)
+    ids = [(int(d[_k.D_ID]), float(d[_k.D_YAW])) if d[_k.D_ID] >= 0 else (None, None) for d in dec]
     return tuple(
         MarkerDetection(
             (r[0], r[1]),
@@ -182,6 +195,8 @@ def detections_from_rows(
             ident,
             yaw,
             r[14] > 0.0,
+            r[15],
+            r[16] - r[17],
         )
-        for r, (ident, yaw) in zip(rows[:, DETECTION_COLUMNS].tolist(), ids, strict=True)
+        for r, (ident, yaw) in zip(values, ids, strict=True)
     )
