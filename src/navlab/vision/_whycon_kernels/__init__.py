@@ -22,6 +22,11 @@ Modules, from the pixels up:
 
 Calls between kernels with array arguments cost reference counting (tens of ns), so
 the per-pixel loops (the fill, the profile pass, the code sampling) make no calls.
+
+Arguments that select a path in a callee (fit modes, iteration counts, flags) are
+passed as run-time values (``np.int64(PAPER_NONE)``, ``w < 0`` for False), never as
+literals: numba compiles a callee once per literal value it is called with, and the
+literal modes of the profile fit alone had made the first frame compile 30 s longer.
 """
 
 from navlab.vision._whycon_kernels import layout

@@ -116,7 +116,7 @@ def test_candidate(
     zero = np.int64(0)  # not a literal 0, which numba would compile a callee for
     flood_fill(
         img, lab, w, h, x, y, base + 1, seg, tmap, tsh, tw, base, claim, runs, zero, limit,
-        zero, zero, w - 1, h - 1, st_o, False,
+        zero, zero, w - 1, h - 1, st_o, w < 0,
     )  # fmt: skip
     if st_o[S_FLAGS] != 0 or st_o[S_N] < prm[PRM_MIN_SIZE]:
         return FAIL_SIZE
@@ -147,7 +147,7 @@ def test_ring(img, lab, w, h, tmap, tsh, tw, base, claim, ctr, runs, prm, st_o, 
     limit = np.int64(prm[PRM_MAX_SIZE])
     flood_fill(
         img, lab, w, h, cx, cy, base, iseg, tmap, tsh, tw, base, claim, runs, r0, limit,
-        x0 + 1, y0 + 1, x1 - 1, y1 - 1, st_i, False,
+        x0 + 1, y0 + 1, x1 - 1, y1 - 1, st_i, w < 0,
     )  # fmt: skip
     fail = _test_pair(st_o, st_i, prm, res)
     if fail != PASSED:
@@ -274,5 +274,5 @@ def verify(img, lab, w, h, x, y, claim, ctr, runs, prm, limit, st_o, st_i, res, 
             runs, prm, limit, st_o, st_i, res,
         )  # fmt: skip
         if passed == PASSED and math.hypot(res[R_BCX] - cx, res[R_BCY] - cy) <= tol:
-            return accept(img, lab, w, h, claim, runs, prm, st_i, res, ctx, prior, False)
+            return accept(img, lab, w, h, claim, runs, prm, st_i, res, ctx, prior, w < 0)
     return False

@@ -265,6 +265,12 @@ def _fit_new(table, bins, bin_w, r0, ratio, white, black, p, se):
     (a square of half-side H is half covered at r ≈ 1.08·H); the better by the
     Bayesian information criterion, cost/σ² + k·ln N.
     """
+    # Run-time values, not literals: numba compiles a callee once per literal argument.
+    none = np.int64(PAPER_NONE)
+    free = np.int64(PAPER_FREE)
+    start_it = np.int64(START_ITERATIONS)
+    polish_it = np.int64(POLISH_ITERATIONS)
+    off = r0 < 0.0  # False
     hi, lo, n_px = _bin_levels(bins, bin_w, r0)
     white = max(white, hi)
     black = max(min(black, lo), 0.0)
@@ -287,11 +293,11 @@ def _fit_new(table, bins, bin_w, r0, ratio, white, black, p, se):
         trial[P_M] = 0.0
         trial[P_SP] = s0
         trial[P_SHAPE] = 0.0
-        c = fit_profile(table, bins, trial, PAPER_NONE, START_ITERATIONS, lo_r, hi_r, no_se, 0.0)
+        c = fit_profile(table, bins, trial, none, start_it, lo_r, hi_r, no_se, 0.0, off)
         if c < best_cost:
             best_cost = c
             p[:] = trial
-    cost_none = fit_profile(table, bins, p, PAPER_NONE, POLISH_ITERATIONS, lo_r, hi_r, se, 0.0)
+    cost_none = fit_profile(table, bins, p, none, polish_it, lo_r, hi_r, se, 0.0, off)
     noise = _noise_var(bins)
     edge = _paper_edge(bins, bin_w, p[P_RO], p[P_S], noise)
     if edge <= 0.0:
@@ -313,13 +319,12 @@ def _fit_new(table, bins, bin_w, r0, ratio, white, black, p, se):
             trial[P_M] = edge / trial[P_RO] / (1.0 if shape == SHAPE_DISC else 1.08)
             trial[P_SP] = plain[P_S]
             trial[P_SHAPE] = shape
-            c = fit_profile(table, bins, trial, PAPER_FREE, START_ITERATIONS, lo_r, hi_r, no_se,
-                            0.0)  # fmt: skip
+            c = fit_profile(table, bins, trial, free, start_it, lo_r, hi_r, no_se, 0.0, off)
             if c < best_start:
                 best_start = c
                 start = trial.copy()
         trial[:] = start
-        c = fit_profile(table, bins, trial, PAPER_FREE, POLISH_ITERATIONS, lo_r, hi_r, se, 0.0)
+        c = fit_profile(table, bins, trial, free, polish_it, lo_r, hi_r, se, 0.0, off)
         # The disc's paper has one parameter more (the blur of its edge) than the square.
         score = c + (penalty if shape == SHAPE_DISC else 0.0)
         if score < score_paper:
@@ -496,7 +501,7 @@ def measure(img, w, h, lut, table, prm, res, prior, has_prior, bins, sectors, mo
             if hold:
                 p[P_S] = prm[PRM_BLUR_PRIOR]
             cost = fit_profile(
-                table, bins, p, fit_mode, TRACK_ITERATIONS, lo_r, hi_r, no_se, tie, hold
+                table, bins, p, fit_mode, np.int64(TRACK_ITERATIONS), lo_r, hi_r, no_se, tie, hold
             )
             if fit_mode != mode:  # the paper and the floor beyond it as last measured
                 p[P_M] = prior[T_PAPER]
@@ -506,7 +511,9 @@ def measure(img, w, h, lut, table, prm, res, prior, has_prior, bins, sectors, mo
         if k == 0:
             cost, mode = _fit_new(table, bins, bin_w, r0, ratio, white, black, p, se)
         else:
-            cost = fit_profile(table, bins, p, mode, POLISH_ITERATIONS, lo_r, hi_r, se, 0.0)
+            cost = fit_profile(
+                table, bins, p, mode, np.int64(POLISH_ITERATIONS), lo_r, hi_r, se, 0.0, r0 < 0.0
+            )
         g = p[P_RI] / p[P_RO]
         g_se = math.sqrt(se[P_RI] * se[P_RI] + g * g * se[P_RO] * se[P_RO]) / p[P_RO]
         radius = p[P_RO] if tie == 0.0 else (p[P_RO] + p[P_RI]) / (1.0 + ratio)
@@ -530,7 +537,7 @@ def measure(img, w, h, lut, table, prm, res, prior, has_prior, bins, sectors, mo
             # The paper's edge is fitted again with the ring's ratio and blur settled.
             tied_mode = PAPER_FREE if mode != PAPER_NONE else PAPER_NONE
             cost = fit_profile(
-                table, bins, p, tied_mode, TIED_ITERATIONS, lo_r, hi_r, no_se, tie, hold
+                table, bins, p, tied_mode, np.int64(TIED_ITERATIONS), lo_r, hi_r, no_se, tie, hold
             )
             radius = p[P_RO]
             # How much worse the marker's own ratio explains the profile than the best

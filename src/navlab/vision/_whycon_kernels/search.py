@@ -208,7 +208,7 @@ def scan_box(
             ctr[C_NEXT] = seg + 1
             flood_fill(
                 img, lab, w, h, x, y, dark, seg, tmap, tsh, tw, base, claim, runs, zero, limit,
-                zero, fy0, w - 1, fy1, st_o, False,
+                zero, fy0, w - 1, fy1, st_o, w < 0,
             )  # fmt: skip
             if st_o[S_FLAGS] != 0 or st_o[S_N] < min_size:
                 continue
@@ -415,7 +415,7 @@ def scan_discs(
             flood_fill(
                 img, lab, w, h, x, y, base, seg, tmap, tsh, tw, base, claim, runs, zero,
                 np.int64(DISC_LIMIT), x - DISC_BOX, y - DISC_BOX, x + DISC_BOX, y + DISC_BOX, st,
-                True,
+                w > 0,
             )  # fmt: skip
             n = st[S_N]
             if st[S_FLAGS] != 0 or n < min_inner:
@@ -475,7 +475,7 @@ def scan_discs(
             res[R_SRC] = -1.0
             if prm[PRM_SUBPIXEL] <= 0.0:
                 continue
-            if measure(img, w, h, lut, table, prm, res, dummy, False, bins, sectors, mom):
+            if measure(img, w, h, lut, table, prm, res, dummy, w < 0, bins, sectors, mom):
                 continue
             paint_claim(lab, w, h, res[R_CX], res[R_CY], res[R_A], res[R_B], res[R_ANGLE],
                         1.15, claim)  # fmt: skip
@@ -566,7 +566,7 @@ def remeasure_unresolved(img, w, h, prm, out, start, n, ctx):
         if out[i, R_TEMPLATE] != 0.0 or out[i, R_FIT_RI] >= RESOLVED * prior:
             continue
         row[:] = out[i]
-        if measure(img, w, h, lut, table, prm, row, dummy, False, bins, sectors, mom) == PASSED:
+        if measure(img, w, h, lut, table, prm, row, dummy, w < 0, bins, sectors, mom) == PASSED:
             out[i] = row
 
 
@@ -679,7 +679,7 @@ def detect_frame(
     found = np.zeros(n_tracks, dtype=np.bool_)
     g = np.empty(N_G)
     n_follow = 0
-    renew = True
+    renew = n_tracks >= 0  # True, as a run-time bool (see measure._fit_new)
     for i in range(min(n_tracks, max_out)):
         trk = tracks[i]
         follow, renewed = _template_due(trk, prm, renew)
@@ -749,7 +749,7 @@ def search_frame(img, lab, w, h, runs, ctr, prm, fractions, out, tiles, ctx):
     """A stateless detection: full searches at each threshold fraction. Returns the count."""
     claim = begin_frame(lab, ctr)
     n = full_search(img, lab, w, h, runs, ctr, prm, claim, fractions, out, np.int64(0), tiles,
-                    ctx, True, np.int64(0), np.int64(h), np.int64(0))  # fmt: skip
+                    ctx, w > 0, np.int64(0), np.int64(h), np.int64(0))  # fmt: skip
     for k in range(n):
         out[k, R_TEMPLATE] = 0.0
     prm[PRM_BLUR_PRIOR] = frame_blur(out, n, 0.0)

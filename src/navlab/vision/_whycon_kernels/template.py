@@ -273,7 +273,7 @@ def track_template(img, w, h, lut, tpl, cx, cy, a, b, angle, iterations, out):
             for v in range(u):
                 jtj[v, u] = jtj[u, v]
             jtj[u, u] += 1e-9 * (jtj[u, u] + 1.0)
-        if not solve_spd(jtj, jtr, N_TPAR, d):
+        if not solve_spd(jtj, jtr, np.int64(N_TPAR), d):
             return False
         # The misfit after the step, to first order (‖r − J·d‖² = ‖r‖² − dᵀ·Jᵀr for the
         # Gauss–Newton step): no second pass over the pixels.
