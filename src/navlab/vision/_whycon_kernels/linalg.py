@@ -13,12 +13,10 @@ from numba import njit
 
 
 @njit(cache=True, error_model="numpy")
-def solve_spd(a, b, n, x):
-    """Solve a·x = b for a symmetric positive definite (n, n) block of ``a``; in place.
+def cholesky(a, n):
+    """Cholesky factor L·Lᵀ of the SPD block ``a[:n, :n]``, written over its lower triangle.
 
-    Cholesky factorisation L·Lᵀ of ``a[:n, :n]`` (overwritten by L in its lower
-    triangle), then two triangular solves into ``x[:n]``. Returns False if a pivot is
-    not positive (the system is singular or indefinite); ``x`` is then undefined.
+    Returns False if a pivot is not positive (the block is singular or indefinite).
     """
     for j in range(n):
         d = a[j, j]
@@ -33,6 +31,19 @@ def solve_spd(a, b, n, x):
             for k in range(j):
                 v -= a[i, k] * a[j, k]
             a[i, j] = v / d
+    return True
+
+
+@njit(cache=True, error_model="numpy")
+def solve_spd(a, b, n, x):
+    """Solve a·x = b for a symmetric positive definite (n, n) block of ``a``; in place.
+
+    Cholesky factorisation L·Lᵀ of ``a[:n, :n]`` (overwritten by L in its lower
+    triangle), then two triangular solves into ``x[:n]``. Returns False if a pivot is
+    not positive (the system is singular or indefinite); ``x`` is then undefined.
+    """
+    if not cholesky(a, n):
+        return False
     for i in range(n):
         v = b[i]
         for k in range(i):
@@ -53,19 +64,8 @@ def inverse_diagonal_spd(a, n, y, out):
     ``a`` is overwritten by its Cholesky factor L; ``y`` (≥ n) is scratch. Since
     A⁻¹ = L⁻ᵀ·L⁻¹, (A⁻¹)ᵢᵢ = |L⁻¹·eᵢ|². Returns False if ``a`` is not positive definite.
     """
-    for j in range(n):
-        d = a[j, j]
-        for k in range(j):
-            d -= a[j, k] * a[j, k]
-        if not d > 0.0:
-            return False
-        d = d**0.5
-        a[j, j] = d
-        for i in range(j + 1, n):
-            v = a[i, j]
-            for k in range(j):
-                v -= a[i, k] * a[j, k]
-            a[i, j] = v / d
+    if not cholesky(a, n):
+        return False
     for i in range(n):
         total = 0.0
         for k in range(i, n):
