@@ -157,29 +157,13 @@ def detections_from_rows(
     # The kernels' first N_DETECTION columns are this class's numeric fields, in order.
     values = rows[:, : _k.N_DETECTION].tolist()
     if code is None:
-        return tuple(
-            MarkerDetection(
-                (r[0], r[1]),
-                (r[2], r[3]),
-                r[4],
-                (r[5], r[6]),
-                (r[7], r[8]),
-                int(r[9]),
-                int(r[10]),
-                int(r[11]),
-                r[12],
-                r[13],
-                None,
-                None,
-                r[14] > 0.0,
-                r[15],
-                r[16] - r[17],
-            )
-            for r in values
-        )
-    ells = rows[:, [_k.R_CX, _k.R_CY, _k.R_A, _k.R_B, _k.R_ANGLE]]
-    dec = decode_rows(gray, ells, rows[:, _k.R_THR], code, identity_samples)
-    ids = [(int(d[_k.D_ID]), float(d[_k.D_YAW])) if d[_k.D_ID] >= 0 else (None, None) for d in dec]
+        ids: list[tuple[int | None, float | None]] = [(None, None)] * len(values)
+    else:
+        ells = rows[:, [_k.R_CX, _k.R_CY, _k.R_A, _k.R_B, _k.R_ANGLE]]
+        dec = decode_rows(gray, ells, rows[:, _k.R_THR], code, identity_samples)
+        ids = [
+            (int(d[_k.D_ID]), float(d[_k.D_YAW])) if d[_k.D_ID] >= 0 else (None, None) for d in dec
+        ]
     return tuple(
         MarkerDetection(
             (r[0], r[1]),
