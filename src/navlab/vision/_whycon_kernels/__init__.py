@@ -10,7 +10,7 @@ Modules, from the pixels up:
 - :mod:`.fill`: lazy classification against a threshold map, with stamped label
   codes, and the run-based flood fill, plus sums over a fill's runs.
 - :mod:`.tiles`: the local threshold map of the full search.
-- :mod:`.moments`: the ellipse of given second moments.
+- :mod:`.moments`: the ellipse of given second moments; the rows and chords of an ellipse.
 - :mod:`.blur`: the Gaussian-blurred disc, tabulated.
 - :mod:`.profile`: one pass over a marker's pixels (radial and sector profiles,
   grey-level moments) and the fit of the blurred-ring model to its profile.

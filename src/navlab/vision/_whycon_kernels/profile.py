@@ -44,6 +44,7 @@ from numba import njit
 
 from navlab.vision._whycon_kernels.blur import disc_profile, disc_value
 from navlab.vision._whycon_kernels.linalg import inverse_diagonal_spd, solve_spd
+from navlab.vision._whycon_kernels.moments import chord, ellipse_conic, ellipse_rows
 
 N_BINS = 256  # radial bins (bin width adapts to the marker's size)
 N_SECTORS = 8
@@ -128,14 +129,9 @@ def sample_marker(
     s = math.sin(angle)
     ia2 = 1.0 / (a * a)
     ib2 = 1.0 / (b * b)
-    # Ellipse q = q_max: A·dx² + 2B·dx·dy + C·dy² = q_max².
-    ea = c * c * ia2 + s * s * ib2
-    eb = c * s * (ia2 - ib2)
-    ec = s * s * ia2 + c * c * ib2
+    ea, eb, ec = ellipse_conic(a, b, angle)
     q2max = q_max * q_max
-    half_h = q_max * math.sqrt((a * s) ** 2 + (b * c) ** 2)
-    y0 = max(int(math.ceil(cy - half_h)), 0)
-    y1 = min(int(math.floor(cy + half_h)), h - 1)
+    y0, y1 = ellipse_rows(cy, ea, eb, ec, q2max, h)
     inv_bw = 1.0 / bin_w
     nb = bins.shape[0]
     z_disc = max(0.75 * ratio * edge_r, 1.2)
@@ -155,12 +151,9 @@ def sample_marker(
     count = 0
     for y in range(y0, y1 + 1):
         fy = y - cy
-        disc = eb * eb * fy * fy - ea * (ec * fy * fy - q2max)
-        if disc < 0.0:
-            continue
-        root = math.sqrt(disc)
-        x0 = max(int(math.ceil((-eb * fy - root) / ea + cx)), 0)
-        x1 = min(int(math.floor((-eb * fy + root) / ea + cx)), w - 1)
+        left, right = chord(ea, eb, ec, fy, q2max)
+        x0 = max(int(math.ceil(left + cx)), 0)
+        x1 = min(int(math.floor(right + cx)), w - 1)
         row = y * w
         for x in range(x0, x1 + 1):
             fx = x - cx

@@ -26,6 +26,7 @@ import numpy as np
 from numba import njit
 
 from navlab.vision._whycon_kernels.linalg import solve_spd
+from navlab.vision._whycon_kernels.moments import chord, ellipse_conic, ellipse_rows
 from navlab.vision._whycon_kernels.profile import (
     N_PAR,
     P_F,
@@ -101,36 +102,16 @@ def make_template(table, p, mode, q_max, residual, out):
 @njit(cache=True, error_model="numpy")
 def paint_claim(lab, w, h, cx, cy, a, b, angle, q, claim):
     """Write ``claim`` over the pixels of the ellipse (cx, cy, q·a, q·b, angle)."""
-    c = math.cos(angle)
-    s = math.sin(angle)
-    ea = c * c / (a * a) + s * s / (b * b)
-    eb = c * s * (1.0 / (a * a) - 1.0 / (b * b))
-    ec = s * s / (a * a) + c * c / (b * b)
+    ea, eb, ec = ellipse_conic(a, b, angle)
     q2 = q * q
-    half_h = q * math.sqrt((a * s) ** 2 + (b * c) ** 2)
-    y0 = max(int(math.ceil(cy - half_h)), 0)
-    y1 = min(int(math.floor(cy + half_h)), h - 1)
+    y0, y1 = ellipse_rows(cy, ea, eb, ec, q2, h)
     for y in range(y0, y1 + 1):
-        fy = y - cy
-        disc = eb * eb * fy * fy - ea * (ec * fy * fy - q2)
-        if disc < 0.0:
-            continue
-        root = math.sqrt(disc)
-        x0 = max(int(math.ceil((-eb * fy - root) / ea + cx)), 0)
-        x1 = min(int(math.floor((-eb * fy + root) / ea + cx)), w - 1)
+        left, right = chord(ea, eb, ec, y - cy, q2)
+        x0 = max(int(math.ceil(left + cx)), 0)
+        x1 = min(int(math.floor(right + cx)), w - 1)
         row = y * w
         for x in range(x0, x1 + 1):
             lab[row + x] = claim
-
-
-@njit(cache=True, error_model="numpy")
-def _chord(ea, eb, ec, fy, q2):
-    """X offsets (left, right) where the ellipse row at fy meets q² = const; (1, 0) if none."""
-    disc = eb * eb * fy * fy - ea * (ec * fy * fy - q2)
-    if disc < 0.0:
-        return 1.0, 0.0
-    root = math.sqrt(disc)
-    return (-eb * fy - root) / ea, (-eb * fy + root) / ea
 
 
 @njit(cache=True, error_model="numpy", fastmath=True)
@@ -178,11 +159,7 @@ def track_template(img, w, h, lut, tpl, cx, cy, a, b, angle, iterations, out):
     inv_step = (N_TEMPLATE - 1) / (q_max * q_max)
     vals = N_HEADER
     ders = N_HEADER + N_TEMPLATE
-    c = math.cos(angle)
-    s = math.sin(angle)
-    ea = c * c / (a * a) + s * s / (b * b)
-    eb = c * s * (1.0 / (a * a) - 1.0 / (b * b))
-    ec = s * s / (a * a) + c * c / (b * b)
+    ea, eb, ec = ellipse_conic(a, b, angle)
     gain = 1.0
     offset = 0.0
     jtj = np.empty((N_TPAR, N_TPAR))
@@ -206,20 +183,17 @@ def track_template(img, w, h, lut, tpl, cx, cy, a, b, angle, iterations, out):
         det = ea * ec - eb * eb
         if det <= 0.0:
             return False
-        # the ellipse's half-height: q² = 1 reaches dy² = e_a/det
-        half_h = math.sqrt(q_edges[0] * ea / det)
-        y0 = max(int(math.ceil(cy - half_h)), 0)
-        y1 = min(int(math.floor(cy + half_h)), h - 1)
+        y0, y1 = ellipse_rows(cy, ea, eb, ec, q_edges[0], h)
         for y in range(y0, y1 + 1):
             fy = y - cy
             base_row = y * w
             # Segments of the row inside a band: [outer chord] minus [inner chord], twice.
             nseg = 0
             for band_k in range(2):
-                ol, orr = _chord(ea, eb, ec, fy, q_edges[2 * band_k])
+                ol, orr = chord(ea, eb, ec, fy, q_edges[2 * band_k])
                 if ol > orr:
                     continue
-                il, ir = _chord(ea, eb, ec, fy, q_edges[2 * band_k + 1])
+                il, ir = chord(ea, eb, ec, fy, q_edges[2 * band_k + 1])
                 if il > ir or q_edges[2 * band_k + 1] <= 0.0:
                     seg[nseg] = ol
                     seg[nseg + 1] = orr
