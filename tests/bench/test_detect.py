@@ -9,6 +9,7 @@ from navlab.bench.detect import (
     HIDDEN_FRAMES,
     OUTER_M,
     _moving_paths,
+    circle_path,
     marker_positions,
     moving_sequence,
 )
@@ -26,15 +27,7 @@ def test_moving_paths_keep_the_papers_apart() -> None:
     times = np.arange(300) / 30.0
     centres = []
     for p, (radius, speed, phase) in zip(starts, paths, strict=True):
-        angle = phase + speed / radius * times
-        world = np.column_stack(
-            [
-                p[0] + radius * np.cos(angle),
-                p[1] + radius * np.sin(angle),
-                np.full_like(times, p[2]),
-            ]
-        )
-        centres.append(project_points(camera, world))
+        centres.append(project_points(camera, circle_path(p, (radius, speed, phase), times)[0]))
         assert 0.0 < radius <= 0.15
         assert 0.0 < speed <= 0.3
     for i in range(len(starts)):

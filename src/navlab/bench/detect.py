@@ -52,6 +52,7 @@ __all__ = [
     "RESOLUTIONS",
     "bench_detect",
     "bench_detect_case",
+    "circle_path",
     "marker_positions",
     "moving_sequence",
 ]
@@ -111,6 +112,20 @@ def _leaky_detector(module: Any) -> Any:
     return _Detector(families="tag36h11", nthreads=1)
 
 
+def circle_path(
+    start: NDArray[np.float64], path: tuple[float, float, float], times: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Positions and velocities (T, 3) at ``times`` (T,) s of a marker on its circle.
+
+    ``path`` is (radius m, speed m/s, phase rad) about ``start`` (3,), m, level.
+    """
+    radius, speed, phase = path
+    angle = phase + speed / radius * np.asarray(times, dtype=np.float64)
+    ring = np.column_stack([np.cos(angle), np.sin(angle), np.zeros_like(angle)])
+    tangent = np.column_stack([-np.sin(angle), np.cos(angle), np.zeros_like(angle)])
+    return start + radius * ring, speed * tangent
+
+
 def _moving_paths(
     camera: CameraModel, starts: list[NDArray[np.float64]], seed: int, frames: int
 ) -> list[tuple[float, float, float]]:
@@ -131,16 +146,8 @@ def _moving_paths(
     for _ in range(8):
         centres = []
         reach = []
-        for p, (radius, speed, phase) in zip(starts, paths, strict=True):
-            angle = phase + speed / radius * times
-            world = np.column_stack(
-                [
-                    p[0] + radius * np.cos(angle),
-                    p[1] + radius * np.sin(angle),
-                    np.full_like(times, p[2]),
-                ]
-            )
-            centres.append(project_points(camera, world))
+        for p, path in zip(starts, paths, strict=True):
+            centres.append(project_points(camera, circle_path(p, path, times)[0]))
             reach.append(half * fx / (CAMERA_HEIGHT_M - p[2]))
         touching: set[int] = set()
         for i in range(len(starts)):
@@ -165,13 +172,11 @@ def _moving_scene(
 ) -> Scene:
     """The markers at time ``t`` s on their circles (one of them left out if ``hidden``)."""
     markers = []
-    for i, (p, (radius, speed, phase)) in enumerate(zip(starts, paths, strict=True)):
-        angle = phase + speed / radius * t
-        centre = p + radius * np.array([math.cos(angle), math.sin(angle), 0.0])
-        velocity = speed * np.array([-math.sin(angle), math.cos(angle), 0.0])
+    for i, (p, path) in enumerate(zip(starts, paths, strict=True)):
         if i != hidden:
+            centre, velocity = circle_path(p, path, np.array([t]))
             markers.append(
-                DiscMarker(i, centre, outer_m=OUTER_M, inner_m=INNER_M, velocity_m_s=velocity)
+                DiscMarker(i, centre[0], outer_m=OUTER_M, inner_m=INNER_M, velocity_m_s=velocity[0])
             )
     return Scene(markers=tuple(markers))
 
