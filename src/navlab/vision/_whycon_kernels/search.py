@@ -1,11 +1,11 @@
 """Full search, tracking and the per-frame driver of the WhyCon detector.
 
-A frame tracks the known markers first, each from its predicted centre, then runs
-at most one full search for new ones (whycon.md §3.2, §3.6), against local
-thresholds (:mod:`.tiles`). A marker that is not found is *coasting*: for up to
-``PRM_COAST`` frames it is looked for again, every frame, in a window around where
-its last motion puts it, so a marker hidden for a moment is reported again in the
-frame it reappears.
+A frame tracks the known markers first, each from its predicted centre, then searches
+a band of rows (the whole frame when nothing is tracked or a marker was just lost) for
+new ones (whycon.md §3.2, §3.6), against local thresholds (:mod:`.tiles`). A marker
+that is not found is *coasting*: for up to ``PRM_COAST`` frames it is looked for again,
+every frame, in a window around where its last motion puts it, so a marker hidden for
+a moment is reported again in the frame it reappears.
 """
 
 # Numba kernels take untyped ndarray/scalar arguments; the callers are typed.
@@ -491,9 +491,9 @@ def full_search(
     """Full searches against local thresholds, one per fraction of the tiles' grey range.
 
     ``tiles`` is ``(tmap, lo, hi)``: int32 scratch arrays of one entry per tile. The
-    rows of the tile rows band0 ≤ ty < band1 are searched (all of them: 0, th); a
-    ring met there may reach ``reach`` tile rows beyond it (thresholds are set that
-    far), so a marker up to that radius is found from the band its centre lies in. With
+    rows of the tile rows band0 ≤ ty < band1 are searched (all of them: 0 and th or
+    more); a ring met there may reach ``reach`` tile rows beyond it (thresholds are set
+    that far), so a marker up to that radius is found from the band its centre lies in. With
     ``disc_first`` (and ``PRM_DISC_FIRST``) each pass of a whole-frame search also
     looks for markers from their centres (:func:`scan_discs`). Returns the new ``n_out``.
     """
@@ -666,7 +666,7 @@ def detect_frame(
     ``out`` order), then the coasting ones. ``slots`` is ``(templates, last rows,
     used)``, indexed by the tracks' T_SLOT. With ``search``, the tile rows band0 ≤ ty <
     band1 are searched for new markers up to ``band_reach`` tile rows in radius
-    (:func:`full_search`; 0, th the whole frame).
+    (:func:`full_search`; 0 and th or more: the whole frame).
     ``ctr[C_LOST]`` receives the number of tracks lost in this frame, ``ctr[C_SEARCHED]``
     whether a search ran. Returns (markers, next tracks).
     """
