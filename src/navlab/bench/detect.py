@@ -7,11 +7,12 @@ baselines. Times are medians over repeats of one detector call on one frame, aft
 warm-up (numba compilation excluded). ``whycon_track_ms`` is a frame of a
 :class:`~navlab.vision.whycon.WhyconDetector` that only tracks the markers from the
 previous frame; ``whycon_full_ms`` a frame that tracks them and also searches the
-whole image once for new ones (what the detector does every few frames);
-``whycon_steady_ms`` the mean per-frame time of the detector as it really runs,
-tracking with its periodic full search every ``search_interval`` frames (the median
-over repeats of a block of ``search_interval`` frames, divided by it), which also
-cycles the search through its thresholds when it finds nothing new;
+whole image for new ones (what a frame does when a marker is lost; steady frames
+search one band of it); ``whycon_steady_ms`` the mean per-frame time of the detector
+as it really runs, tracking with its periodic search of one band every
+``search_interval`` frames (the median over repeats of a block of ``search_interval``
+frames, divided by it; successive blocks search successive bands, and the sweeps
+cycle through the thresholds when they find nothing new);
 ``whycon_cold_ms`` a stateless acquisition from nothing (several threshold passes).
 ``aruco_ratio_full`` and ``aruco_ratio_steady`` are ``aruco_ms`` over the full-search
 and the steady-state figures (the ≥ 10× target).
