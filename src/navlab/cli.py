@@ -884,7 +884,7 @@ def bench_accuracy(
     frames: Annotated[int, typer.Option("--frames", min=1, help="Frames per case.")] = 40,
     seed: Annotated[int, typer.Option("--seed", help="Random seed.")] = 0,
 ) -> None:
-    """Localization error against simulator truth (paper geometry; 55 mm and 122 mm markers)."""
+    """Localization error against simulator truth, and range bias on a second renderer."""
     from navlab.bench.accuracy import bench_accuracy as run
 
     result = _run(lambda: run(frames=frames, seed=seed))
@@ -937,7 +937,7 @@ def bench_detect(
     as_json: JsonFlag = False,
     repeats: Annotated[int, typer.Option("--repeats", min=1, help="Repeats (median).")] = 20,
 ) -> None:
-    """WhyCon tracking and full search beside OpenCV ArUco and AprilTag, same frames, one run."""
+    """WhyCon speed beside OpenCV ArUco and AprilTag (same frames), moving-sequence p99/max."""
     from navlab.bench.detect import bench_detect as run
 
     result = _run(lambda: run(repeats=repeats))
