@@ -8,8 +8,8 @@ from collections.abc import Iterator
 
 import pytest
 
-from navlab.runtime.serve import grid_positions
 from navlab.sim import Fleet, PlutoServer
+from navlab.sim.fleet import grid_positions
 
 
 def free_port() -> int:

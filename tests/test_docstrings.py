@@ -13,6 +13,7 @@ import pkgutil
 
 import pytest
 
+import navlab.apps
 import navlab.control
 import navlab.estimate
 import navlab.missions
@@ -29,6 +30,7 @@ PACKAGES = (
     navlab.estimate,
     navlab.missions,
     navlab.runtime,
+    navlab.apps,
 )
 
 

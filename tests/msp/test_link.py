@@ -15,8 +15,8 @@ from navlab.msp import (
     MspId,
 )
 from navlab.msp.messages import Attitude
-from navlab.runtime.serve import grid_positions
 from navlab.sim import Fleet, PlutoIdentity, PlutoServer
+from navlab.sim.fleet import grid_positions
 from tests.conftest import free_port
 
 FAST = LinkConfig(land_timeout_s=8.0, disarm_hold_s=0.1)

@@ -10,9 +10,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from navlab.apps.flight_demo import paper_arena, run_flight_demo
 from navlab.missions import MissionSpec, SafetyConfig
 from navlab.runtime.flight import Fault, FlightLog, flight_config, fly_lockstep
-from navlab.runtime.flight_demo import paper_arena, run_flight_demo
 from navlab.runtime.flight_metrics import flight_metrics
 
 

@@ -17,8 +17,7 @@ import numpy as np
 
 from navlab.bench.timing import median_time_s
 from navlab.msp.ids import PlutoCommand
-from navlab.runtime.serve import grid_positions
-from navlab.sim.fleet import Fleet
+from navlab.sim.fleet import Fleet, grid_positions
 from navlab.sim.params import SimParams
 from navlab.sim.render import Renderer
 from navlab.sim.scene import DiscMarker, Scene

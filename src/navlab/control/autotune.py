@@ -16,7 +16,7 @@ turns (Ku, Tu) into PID gains with the Ziegler–Nichols family of rules
 is in :mod:`navlab.control.identify`, gains from it in :mod:`navlab.control.design`. For
 validation, :func:`oscillation_growth` and :func:`ultimate_from_sweep` find (Ku, Tu) the
 brute-force way, from P-only runs of rising gain. Nothing here flies: the experiments
-are in :mod:`navlab.runtime.tune`.
+are in :mod:`navlab.apps.tune`.
 
 References
 ----------

@@ -1,28 +1,7 @@
-"""Runtimes: the operations the command line runs, wired from the domain packages."""
+"""The loop and its runners: one pipeline per frame, in lockstep with the simulator or in real time.
 
-from navlab.runtime.drift_demo import DriftResult, run_drift_demo
-from navlab.runtime.drone_ops import (
-    DroneStatus,
-    drone_status,
-    hold_armed,
-    land_drone,
-    takeoff_and_hover,
-)
-from navlab.runtime.flight_demo import FlightDemoResult, run_flight_demo
-from navlab.runtime.link_demo import LinkDemoResult, run_link_demo
-from navlab.runtime.serve import serve_simulated_drones
-
-__all__ = [
-    "DriftResult",
-    "DroneStatus",
-    "FlightDemoResult",
-    "LinkDemoResult",
-    "drone_status",
-    "hold_armed",
-    "land_drone",
-    "run_drift_demo",
-    "run_flight_demo",
-    "run_link_demo",
-    "serve_simulated_drones",
-    "takeoff_and_hover",
-]
+:class:`~navlab.runtime.pipeline.Pipeline` turns a frame (and the drones' telemetry) into
+RC commands; :func:`~navlab.runtime.flight.fly_lockstep` runs it against the simulator's
+clock, :func:`~navlab.runtime.realtime.fly_realtime` against the wall clock, over TCP to
+real or virtual drones. The applications (:mod:`navlab.apps`) build on these.
+"""

@@ -23,7 +23,7 @@ from navlab.sim import _dynamics_kernels as K  # noqa: N812 (K: the kernel's col
 from navlab.sim.backend import DroneReadout
 from navlab.sim.params import SimParams
 
-__all__ = ["MAILBOX_SIZE", "Fleet"]
+__all__ = ["MAILBOX_SIZE", "Fleet", "grid_positions"]
 
 MAILBOX_SIZE = 64
 """RC frames that can be in flight to one drone."""
@@ -377,3 +377,12 @@ class Fleet:
             acc_trim=(int(ix[K.TRIM_P]), int(ix[K.TRIM_R])),
             cycle_time_us=3500,
         )
+
+
+def grid_positions(n: int, spacing_m: float = 0.5) -> np.ndarray:
+    """Start positions for ``n`` drones on the floor: a square grid, centred, shape (n, 3)."""
+    cols = max(1, int(np.ceil(np.sqrt(n))))
+    idx = np.arange(n)
+    xy = np.stack((idx % cols, idx // cols), axis=1).astype(float) * spacing_m
+    xy -= xy.mean(axis=0) if n else 0.0
+    return np.column_stack((xy, np.zeros(n)))

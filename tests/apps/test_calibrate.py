@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 import yaml
 
+from navlab.apps.calibrate import calibrate_extrinsics, fit_z_correction
 from navlab.config import CameraConfig
-from navlab.runtime.calibrate import calibrate_extrinsics, fit_z_correction
 from navlab.sim.render import Renderer, RenderOptions
 from navlab.sim.scene import DiscMarker, MarkerKind, Scene
 from navlab.vision.calibration import read_extrinsics, write_camera_info

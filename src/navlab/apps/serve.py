@@ -5,22 +5,12 @@ from __future__ import annotations
 import threading
 from collections.abc import Callable
 
-import numpy as np
-
 from navlab.errors import InputError
 from navlab.sim import PlutoServer, SimParams
+from navlab.sim.fleet import grid_positions
 from navlab.sim.world import World, WorldSpec
 
-__all__ = ["grid_positions", "serve_simulated_drones"]
-
-
-def grid_positions(n: int, spacing_m: float = 0.5) -> np.ndarray:
-    """Start positions for ``n`` drones on the floor: a square grid, centred, shape (n, 3)."""
-    cols = max(1, int(np.ceil(np.sqrt(n))))
-    idx = np.arange(n)
-    xy = np.stack((idx % cols, idx // cols), axis=1).astype(float) * spacing_m
-    xy -= xy.mean(axis=0) if n else 0.0
-    return np.column_stack((xy, np.zeros(n)))
+__all__ = ["serve_simulated_drones"]
 
 
 def serve_simulated_drones(

@@ -26,7 +26,7 @@ from navlab.files import write_atomic
 from navlab.missions import MissionSpec
 from navlab.runtime.flight import Fault, FlightLog, fly_lockstep
 from navlab.runtime.flight_metrics import FlightMetrics, flight_metrics
-from navlab.runtime.serve import grid_positions
+from navlab.sim.fleet import grid_positions
 from navlab.viz.figures import hold_figure, save_figure, steps_figure
 
 __all__ = ["FlightDemoResult", "paper_arena", "run_flight_demo", "write_flight_log"]

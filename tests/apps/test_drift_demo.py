@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from navlab.runtime.drift_demo import run_drift_demo
+from navlab.apps.drift_demo import run_drift_demo
 from navlab.sim import SimParams
 
 

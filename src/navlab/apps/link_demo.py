@@ -18,8 +18,8 @@ import numpy as np
 
 from navlab.errors import InputError
 from navlab.msp import DroneLink, LinkConfig
-from navlab.runtime.serve import grid_positions
 from navlab.sim import Fleet, PlutoServer
+from navlab.sim.fleet import grid_positions
 
 __all__ = ["DroneLinkReport", "LinkDemoResult", "run_link_demo"]
 

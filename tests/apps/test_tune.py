@@ -17,9 +17,9 @@ from __future__ import annotations
 
 import pytest
 
+from navlab.apps.flight_demo import paper_arena
+from navlab.apps.tune import TuneResult, run_relay, run_sweep, run_tune
 from navlab.config import ArenaConfig
-from navlab.runtime.flight_demo import paper_arena
-from navlab.runtime.tune import TuneResult, run_relay, run_sweep, run_tune
 
 pytestmark = pytest.mark.timeout(120)
 

@@ -1,0 +1,234 @@
+"""``navlab doctor``: check the installation and warm every compiled kernel.
+
+The detector, renderer and physics are numba kernels compiled at first use and cached on
+disk (``__pycache__`` beside the installed sources, or ``NUMBA_CACHE_DIR``); a cold cache
+costs about a minute of compilation on two cores, once per install. :func:`kernel_cache`
+says whether the cache is warm without compiling anything, and :func:`run_doctor` warms
+it with a short lockstep flight while checking Python, the packages, camera devices and
+a detection on a rendered frame.
+"""
+
+from __future__ import annotations
+
+import glob
+import importlib
+import importlib.metadata
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+
+from navlab.apps.flight_demo import paper_arena
+from navlab.apps.render import render_arena
+from navlab.missions import MissionSpec
+from navlab.runtime.flight import fly_lockstep
+from navlab.vision.whycon import WhyconConfig, WhyconDetector
+
+__all__ = ["Check", "DoctorReport", "KernelCache", "kernel_cache", "run_doctor"]
+
+#: (module, function) of the kernels a flight compiles: physics, renderer, camera model,
+#: detector (search, tracking, template) and circle pose.
+KERNELS = (
+    ("navlab.sim._dynamics_kernels", "advance"),
+    ("navlab.sim._render_kernels", "render_discs"),
+    ("navlab.vision._camera_kernels", "project_world"),
+    ("navlab.vision._geometry_kernels", "circle_poses"),
+    ("navlab.vision._whycon_kernels.search", "detect_frame"),
+    ("navlab.vision._whycon_kernels.search", "update_tracks"),
+    ("navlab.vision._whycon_kernels.template", "track_template"),
+)
+
+#: Distribution names of the dependencies, and of each extra's packages.
+REQUIRED = (
+    "numpy", "numba", "opencv-python-headless", "scipy", "matplotlib", "pydantic", "PyYAML",
+    "typer", "rich",
+)  # fmt: skip
+EXTRAS = {
+    "plan": ("ompl",),
+    "bus": ("eclipse-zenoh", "rosbags"),
+    "viz": ("foxglove-sdk", "mcap"),
+}
+
+
+@dataclass(frozen=True, slots=True)
+class KernelCache:
+    """Whether the compiled kernels are on disk.
+
+    Attributes
+    ----------
+    cached, missing : tuple of str
+        ``module.function`` of the kernels with, and without, a cached compilation
+        for this source version.
+    path : str
+        Directory of the detector's cache files.
+    """
+
+    cached: tuple[str, ...]
+    missing: tuple[str, ...]
+    path: str
+
+    @property
+    def warm(self) -> bool:
+        """True when every kernel of a flight loads from the cache."""
+        return not self.missing
+
+
+def kernel_cache() -> KernelCache:
+    """Inspect numba's on-disk cache of the flight's kernels (compiles nothing)."""
+    cached: list[str] = []
+    missing: list[str] = []
+    path = ""
+    for module_name, name in KERNELS:
+        dispatcher = getattr(importlib.import_module(module_name), name)
+        label = f"{module_name}.{name}"
+        try:
+            cache_file = dispatcher._cache._cache_file
+            path = str(dispatcher._cache._cache_path)
+            entries = cache_file._load_index()  # empty when absent or stale
+        except (AttributeError, OSError):  # numba's internals moved: assume cold
+            entries = {}
+        (cached if entries else missing).append(label)
+    return KernelCache(tuple(cached), tuple(missing), path)
+
+
+@dataclass(frozen=True, slots=True)
+class Check:
+    """One check of ``navlab doctor``.
+
+    Attributes
+    ----------
+    name : str
+    ok : bool
+        False fails the doctor (exit 1); optional pieces that are absent stay ok.
+    detail : str
+        What was found, for humans.
+    seconds : float
+        Wall time of the check, s.
+    """
+
+    name: str
+    ok: bool
+    detail: str
+    seconds: float
+
+
+@dataclass(frozen=True, slots=True)
+class DoctorReport:
+    """Every check, in order."""
+
+    checks: tuple[Check, ...]
+
+    @property
+    def ok(self) -> bool:
+        """True when every check passed."""
+        return all(c.ok for c in self.checks)
+
+    def to_json(self) -> dict[str, Any]:
+        """``{"ok", "checks": [{"name", "ok", "detail", "seconds"}]}``."""
+        return {
+            "ok": self.ok,
+            "checks": [
+                {"name": c.name, "ok": c.ok, "detail": c.detail, "seconds": round(c.seconds, 3)}
+                for c in self.checks
+            ],
+        }
+
+
+def _python() -> tuple[bool, str]:
+    v = sys.version_info
+    return v >= (3, 11), f"Python {v.major}.{v.minor}.{v.micro} ({sys.executable})"
+
+
+def _packages() -> tuple[bool, str]:
+    found, absent = [], []
+    for dist in REQUIRED:
+        try:
+            found.append(f"{dist} {importlib.metadata.version(dist)}")
+        except importlib.metadata.PackageNotFoundError:
+            absent.append(dist)
+    extras = []
+    for extra, dists in EXTRAS.items():
+        have = []
+        for dist in dists:
+            try:
+                importlib.metadata.version(dist)
+                have.append(dist)
+            except importlib.metadata.PackageNotFoundError:
+                pass
+        extras.append(f"{extra}: {'yes' if len(have) == len(dists) else 'no'}")
+    detail = ", ".join(found) + "; extras " + ", ".join(extras)
+    if absent:
+        detail = "missing " + ", ".join(absent) + "; " + detail
+    return not absent, detail
+
+
+def _cameras() -> tuple[bool, str]:
+    devices = sorted(glob.glob("/dev/video*"))
+    if not devices:
+        return True, "no /dev/video* devices (fine for the simulator)"
+    opened = []
+    for dev in devices:
+        cap = cv2.VideoCapture(dev)
+        try:
+            if cap.isOpened():
+                opened.append(dev)
+        finally:
+            cap.release()
+    return True, f"{len(devices)} device(s) {', '.join(devices)}; opened: {', '.join(opened)}"
+
+
+def _warm_flight() -> tuple[bool, str]:
+    before = kernel_cache()
+    log = fly_lockstep(paper_arena(), [MissionSpec.hover(seconds=1.0)], seed=0, max_seconds=6.0)
+    after = kernel_cache()
+    airborne = float(log.truth_m[:, 0, 2].max()) if log.n else 0.0
+    state = "were cached" if before.warm else "compiled now"
+    ok = log.n > 0 and airborne > 0.3 and after.warm
+    return ok, (
+        f"{log.n} frames, climbed to {airborne:.2f} m; kernels {state} "
+        f"({len(after.cached)}/{len(KERNELS)} cached in {after.path})"
+    )
+
+
+def _quick_detect() -> tuple[bool, str]:
+
+    with tempfile.TemporaryDirectory(prefix="navlab-doctor-") as tmp:
+        result = render_arena(None, out=Path(tmp) / "frame.png", seed=0)
+        image = cv2.imread(str(result.image_path), cv2.IMREAD_GRAYSCALE)
+    if image is None:
+        return False, f"could not read back the rendered frame {result.image_path}"
+    visible = [m for m in result.markers if m["visible"]]
+    found = WhyconDetector(WhyconConfig(max_markers=len(result.markers) + 2)).detect(
+        np.asarray(image, dtype=np.uint8)
+    )
+    ok = len(found) == len(visible)
+    return ok, f"{len(found)} of {len(visible)} visible markers found in a rendered frame"
+
+
+def run_doctor(*, report: Callable[[Check], None] | None = None) -> DoctorReport:
+    """Run every check (the flight warms the kernel cache); ``report`` sees each as it ends."""
+    steps: list[tuple[str, Callable[[], tuple[bool, str]]]] = [
+        ("python", _python),
+        ("packages", _packages),
+        ("cameras", _cameras),
+        ("lockstep flight (warms the kernels)", _warm_flight),
+        ("detect a rendered frame", _quick_detect),
+    ]
+    checks = []
+    for name, fn in steps:
+        t0 = time.perf_counter()
+        try:
+            ok, detail = fn()
+        except Exception as err:  # a doctor reports what broke, whatever it is
+            ok, detail = False, f"{type(err).__name__}: {err}"
+        check = Check(name, ok, detail, time.perf_counter() - t0)
+        checks.append(check)
+        if report is not None:
+            report(check)
+    return DoctorReport(tuple(checks))

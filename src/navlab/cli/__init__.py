@@ -1,0 +1,105 @@
+"""The ``navlab`` command: one thin module per command group, each calling one application.
+
+Exit codes: 0 success, 1 a run that failed its purpose, 2 bad input (arguments, files,
+config, unreachable addresses), 130 interrupted. ``--json`` prints exactly one JSON
+object on stdout; everything for humans goes to stderr. The work itself lives in
+:mod:`navlab.apps`; these modules parse, call and print.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import sys
+from typing import Annotated
+
+import typer
+from typer._click import exceptions as click  # typer ≥ 0.29 carries its own click
+
+from navlab import __version__
+from navlab.cli import bench, calibrate, demo, detect, doctor, drone, fly, markers, sim, tune
+from navlab.cli._common import print_error
+
+__all__ = ["app", "main"]
+
+app = typer.Typer(
+    name="navlab",
+    help="Localize and fly nano drones indoors from overhead cameras; simulator included.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    rich_markup_mode=None,
+)
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"navlab {__version__}")
+        raise typer.Exit(0)
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version", callback=_version, is_eager=True, help="Print the version and exit."
+        ),
+    ] = False,
+    verbose: Annotated[
+        bool, typer.Option("--verbose", "-v", help="Log progress (and OpenCV's log) to stderr.")
+    ] = False,
+) -> None:
+    logging.basicConfig(
+        level=logging.INFO if verbose else logging.WARNING,
+        format="%(asctime)s %(name)s: %(message)s",
+        stream=sys.stderr,
+    )
+    if verbose:
+        os.environ["OPENCV_LOG_LEVEL"] = "INFO"
+        if "cv2" in sys.modules:
+            sys.modules["cv2"].setLogLevel(3)  # cv2.utils.logging.LOG_LEVEL_INFO
+
+
+app.command()(demo.demo)
+app.command()(fly.fly)
+app.command()(tune.tune)
+app.command()(detect.detect)
+app.command()(doctor.doctor)
+app.add_typer(sim.app, name="sim")
+app.add_typer(drone.app, name="drone")
+app.add_typer(markers.app, name="markers")
+app.add_typer(calibrate.app, name="calibrate")
+app.add_typer(bench.app, name="bench")
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Entry point of the ``navlab`` console script.
+
+    Usage errors (unknown options, values that do not parse or are out of range) are
+    reformatted to navlab's one ``error:`` line with exit code 2; OpenCV's own log is
+    silenced below errors unless ``--verbose``.
+    """
+    os.environ.setdefault("OPENCV_LOG_LEVEL", "ERROR")
+    try:
+        code = app(args=argv, standalone_mode=False)
+    except click.NoArgsIsHelpError as err:
+        typer.echo(err.ctx.get_help() if err.ctx is not None else str(err), err=True)
+        code = 2
+    except click.UsageError as err:
+        hint = ""
+        if err.ctx is not None:
+            hint = f" (see: {err.ctx.command_path} --help)"
+        print_error(f"{err.format_message()}{hint}")
+        code = 2
+    except click.ClickException as err:
+        print_error(f"{err.format_message()}")
+        code = err.exit_code
+    except typer.Abort:
+        print_error("interrupted")
+        code = 130
+    sys.exit(code if isinstance(code, int) else 0)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,160 @@
+"""What every command shares: the error style, JSON output, Ctrl-C, progress and messages.
+
+Everything for humans goes to stderr (``say``, progress bars, tables); ``--json`` prints
+exactly one JSON object on stdout. Errors are one ``error:`` line: 2 for bad input, 1 for
+a run that failed its purpose.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import signal
+import sys
+import threading
+import time
+from collections.abc import Callable, Iterator
+from types import FrameType
+from typing import Annotated, Any, NoReturn
+
+import typer
+from rich.console import Console
+
+from navlab.errors import InputError, NavlabError
+
+__all__ = [
+    "JsonFlag",
+    "Progress",
+    "emit",
+    "err_console",
+    "fail",
+    "positive",
+    "print_error",
+    "progress",
+    "run",
+    "say",
+    "stop_on_signals",
+]
+
+err_console = Console(stderr=True, highlight=False)
+
+JsonFlag = Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout.")]
+
+#: ``tick(t, total, phase)``: ``t`` and ``total`` in s of the task's own clock, ``phase``
+#: what it is doing now ("" keeps the last one).
+Progress = Callable[..., None]
+
+
+def print_error(message: str) -> None:
+    """Print one ``error:`` line on stderr (never wrapped, so scripts can grep it)."""
+    err_console.print(f"[bold red]error:[/] {message}", highlight=False, soft_wrap=True)
+
+
+def fail(message: str, code: int) -> NoReturn:
+    """Print one ``error:`` line on stderr and exit with ``code``."""
+    print_error(message)
+    raise typer.Exit(code)
+
+
+def say(label: str, message: str, *, quiet: bool = False) -> None:
+    """One line on stderr for humans: ``label: message`` (nothing when ``quiet``)."""
+    if not quiet:
+        err_console.print(f"[cyan]{label}:[/] {message}", highlight=False, soft_wrap=True)
+
+
+def run(fn: Callable[[], Any]) -> Any:
+    """Call ``fn``; navlab errors become one message and an exit code (2 input, 1 run)."""
+    try:
+        return fn()
+    except InputError as err:
+        fail(str(err), 2)
+    except NavlabError as err:
+        fail(str(err), 1)
+    except KeyboardInterrupt:
+        fail("interrupted", 130)
+
+
+def emit(payload: dict[str, Any]) -> None:
+    """Write ``payload`` as one JSON line on stdout."""
+    sys.stdout.write(json.dumps(payload, sort_keys=False) + "\n")
+    sys.stdout.flush()
+
+
+def stop_on_signals(what: str = "stopping") -> threading.Event:
+    """An event set by Ctrl-C / SIGTERM, so a long-running command can finish cleanly.
+
+    The first signal prints ``what`` (e.g. "stopping: landing and disarming") and sets the
+    event; a second Ctrl-C interrupts at once.
+    """
+    stop = threading.Event()
+
+    def handler(signum: int, frame: FrameType | None) -> None:
+        if stop.is_set() and signum == signal.SIGINT:
+            signal.signal(signal.SIGINT, signal.default_int_handler)
+            raise KeyboardInterrupt
+        stop.set()
+        name = "Ctrl-C" if signum == signal.SIGINT else signal.Signals(signum).name
+        err_console.print(f"[yellow]{name}:[/] {what} (Ctrl-C again to quit at once)")
+
+    signal.signal(signal.SIGINT, handler)
+    signal.signal(signal.SIGTERM, handler)
+    return stop
+
+
+def positive(option: str) -> Callable[[float | None], float | None]:
+    """A typer callback refusing zero, negative and non-finite values of ``option``."""
+
+    def check(value: float | None) -> float | None:
+        if value is not None and not (math.isfinite(value) and value > 0):
+            raise typer.BadParameter(f"must be a positive number, got {value:g}")
+        return value
+
+    check.__name__ = f"check_{option.strip('-').replace('-', '_')}"
+    return check
+
+
+@contextlib.contextmanager
+def progress(label: str, *, enabled: bool, unit: str = "s") -> Iterator[Progress]:
+    """A progress bar on stderr over a task's own clock; a no-op when disabled.
+
+    The bar's total is what the caller expects the task to take; it may move as the task
+    learns more (a phase that ends early). On leaving, one line reports the task's final
+    clock and the wall time.
+    """
+    if not enabled:
+        yield lambda t, total, phase="": None
+        return
+    from rich.progress import BarColumn, TextColumn, TimeElapsedColumn
+    from rich.progress import Progress as RichProgress
+
+    start = time.perf_counter()
+    clock = [0.0]
+    phase_now = [""]
+    with RichProgress(
+        TextColumn("[cyan]{task.description}"),
+        BarColumn(),
+        TextColumn("{task.completed:.1f}/{task.total:.0f} " + unit),
+        TimeElapsedColumn(),
+        console=err_console,
+        transient=True,
+    ) as bar:
+        task = bar.add_task(label, total=1.0)
+        last = [-1.0]
+
+        def tick(t: float, total: float, phase: str = "") -> None:
+            clock[0] = t
+            if phase and phase != phase_now[0]:
+                phase_now[0] = phase
+                bar.update(task, description=f"{label} · {phase}")
+            if t - last[0] >= 0.25 or phase:
+                last[0] = t
+                bar.update(task, completed=min(t, total), total=max(total, t, 1e-9))
+
+        yield tick
+        bar.update(task, completed=clock[0], total=max(clock[0], 1e-9))
+    wall = time.perf_counter() - start
+    err_console.print(
+        f"[cyan]{label}:[/] done, {clock[0]:.1f} {unit} in {wall:.1f} s wall time",
+        highlight=False,
+    )

@@ -1,0 +1,73 @@
+"""``navlab detect``: WhyCon markers in frames, optionally their 3D positions."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from navlab.cli._common import (
+    JsonFlag,
+    emit,
+    err_console,
+    run,
+)
+
+__all__ = ["detect"]
+
+
+def detect(
+    source: Annotated[
+        str, typer.Argument(help="Camera index or /dev/videoN, video, image, folder or glob.")
+    ],
+    calib: Annotated[
+        Path | None, typer.Option("--calib", help="ROS camera_info YAML: adds position_m.")
+    ] = None,
+    outer: Annotated[
+        float, typer.Option("--outer", help="Outer diameter of the markers, m.")
+    ] = 0.122,
+    inner: Annotated[float, typer.Option("--inner", help="Inner (white) diameter, m.")] = 0.050,
+    bits: Annotated[
+        int, typer.Option("--bits", help="WhyCode bits to decode ids (0: plain WhyCon).")
+    ] = 0,
+    frames: Annotated[
+        int | None, typer.Option("--frames", help="Stop after this many frames.")
+    ] = None,
+    annotate: Annotated[
+        Path | None, typer.Option("--annotate", help="Write the last frame, annotated.")
+    ] = None,
+    as_json: JsonFlag = False,
+) -> None:
+    """Detect WhyCon markers in frames; with --calib, also their 3D position in the camera frame."""
+    from navlab.apps.detect import run_detect
+
+    def go() -> Any:
+        return run_detect(
+            source,
+            calib=calib,
+            outer_m=outer,
+            inner_m=inner,
+            identity_bits=bits,
+            max_frames=frames,
+            annotate_path=annotate,
+        )
+
+    result = run(go)
+    if as_json:
+        emit(result.to_json())
+        return
+    for frame in result.frames:
+        err_console.print(
+            f"frame {frame['seq']} t={frame['t']:.3f} s: {len(frame['markers'])} marker(s)"
+        )
+        for m in frame["markers"]:
+            pos = (
+                ""
+                if m["position_m"] is None
+                else "  at " + ", ".join(f"{v:.3f}" for v in m["position_m"]) + " m"
+            )
+            ident = "" if m["id"] is None else f"  id {m['id']}"
+            err_console.print(
+                f"  ({m['center_px'][0]:.2f}, {m['center_px'][1]:.2f}) px{ident}{pos}"
+            )

@@ -1,0 +1,93 @@
+"""``navlab drone``: talk to one drone over MSP."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import typer
+from rich.table import Table
+
+from navlab.cli._common import (
+    JsonFlag,
+    emit,
+    err_console,
+    fail,
+    run,
+    stop_on_signals,
+)
+
+__all__ = ["app"]
+
+app = typer.Typer(
+    help="Talk to one drone over MSP (HOST[:PORT], port 23 by default).", no_args_is_help=True
+)
+
+
+Address = Annotated[
+    str, typer.Argument(help="HOST[:PORT] or tcp://HOST:PORT (port 23 by default).")
+]
+Timeout = Annotated[float, typer.Option("--timeout", help="Connection and reply timeout, s.")]
+Seconds = Annotated[
+    float | None, typer.Option("--seconds", help="How long to hold (default: until Ctrl-C).")
+]
+
+
+@app.command("status")
+def drone_status(address: Address, as_json: JsonFlag = False, timeout: Timeout = 2.0) -> None:
+    """Firmware, armed state, modes, battery, attitude and altitude (sends no RC)."""
+    from navlab.apps import drone_status as read_status
+
+    status = run(lambda: read_status(address, timeout_s=timeout))
+    if as_json:
+        emit(status.to_json())
+        return
+    table = Table(title=f"drone at {status.address}", show_header=False)
+    for key, value in status.to_json().items():
+        table.add_row(key, _fmt(value))
+    err_console.print(table)
+
+
+def _fmt(value: object) -> str:
+    if isinstance(value, float):
+        return f"{value:.3f}"
+    if isinstance(value, dict):
+        return ", ".join(f"{k}={v}" for k, v in value.items())
+    return str(value)
+
+
+@app.command("arm")
+def drone_arm(address: Address, seconds: Seconds = None, timeout: Timeout = 2.0) -> None:
+    """Arm on the ground (throttle low), hold until Ctrl-C or --seconds, then disarm."""
+    from navlab.apps import hold_armed
+
+    stop = stop_on_signals()
+    if not run(lambda: hold_armed(address, seconds=seconds, stop=stop, timeout_s=timeout)):
+        fail(f"drone at {address} did not arm (is it level, on the ground, battery ok?)", 1)
+
+
+@app.command("disarm")
+def drone_disarm(address: Address, timeout: Timeout = 2.0) -> None:
+    """Disarm now (motors stop: only on the ground!)."""
+    from navlab.apps.drone_ops import disarm_drone
+
+    if not run(lambda: disarm_drone(address, timeout_s=timeout)):
+        fail(f"drone at {address} did not report disarmed", 1)
+
+
+@app.command("takeoff")
+def drone_takeoff(address: Address, seconds: Seconds = None, timeout: Timeout = 2.0) -> None:
+    """Take off (Pluto command), hover in altitude hold until Ctrl-C or --seconds, then land."""
+    from navlab.apps import takeoff_and_hover
+
+    stop = stop_on_signals()
+    if not run(lambda: takeoff_and_hover(address, seconds=seconds, stop=stop, timeout_s=timeout)):
+        fail(f"drone at {address} did not take off", 1)
+
+
+@app.command("land")
+def drone_land(address: Address, timeout: Timeout = 2.0) -> None:
+    """Land a flying drone (without disarming it first) and wait until it disarms."""
+    from navlab.apps import land_drone
+
+    if not run(lambda: land_drone(address, timeout_s=timeout)):
+        fail(f"drone at {address} did not report disarmed after landing", 1)
