@@ -1,0 +1,30 @@
+"""One error style: every bad input is one ``error:`` line naming what is wrong, exit 2."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import pytest
+
+from tests.cli.conftest import Ran
+
+
+@pytest.mark.parametrize(
+    ("args", "says"),
+    [
+        (("demo", "--seed", "abc"), "--seed"),
+        (("demo", "--bogus"), "--bogus"),
+        (("bench", "msp", "--repeats", "0"), "--repeats"),
+    ],
+)
+def test_usage_errors_are_one_line_exit_2(
+    navlab_main: Callable[..., Ran], args: tuple[str, ...], says: str
+) -> None:
+    """Typer's own errors are reformatted: one ``error:`` line, no box, exit 2."""
+    ran = navlab_main(*args)
+    assert ran.code == 2
+    lines = [line for line in ran.err.splitlines() if line.strip()]
+    assert len(lines) == 1, ran.err
+    assert lines[0].startswith("error: ")
+    assert says in lines[0]
+    assert "╭" not in ran.err
