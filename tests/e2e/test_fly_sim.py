@@ -30,7 +30,13 @@ def test_fly_sim_hovers_twenty_seconds_over_tcp() -> None:
     assert proc.returncode == 0, proc.stderr
     result = json.loads(proc.stdout)
     kinds = [e["kind"] for e in result["events"]]
-    assert kinds == ["takeoff", "airborne", "goto", "reached", "held", "land", "done"]
+    link = {"armed", "disarmed", "link_lost", "link_back"}
+    assert [k for k in kinds if k not in link] == [
+        "takeoff", "airborne", "goto", "reached", "held", "land", "done"
+    ]  # fmt: skip
+    # the link's own observations: armed once after the take-off command, disarmed at the end
+    assert [k for k in kinds if k in link] == ["armed", "disarmed"]
+    assert kinds.index("armed") > kinds.index("takeoff")
     held = next(e for e in result["events"] if e["kind"] == "held")
     reached = next(e for e in result["events"] if e["kind"] == "reached")
     assert held["t_s"] - reached["t_s"] >= 19.9

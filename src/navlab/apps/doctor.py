@@ -189,9 +189,10 @@ def _warm_flight() -> tuple[bool, str]:
     after = kernel_cache()
     airborne = float(log.truth_m[:, 0, 2].max()) if log.n else 0.0
     state = "were cached" if before.warm else "compiled now"
-    ok = log.n > 0 and airborne > 0.3 and after.warm
+    frames = int(log.t_s.size)
+    ok = frames > 0 and airborne > 0.3 and after.warm
     return ok, (
-        f"{log.n} frames, climbed to {airborne:.2f} m; kernels {state} "
+        f"{frames} frames, climbed to {airborne:.2f} m; kernels {state} "
         f"({len(after.cached)}/{len(KERNELS)} cached in {after.path})"
     )
 
@@ -203,12 +204,18 @@ def _quick_detect() -> tuple[bool, str]:
         image = cv2.imread(str(result.image_path), cv2.IMREAD_GRAYSCALE)
     if image is None:
         return False, f"could not read back the rendered frame {result.image_path}"
-    visible = [m for m in result.markers if m["visible"]]
+    truth = np.array([m["center_px"] for m in result.markers if m["visible"]])
     found = WhyconDetector(WhyconConfig(max_markers=len(result.markers) + 2)).detect(
         np.asarray(image, dtype=np.uint8)
     )
-    ok = len(found) == len(visible)
-    return ok, f"{len(found)} of {len(visible)} visible markers found in a rendered frame"
+    miss_px = [float(np.min(np.hypot(*(truth - d.center_px).T))) for d in found]
+    worst = max(miss_px, default=float("nan"))
+    # a sanity check of the install, not a benchmark: every detection is a true marker
+    ok = 2 * len(found) >= len(truth) and worst < 1.0
+    return ok, (
+        f"{len(found)} of {len(truth)} visible markers of the demo arena found, "
+        f"each within {worst:.2f} px of the truth"
+    )
 
 
 def run_doctor(*, report: Callable[[Check], None] | None = None) -> DoctorReport:

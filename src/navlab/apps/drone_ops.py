@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import threading
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -112,31 +113,61 @@ def _wait(stop: threading.Event | None, seconds: float | None) -> None:
     event.wait(None if seconds is None or math.isinf(seconds) else seconds)
 
 
+def _quiet(message: str) -> None:
+    """The default reporter: says nothing."""
+
+
+def _connected(link: DroneLink, say: Callable[[str], None]) -> None:
+    api = link.api_version
+    api_text = "" if api is None else f", MSP API {api.major}.{api.minor}"
+    say(f"connected to {link.address} ({link.variant.name.lower()}{api_text})")
+
+
+def _how_long(seconds: float | None) -> str:
+    return "until Ctrl-C" if seconds is None else f"for {seconds:g} s (Ctrl-C ends sooner)"
+
+
 def hold_armed(
     address: str,
     *,
     seconds: float | None,
     stop: threading.Event | None = None,
     timeout_s: float = 2.0,
+    say: Callable[[str], None] = _quiet,
 ) -> bool:
     """Arm on the ground (throttle low), hold for ``seconds`` (None: until ``stop``), disarm.
 
-    Returns whether the drone confirmed arming.
+    ``say`` receives one line per state change (connected, armed, disarmed). Returns
+    whether the drone confirmed arming.
     """
     config = LinkConfig(connect_timeout_s=timeout_s, identify_timeout_s=timeout_s)
     with DroneLink(address, config) as link:
+        _connected(link, say)
         armed = link.arm(timeout_s=timeout_s)
         if armed:
+            say(f"armed, throttle low; holding {_how_long(seconds)}")
             _wait(stop, seconds)
-        link.disarm(timeout_s=timeout_s)
+        disarmed = link.disarm(timeout_s=timeout_s)
+        say("disarmed" if disarmed else "did not report disarmed")
         return armed
 
 
-def disarm_drone(address: str, *, timeout_s: float = 2.0) -> bool:
+def disarm_drone(
+    address: str, *, timeout_s: float = 2.0, say: Callable[[str], None] = _quiet
+) -> bool:
     """Stream disarm frames until the drone reports disarmed. Returns whether it did."""
     config = LinkConfig(connect_timeout_s=timeout_s, identify_timeout_s=timeout_s)
     with DroneLink(address, config) as link:
-        return link.disarm(timeout_s=timeout_s)
+        _connected(link, say)
+        disarmed = link.disarm(timeout_s=timeout_s)
+        if disarmed:
+            say("disarmed")
+        return disarmed
+
+
+def _altitude(link: DroneLink) -> str:
+    alt = link.telemetry.altitude
+    return "" if alt is None else f" at {alt.value.altitude_m:.2f} m"
 
 
 def takeoff_and_hover(
@@ -145,23 +176,49 @@ def takeoff_and_hover(
     seconds: float | None,
     stop: threading.Event | None = None,
     timeout_s: float = 2.0,
+    say: Callable[[str], None] = _quiet,
 ) -> bool:
     """Take off (Pluto command), hover in alt-hold for ``seconds`` or until ``stop``, land.
 
-    Returns whether the drone armed. Landing happens on every exit path.
+    ``say`` receives one line per state change (connected, airborne, landing, landed
+    and disarmed). Returns whether the drone armed. Landing happens on every exit path
+    (the link lands an armed drone when it closes).
     """
     config = LinkConfig(connect_timeout_s=timeout_s, identify_timeout_s=timeout_s)
     with DroneLink(address, config) as link:
+        _connected(link, say)
+        say("take-off command sent")
         armed = link.takeoff(wait=True, timeout_s=max(timeout_s, 3.0))
-        if armed:
-            _wait(stop, seconds)
-        return armed
+        if not armed:
+            return False
+        say("armed, climbing (the firmware's take-off)")
+        link.wait_for(
+            lambda t: t.altitude is not None and t.altitude.value.altitude_m > 0.3,
+            max(timeout_s, 8.0),
+        )
+        say(f"airborne{_altitude(link)}, altitude hold; hovering {_how_long(seconds)}")
+        _wait(stop, seconds)
+        say(f"landing{_altitude(link)}")
+        disarmed = link.land(wait=True)
+        say("landed, disarmed" if disarmed else "landing did not end in a disarm")
+        return True
 
 
-def land_drone(address: str, *, timeout_s: float = 2.0, land_timeout_s: float = 15.0) -> bool:
+def land_drone(
+    address: str,
+    *,
+    timeout_s: float = 2.0,
+    land_timeout_s: float = 15.0,
+    say: Callable[[str], None] = _quiet,
+) -> bool:
     """Take over a (possibly flying) drone without disarming it, land it, wait for disarm."""
     config = LinkConfig(
         connect_timeout_s=timeout_s, identify_timeout_s=timeout_s, land_timeout_s=land_timeout_s
     )
     with DroneLink(address, config, initial_rc=RcCommand.armed_neutral()) as link:
-        return link.land(wait=True)
+        _connected(link, say)
+        say(f"landing{_altitude(link)}")
+        disarmed = link.land(wait=True)
+        if disarmed:
+            say("landed, disarmed")
+        return disarmed

@@ -23,7 +23,7 @@ from navlab.config import ArenaConfig, CameraConfig, DroneConfig, MarkerConfig
 from navlab.control.sample_time import sample_time_s
 from navlab.errors import InputError
 from navlab.files import write_atomic
-from navlab.missions import MissionSpec
+from navlab.missions import MissionEvent, MissionSpec
 from navlab.runtime.flight import Fault, FlightLog, fly_lockstep
 from navlab.runtime.flight_metrics import FlightMetrics, flight_metrics
 from navlab.sim.fleet import grid_positions
@@ -150,6 +150,7 @@ def run_flight_demo(
     seconds: float | None = None,
     faults: tuple[Fault, ...] = (),
     progress: Callable[[float, float], None] | None = None,
+    on_event: Callable[[int, MissionEvent], None] | None = None,
 ) -> FlightDemoResult:
     """Take off, fly the hover or the A/B/C waypoint mission, land; measure everything.
 
@@ -171,6 +172,8 @@ def run_flight_demo(
     faults : tuple of Fault
     progress : callable, optional
         Called with (simulated time, expected total) after each frame.
+    on_event : callable, optional
+        Called with (drone index, event) as each mission event happens.
 
     Raises
     ------
@@ -185,7 +188,7 @@ def run_flight_demo(
     spec = mission or _mission(kind, seconds)
     starts = [d.start_m for d in arena.drones]
     missions = [spec.offset(s[0] - starts[0][0], s[1] - starts[0][1], 0.0) for s in starts]
-    expected = 8.0 + sum(w.hold_s for w in spec.waypoints) + 4.0 * len(spec.waypoints) + 5.0
+    expected = spec.expected_duration_s()
     log = fly_lockstep(
         arena,
         missions,
@@ -193,6 +196,7 @@ def run_flight_demo(
         faults=faults,
         max_seconds=min(spec.max_duration_s + 15.0, 600.0),
         progress=None if progress is None else (lambda t: progress(t, expected)),
+        on_event=on_event,
     )
     metrics = tuple(flight_metrics(log, i) for i in range(log.n))
     latency = log.latency_ms()

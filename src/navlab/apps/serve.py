@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import json
+import os
 import threading
 from collections.abc import Callable
+from pathlib import Path
 
 from navlab.errors import InputError
+from navlab.files import write_atomic
 from navlab.sim import PlutoServer, SimParams
 from navlab.sim.fleet import grid_positions
 from navlab.sim.world import World, WorldSpec
@@ -22,8 +26,19 @@ def serve_simulated_drones(
     on_ready: Callable[[PlutoServer], None] | None = None,
     params: SimParams | None = None,
     seed: int = 0,
+    say: Callable[[str], None] | None = None,
+    ready_file: Path | None = None,
 ) -> None:
     """Serve ``n`` simulated drones (the full world model) in real time until ``stop`` is set.
+
+    Parameters
+    ----------
+    say : callable, optional
+        Receives one line per event: a client connected or left, a drone armed,
+        took off (above 0.3 m), landed (below 0.1 m) or disarmed.
+    ready_file : Path, optional
+        Written (atomically) once every port listens: JSON ``{"pid", "drones": [{"index",
+        "address"}]}``; removed when the server stops.
 
     Raises
     ------
@@ -34,9 +49,48 @@ def serve_simulated_drones(
         raise InputError(f"--drones must be within 1..100, got {n}")
     if not 0 <= base_port <= 65535 - n:
         raise InputError(f"--base-port must be within 0..{65535 - n}, got {base_port}")
+    if ready_file is not None:
+        ready_file.unlink(missing_ok=True)  # a stale file must not announce this server
     starts = tuple((float(x), float(y), float(z)) for x, y, z in grid_positions(n))
     world = World(WorldSpec(drone_starts_m=starts), params, seed=seed)
-    with PlutoServer(world, host=host, base_port=base_port) as server:
-        if on_ready is not None:
-            on_ready(server)
-        stop.wait()
+
+    def client(index: int, peer: str, connected: bool) -> None:
+        if say is not None:
+            say(f"drone {index}: client {peer} {'connected' if connected else 'left'}")
+
+    server = PlutoServer(world, host=host, base_port=base_port, on_client=client)
+    with server:
+        if ready_file is not None:
+            drones = [
+                {"index": i, "address": f"tcp://{host}:{port}"}
+                for i, port in enumerate(server.ports)
+            ]
+            write_atomic(ready_file, json.dumps({"pid": os.getpid(), "drones": drones}))
+        try:
+            if on_ready is not None:
+                on_ready(server)
+            _watch(world, server, stop, say)
+        finally:
+            if ready_file is not None:
+                ready_file.unlink(missing_ok=True)
+
+
+def _watch(
+    world: World, server: PlutoServer, stop: threading.Event, say: Callable[[str], None] | None
+) -> None:
+    """Report each drone's state changes (armed, airborne, landed, disarmed) until ``stop``."""
+    armed = [False] * world.n
+    airborne = [False] * world.n
+    while not stop.wait(0.1):
+        if say is None:
+            continue
+        with server.lock:
+            readouts = [world.readout(i) for i in range(world.n)]
+        for i, r in enumerate(readouts):
+            if r.armed != armed[i]:
+                armed[i] = r.armed
+                say(f"drone {i}: {'armed' if r.armed else 'disarmed'}")
+            up = r.altitude_m > (0.1 if airborne[i] else 0.3)  # hysteresis, m
+            if up != airborne[i]:
+                airborne[i] = up
+                say(f"drone {i}: {'airborne' if up else 'landed'} ({r.altitude_m:.2f} m)")

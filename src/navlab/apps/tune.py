@@ -172,7 +172,7 @@ class _Flyer:
         seed: int,
         base_dir: Path | None,
         stop: threading.Event | None,
-        progress: Callable[[float], None] | None,
+        progress: Callable[[float, str], None] | None,
     ) -> None:
         self.arena = arena.model_copy(update={"drones": arena.drones[:1]})
         self.sim = sim
@@ -182,12 +182,13 @@ class _Flyer:
         self.progress = progress
         self.elapsed_s = 0.0  # simulated (or wall-clock) seconds flown so far
 
-    def fly(self, mission: MissionSpec, controller: DroneController) -> _Track:
+    def fly(self, mission: MissionSpec, controller: DroneController, label: str = "") -> _Track:
+        """Fly ``mission`` with ``controller``; progress reports ``label`` as the phase."""
         done = self.elapsed_s
 
         def tick(t: float) -> None:
             if self.progress is not None:
-                self.progress(done + t)
+                self.progress(done + t, label)
 
         if self.sim:
             log = fly_lockstep(
@@ -415,7 +416,7 @@ def _step_flight(
     k = AXES.index(axis)
     mission = _step_mission(axis, _hover_point(flyer.arena))
     ctl = RecordingController(PositionController(_with_gains(config, axis, gains)), k)
-    tr = flyer.fly(mission, ctl)
+    tr = flyer.fly(mission, ctl, f"{axis}: step with the {name} gains")
     fly = tr.phase == "fly"
     sp = tr.setpoint_m[:, k]
     held = hold_mask(tr.t_s, tr.setpoint_m, fly, _SETTLE_S)
@@ -435,7 +436,7 @@ def _relay_flight(
     exp = RelayExperiment(PositionController(config), AXES.index(axis), settings)
     seconds = settings.warmup_s + settings.timeout_s + 2.0
     mission = MissionSpec.hover(_hover_point(flyer.arena), seconds=seconds, name=f"relay {axis}")
-    tr = flyer.fly(mission, exp)
+    tr = flyer.fly(mission, exp, f"{axis}: relay experiment")
     if tr.crashed:
         raise TuneError(f"relay on {axis}: the drone crashed")
     if exp.result is None:
@@ -573,7 +574,7 @@ def run_tune(
     relay: dict[str, RelaySettings] | None = None,
     iterative: dict[str, IterativeConfig] | None = None,
     stop: threading.Event | None = None,
-    progress: Callable[[float, float], None] | None = None,
+    progress: Callable[[float, float, str], None] | None = None,
 ) -> TuneResult:
     """Tune the arena's drone 0, axis by axis; measure every rule against the defaults.
 
@@ -599,7 +600,8 @@ def run_tune(
     stop : threading.Event, optional
         Hardware: set it to land and end.
     progress : callable, optional
-        Called with (seconds flown, seconds expected).
+        Called with (seconds flown, seconds expected, what is flying: "x: relay
+        experiment", "x: step with the h2 gains", ...).
 
     Raises
     ------
@@ -625,7 +627,7 @@ def run_tune(
     expected = len(axes) * (50.0 + 32.0 * (len(chosen) + 1))
     flyer = _Flyer(
         arena, sim=sim, seed=seed, base_dir=base_dir, stop=stop,
-        progress=None if progress is None else (lambda t: progress(t, expected)),
+        progress=None if progress is None else (lambda t, label: progress(t, expected, label)),
     )  # fmt: skip
     config = flyer.arena.controller_config()
     results: dict[str, AxisTune] = {}

@@ -16,18 +16,24 @@ import threading
 import time
 from collections.abc import Callable, Iterator
 from types import FrameType
-from typing import Annotated, Any, NoReturn
+from typing import TYPE_CHECKING, Annotated, Any, NoReturn
 
 import typer
 from rich.console import Console
 
 from navlab.errors import InputError, NavlabError
 
+if TYPE_CHECKING:
+    from navlab.missions import MissionEvent
+
 __all__ = [
     "JsonFlag",
     "Progress",
     "emit",
+    "ensure_kernels",
     "err_console",
+    "event_line",
+    "event_phase",
     "fail",
     "positive",
     "print_error",
@@ -102,6 +108,54 @@ def stop_on_signals(what: str = "stopping") -> threading.Event:
     return stop
 
 
+def ensure_kernels(*, quiet: bool) -> None:
+    """Compile the numba kernels now, with a notice, when the on-disk cache is cold.
+
+    Once per install (about a minute on two cores); later runs load them in well under
+    a second. ``quiet`` (``--json``) still compiles, silently.
+    """
+    from navlab.apps.doctor import kernel_cache
+    from navlab.apps.warm import warm_kernels
+
+    cache = kernel_cache()
+    if cache.warm:
+        return
+    say(
+        "first run",
+        "compiling navlab's kernels once for this install (about a minute on two cores; "
+        f"cached in {cache.path})",
+        quiet=quiet,
+    )
+    seconds = warm_kernels(say=None if quiet else lambda msg: say("first run", msg))
+    say("first run", f"kernels ready in {seconds:.0f} s", quiet=quiet)
+
+
+_PHASES = {
+    "takeoff": "taking off",
+    "airborne": "flying",
+    "goto": "flying to {detail}",
+    "reached": "holding {detail}",
+    "lost": "marker lost: holding altitude",
+    "recovered": "flying",
+    "land": "landing",
+    "abort": "landing (stopped)",
+    "done": "landed",
+}
+
+
+def event_phase(event: MissionEvent) -> str:
+    """What a drone is doing after ``event``, for a progress bar ("" when it says nothing)."""
+    text = _PHASES.get(str(event.kind), "")
+    return text.format(detail=event.detail) if text else ""
+
+
+def event_line(drone: int, event: MissionEvent) -> str:
+    """One human line for a flight event: ``  12.34 s  drone 0  airborne  <detail>``."""
+    kind = str(event.kind).replace("_", " ")
+    detail = f"  {event.detail}" if event.detail else ""
+    return f"  {event.t_s:7.2f} s  drone {drone}  {kind}{detail}"
+
+
 def positive(option: str) -> Callable[[float | None], float | None]:
     """A typer callback refusing zero, negative and non-finite values of ``option``."""
 
@@ -115,12 +169,12 @@ def positive(option: str) -> Callable[[float | None], float | None]:
 
 
 @contextlib.contextmanager
-def progress(label: str, *, enabled: bool, unit: str = "s") -> Iterator[Progress]:
+def progress(label: str, *, enabled: bool, clock: str = "simulated") -> Iterator[Progress]:
     """A progress bar on stderr over a task's own clock; a no-op when disabled.
 
-    The bar's total is what the caller expects the task to take; it may move as the task
-    learns more (a phase that ends early). On leaving, one line reports the task's final
-    clock and the wall time.
+    The bar's total is what the caller expects the task to take, in seconds of the task's
+    ``clock`` ("simulated", or "" for wall-clock time); a tick with ``total`` 0 keeps the
+    last total. On leaving, one line reports the task's final clock and the wall time.
     """
     if not enabled:
         yield lambda t, total, phase="": None
@@ -129,32 +183,36 @@ def progress(label: str, *, enabled: bool, unit: str = "s") -> Iterator[Progress
     from rich.progress import Progress as RichProgress
 
     start = time.perf_counter()
-    clock = [0.0]
+    now = [0.0]
     phase_now = [""]
     with RichProgress(
         TextColumn("[cyan]{task.description}"),
         BarColumn(),
-        TextColumn("{task.completed:.1f}/{task.total:.0f} " + unit),
+        TextColumn("{task.completed:.1f}/{task.total:.0f} s"),
         TimeElapsedColumn(),
         console=err_console,
         transient=True,
     ) as bar:
         task = bar.add_task(label, total=1.0)
         last = [-1.0]
+        expected = [1.0]
 
         def tick(t: float, total: float, phase: str = "") -> None:
-            clock[0] = t
+            now[0] = t
             if phase and phase != phase_now[0]:
                 phase_now[0] = phase
                 bar.update(task, description=f"{label} · {phase}")
+            if total > 0.0:
+                expected[0] = total
             if t - last[0] >= 0.25 or phase:
                 last[0] = t
-                bar.update(task, completed=min(t, total), total=max(total, t, 1e-9))
+                bar.update(task, completed=t, total=max(expected[0], t, 1e-9))
 
         yield tick
-        bar.update(task, completed=clock[0], total=max(clock[0], 1e-9))
+        bar.update(task, completed=now[0], total=max(now[0], 1e-9))
     wall = time.perf_counter() - start
     err_console.print(
-        f"[cyan]{label}:[/] done, {clock[0]:.1f} {unit} in {wall:.1f} s wall time",
+        f"[cyan]{label}:[/] done, {now[0]:.1f} s{' ' + clock if clock else ''}"
+        + (f" in {wall:.1f} s wall time" if clock else ""),
         highlight=False,
     )

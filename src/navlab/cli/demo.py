@@ -3,21 +3,30 @@
 from __future__ import annotations
 
 import json
+import time
 from enum import StrEnum
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 import typer
 from rich.table import Table
 
 from navlab.cli._common import (
     JsonFlag,
+    Progress,
     emit,
+    ensure_kernels,
     err_console,
+    event_phase,
+    positive,
     progress,
     run,
+    say,
 )
 from navlab.files import write_atomic
+
+if TYPE_CHECKING:
+    from navlab.missions import MissionEvent
 
 __all__ = ["demo"]
 
@@ -44,11 +53,15 @@ def demo(
         typer.Argument(help="Which demo; 'all' runs drift, hover and waypoints."),
     ] = DemoName.all,
     drones: Annotated[
-        int, typer.Option("--drones", help="Number of drones (flight and link demos).")
+        int, typer.Option("--drones", min=1, help="Number of drones (flight and link demos).")
     ] = 1,
     seconds: Annotated[
         float | None,
-        typer.Option("--seconds", help="Length of the hover (default 20) or drift (10), s."),
+        typer.Option(
+            "--seconds",
+            help="Length of the hover (default 20) or drift (10), s.",
+            callback=positive("--seconds"),
+        ),
     ] = None,
     seed: Annotated[int, typer.Option("--seed", help="Random seed (lockstep demos).")] = 0,
     config: ConfigOption = None,
@@ -60,35 +73,48 @@ def demo(
     """Fly the paper's experiments against the built-in simulator (no hardware needed).
 
     hover: take off, hold 1 m for 20 s, land. waypoints: the A/B/C 1 m steps. drift:
-    neutral sticks without external control. link: virtual Plutos over TCP.
+    neutral sticks without external control. link: virtual Plutos over TCP. Writes
+    OUT/metrics.json and, per demo, OUT/<demo>/ with figures and the flight log.
     """
     from navlab.apps import run_drift_demo, run_flight_demo, run_link_demo
     from navlab.config import load_arena
+
+    quiet = as_json
+    started = time.perf_counter()
+    written: list[Path] = []
 
     def go() -> dict[str, Any]:
         arena = None if config is None else load_arena(config)
         results: dict[str, Any] = {}
         if name == DemoName.link:
-            say = None if as_json else (lambda msg: err_console.print(f"[cyan]link demo:[/] {msg}"))
-            link = run_link_demo(drones, progress=say)
+            link = run_link_demo(drones, progress=lambda msg: say("link demo", msg, quiet=quiet))
             results["link"] = link.to_json()
-            if not as_json:
+            if not quiet:
                 _print_link_table(link)
         if name in (DemoName.drift, DemoName.all):
             drift_s = 10.0 if seconds is None else seconds
+            say("drift demo", f"neutral sticks for {drift_s:g} s, no external control", quiet=quiet)
             drift = run_drift_demo(seconds=drift_s, seed=seed, out=out / "drift")
             results["drift"] = drift.to_json()
-            if not as_json:
-                err_console.print(
-                    f"[cyan]drift demo:[/] neutral sticks for {drift_s:g} s (seed {seed}): "
-                    f"max drift {drift.max_drift_m:.2f} m, left 0.5 m after "
-                    f"{'-' if drift.left_radius_s is None else f'{drift.left_radius_s:.1f} s'}; "
-                    f"figure {drift.figure}"
-                )
-        for kind in ("hover", "waypoints"):
-            if name not in (kind, DemoName.all):
-                continue
-            with progress(f"{kind} demo", enabled=not as_json) as tick:
+            if drift.figure is not None:
+                written.append(drift.figure)
+            say(
+                "drift demo",
+                f"max drift {drift.max_drift_m:.2f} m, left 0.5 m after "
+                f"{'-' if drift.left_radius_s is None else f'{drift.left_radius_s:.1f} s'}",
+                quiet=quiet,
+            )
+        kinds: list[Literal["hover", "waypoints"]] = [
+            k for k in ("hover", "waypoints") if name in (k, DemoName.all)
+        ]
+        if kinds:
+            ensure_kernels(quiet=quiet)
+        for kind in kinds:
+            with progress(f"{kind} demo", enabled=not quiet) as tick:
+
+                def on_event(i: int, e: MissionEvent, tick: Progress = tick) -> None:
+                    tick(e.t_s, 0.0, event_phase(e))
+
                 flight = run_flight_demo(
                     kind,
                     seed=seed,
@@ -97,14 +123,23 @@ def demo(
                     arena=arena,
                     seconds=seconds if kind == "hover" else None,
                     progress=tick,
+                    on_event=on_event,
                 )
             results[kind] = flight.to_json()
-            if not as_json:
+            written.extend(flight.figures)
+            if flight.log_path is not None:
+                written.append(flight.log_path)
+            if not quiet:
                 _print_flight_table(kind, results[kind])
-        write_atomic(out / "metrics.json", json.dumps(results, indent=2))
+        metrics = write_atomic(out / "metrics.json", json.dumps(results, indent=2))
+        written.append(metrics)
         return results
 
     results = run(go)
+    if not quiet:
+        folders = sorted({str(p.parent) for p in written})
+        say("demo", f"wrote {len(written)} files in {', '.join(folders)} (metrics.json in {out})")
+        say("demo", f"total wall time {time.perf_counter() - started:.0f} s")
     if as_json:
         emit(results if len(results) > 1 else next(iter(results.values())))
     if not all(r.get("ok", True) for r in results.values()):

@@ -19,7 +19,9 @@ def doctor(as_json: JsonFlag = False) -> None:
 
     def show(check: Check) -> None:
         mark = "[green]ok[/]" if check.ok else "[bold red]FAILED[/]"
-        err_console.print(f"{mark}  {check.name} ({check.seconds:.1f} s): {check.detail}")
+        err_console.print(
+            f"{mark}  {check.name} ({check.seconds:.1f} s): {check.detail}", soft_wrap=True
+        )
 
     if not as_json:
         err_console.print(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Annotated
 
 import typer
@@ -12,7 +13,9 @@ from navlab.cli._common import (
     emit,
     err_console,
     fail,
+    positive,
     run,
+    say,
     stop_on_signals,
 )
 
@@ -26,9 +29,19 @@ app = typer.Typer(
 Address = Annotated[
     str, typer.Argument(help="HOST[:PORT] or tcp://HOST:PORT (port 23 by default).")
 ]
-Timeout = Annotated[float, typer.Option("--timeout", help="Connection and reply timeout, s.")]
+Timeout = Annotated[
+    float,
+    typer.Option(
+        "--timeout", help="Connection and reply timeout, s.", callback=positive("--timeout")
+    ),
+]
 Seconds = Annotated[
-    float | None, typer.Option("--seconds", help="How long to hold (default: until Ctrl-C).")
+    float | None,
+    typer.Option(
+        "--seconds",
+        help="How long to hold (default: until Ctrl-C), s.",
+        callback=positive("--seconds"),
+    ),
 ]
 
 
@@ -55,13 +68,22 @@ def _fmt(value: object) -> str:
     return str(value)
 
 
+def _say(address: str) -> Callable[[str], None]:
+    return lambda message: say(f"drone {address}", message)
+
+
 @app.command("arm")
 def drone_arm(address: Address, seconds: Seconds = None, timeout: Timeout = 2.0) -> None:
     """Arm on the ground (throttle low), hold until Ctrl-C or --seconds, then disarm."""
     from navlab.apps import hold_armed
 
-    stop = stop_on_signals()
-    if not run(lambda: hold_armed(address, seconds=seconds, stop=stop, timeout_s=timeout)):
+    stop = stop_on_signals("disarming")
+    armed = run(
+        lambda: hold_armed(
+            address, seconds=seconds, stop=stop, timeout_s=timeout, say=_say(address)
+        )
+    )
+    if not armed:
         fail(f"drone at {address} did not arm (is it level, on the ground, battery ok?)", 1)
 
 
@@ -70,7 +92,7 @@ def drone_disarm(address: Address, timeout: Timeout = 2.0) -> None:
     """Disarm now (motors stop: only on the ground!)."""
     from navlab.apps.drone_ops import disarm_drone
 
-    if not run(lambda: disarm_drone(address, timeout_s=timeout)):
+    if not run(lambda: disarm_drone(address, timeout_s=timeout, say=_say(address))):
         fail(f"drone at {address} did not report disarmed", 1)
 
 
@@ -79,8 +101,13 @@ def drone_takeoff(address: Address, seconds: Seconds = None, timeout: Timeout = 
     """Take off (Pluto command), hover in altitude hold until Ctrl-C or --seconds, then land."""
     from navlab.apps import takeoff_and_hover
 
-    stop = stop_on_signals()
-    if not run(lambda: takeoff_and_hover(address, seconds=seconds, stop=stop, timeout_s=timeout)):
+    stop = stop_on_signals("landing")
+    flew = run(
+        lambda: takeoff_and_hover(
+            address, seconds=seconds, stop=stop, timeout_s=timeout, say=_say(address)
+        )
+    )
+    if not flew:
         fail(f"drone at {address} did not take off", 1)
 
 
@@ -89,5 +116,5 @@ def drone_land(address: Address, timeout: Timeout = 2.0) -> None:
     """Land a flying drone (without disarming it first) and wait until it disarms."""
     from navlab.apps import land_drone
 
-    if not run(lambda: land_drone(address, timeout_s=timeout)):
+    if not run(lambda: land_drone(address, timeout_s=timeout, say=_say(address))):
         fail(f"drone at {address} did not report disarmed after landing", 1)

@@ -3,18 +3,26 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
 from navlab.cli._common import (
     JsonFlag,
     emit,
+    ensure_kernels,
     err_console,
+    event_line,
+    event_phase,
+    positive,
     progress,
     run,
+    say,
     stop_on_signals,
 )
+
+if TYPE_CHECKING:
+    from navlab.missions import MissionEvent
 
 __all__ = ["fly"]
 
@@ -28,37 +36,60 @@ def fly(
         bool, typer.Option("--sim", help="Fly the arena's virtual drones over TCP in real time.")
     ] = False,
     seconds: Annotated[
-        float, typer.Option("--max-seconds", help="Land after this long at the latest, s.")
+        float,
+        typer.Option(
+            "--max-seconds",
+            help="Land after this long at the latest, s.",
+            callback=positive("--max-seconds"),
+        ),
     ] = 300.0,
     seed: Annotated[int, typer.Option("--seed", help="Simulator seed (--sim).")] = 0,
     as_json: JsonFlag = False,
 ) -> None:
     """Fly a mission in real time: real drones from the arena file, or with --sim the virtual ones.
 
-    Ctrl-C lands every drone and disarms it.
+    Events (armed, airborne, waypoints, landing, link lost/back) are printed as they
+    happen. Ctrl-C lands every drone and disarms it.
     """
     from navlab.config import load_arena
     from navlab.missions import MissionSpec, load_mission
     from navlab.runtime.realtime import fly_realtime
 
-    stop = stop_on_signals()
+    quiet = as_json
+    stop = stop_on_signals("landing every drone, then disarming")
 
     def go() -> Any:
         arena = load_arena(config)
         spec = MissionSpec.hover() if mission is None else load_mission(mission)
         starts = [d.start_m for d in arena.drones]
         missions = [spec.offset(s[0] - starts[0][0], s[1] - starts[0][1], 0.0) for s in starts]
-        with progress("flying", enabled=not as_json) as tick:
-            total = spec.max_duration_s
+        ensure_kernels(quiet=quiet)
+        limit = min(seconds, spec.max_duration_s)
+        where = "virtual drones (simulator, real time)" if sim else "real drones"
+        say(
+            "fly",
+            f"{len(missions)} {where} from {config}, mission {spec.name!r}: about "
+            f"{spec.expected_duration_s():.0f} s, landing after {limit:.0f} s at the latest; "
+            "Ctrl-C lands",
+            quiet=quiet,
+        )
+        with progress("flying", enabled=not quiet, clock="") as tick:
+
+            def on_event(i: int, e: MissionEvent) -> None:
+                tick(e.t_s, 0.0, event_phase(e))
+                if not quiet:
+                    err_console.print(event_line(i, e), highlight=False)
+
             return fly_realtime(
                 arena,
                 missions,
                 sim=sim,
                 base_dir=config.parent,
                 seed=seed,
-                max_seconds=min(seconds, total),
+                max_seconds=limit,
                 stop=stop,
-                progress=lambda t: tick(t, total),
+                progress=lambda t: tick(t, spec.expected_duration_s()),
+                on_event=on_event,
             )
 
     result = run(go)
@@ -67,12 +98,17 @@ def fly(
         emit(summary)
     else:
         hold = summary["hold_rms_xy_m"]
-        err_console.print(
-            f"[cyan]fly:[/] {summary['frames']} frames in {summary['seconds']:.1f} s "
-            f"({summary['dropped']} dropped); hold RMS "
-            f"{'-' if hold is None else f'{100 * hold:.1f} cm'}; landed {summary['landed']}"
+        not_landed = [i for i, ok in enumerate(summary["landed"]) if not ok]
+        landed = (
+            "every drone landed and disarmed"
+            if not not_landed
+            else "NOT landed: drone " + ", ".join(map(str, not_landed))
         )
-        for e in summary["events"]:
-            err_console.print(f"  {e['t_s']:7.2f} s  drone {e['drone']}  {e['kind']} {e['detail']}")
+        say(
+            "fly",
+            f"{summary['frames']} frames in {summary['seconds']:.1f} s "
+            f"({summary['dropped']} dropped); hold RMS "
+            f"{'-' if hold is None else f'{100 * hold:.1f} cm'}; {landed}",
+        )
     if not all(summary["landed"]) or any(summary["link_lost"]):
         raise typer.Exit(1)

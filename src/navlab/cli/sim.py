@@ -13,6 +13,7 @@ from navlab.cli._common import (
     emit,
     err_console,
     run,
+    say,
     stop_on_signals,
 )
 
@@ -25,33 +26,49 @@ app = typer.Typer(
 
 @app.command("serve")
 def sim_serve(
-    drones: Annotated[int, typer.Option("--drones", help="Number of virtual drones.")] = 1,
+    drones: Annotated[
+        int, typer.Option("--drones", min=1, max=100, help="Number of virtual drones.")
+    ] = 1,
     host: Annotated[
         str, typer.Option("--host", help="Interface to bind (loopback by default).")
     ] = "127.0.0.1",
     base_port: Annotated[
         int, typer.Option("--base-port", help="Drone i listens on BASE_PORT + i.")
     ] = 2323,
+    ready_file: Annotated[
+        Path | None,
+        typer.Option(
+            "--ready-file",
+            help="Write this JSON file (pid, addresses) once every port listens; removed on exit.",
+        ),
+    ] = None,
 ) -> None:
-    """Serve virtual Plutos on TCP until Ctrl-C; each speaks MSP like a real one on port 23."""
+    """Serve virtual Plutos on TCP until Ctrl-C; each speaks MSP like a real one on port 23.
+
+    Prints "listening on ..." per drone when ready, then one line per client connection
+    and per drone state change (armed, airborne, landed, disarmed).
+    """
     from navlab.apps import serve_simulated_drones
 
-    stop = stop_on_signals()
+    stop = stop_on_signals("stopping the virtual drones")
 
     def ready(server: Any) -> None:
-        table = Table(title=f"{drones} virtual Pluto(s), simulated in real time; Ctrl-C stops")
-        table.add_column("drone")
-        table.add_column("address")
         for i, port in enumerate(server.ports):
-            table.add_row(str(i), f"tcp://{host}:{port}")
-        err_console.print(table)
+            say("sim serve", f"drone {i} listening on tcp://{host}:{port}")
+        say("sim serve", f"{drones} virtual Pluto(s), simulated in real time; Ctrl-C stops")
 
     run(
         lambda: serve_simulated_drones(
-            drones, host=host, base_port=base_port, stop=stop, on_ready=ready
+            drones,
+            host=host,
+            base_port=base_port,
+            stop=stop,
+            on_ready=ready,
+            say=lambda message: say("sim serve", message),
+            ready_file=ready_file,
         )
     )
-    err_console.print("stopped")
+    say("sim serve", "stopped")
 
 
 @app.command("render")

@@ -12,9 +12,11 @@ from rich.table import Table
 from navlab.cli._common import (
     JsonFlag,
     emit,
+    ensure_kernels,
     err_console,
     progress,
     run,
+    say,
     stop_on_signals,
 )
 from navlab.errors import InputError
@@ -73,7 +75,7 @@ def tune(
     from navlab.apps.tune import AXES, run_tune, save_gains
     from navlab.config import load_arena
 
-    stop = stop_on_signals()
+    stop = stop_on_signals("landing and ending the tuning")
 
     def go() -> Any:
         if config is None and not sim:
@@ -84,13 +86,18 @@ def tune(
         arena = paper_arena() if config is None else load_arena(config)
         axes = AXES if axis == TuneAxis.all else (axis.value,)
         rules = None if rule == "all" else [r.strip() for r in rule.split(",") if r.strip()]
-        with progress("tuning", enabled=not as_json) as tick:
+        if sim:
+            ensure_kernels(quiet=as_json)
+        with progress("tuning", enabled=not as_json, clock="simulated" if sim else "") as tick:
             result = run_tune(
                 arena, axes=axes, method=method.value, rules=rules, sim=sim, seed=seed, out=out,
                 base_dir=None if config is None else config.parent, stop=stop, progress=tick,
             )  # fmt: skip
         if save is not None:
             save_gains(save, result.best_gains())
+            say("tune", f"wrote the best gains into {save} (control:)", quiet=as_json)
+        if out is not None:
+            say("tune", f"{len(result.figures)} figures in {out}", quiet=as_json)
         return result
 
     result = run(go)

@@ -98,6 +98,14 @@ class EventKind(StrEnum):
     LAND = "land"
     ABORT = "abort"
     DONE = "done"
+    ARMED = "armed"
+    """The drone's telemetry reports it armed (real-time runs)."""
+    DISARMED = "disarmed"
+    """The drone's telemetry reports it disarmed after being armed (real-time runs)."""
+    LINK_LOST = "link_lost"
+    """The drone's MSP link dropped (real-time runs)."""
+    LINK_BACK = "link_back"
+    """The drone's MSP link reconnected (real-time runs)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -112,7 +120,8 @@ class MissionEvent:
         ``takeoff`` (command sent), ``airborne`` (take-off over), ``goto`` (new
         waypoint), ``reached``, ``held`` (its hold is over), ``complete`` (last hold
         over, no landing asked), ``lost``, ``recovered``, ``land`` (landing started),
-        ``abort`` (asked by the runtime), ``done``.
+        ``abort`` (asked by the runtime), ``done``; in real time the runtime adds
+        ``armed``, ``disarmed``, ``link_lost`` and ``link_back`` from the link.
     detail : str
         Short human detail: "waypoint 2", "outside the arena: x=2.31 m", ...
         Waypoints are numbered from 0, as ``waypoint_index``.

@@ -150,6 +150,16 @@ class MissionSpec:
                 f"({holds} s)"
             )
 
+    def expected_duration_s(self) -> float:
+        """A typical length of the whole mission, s: take-off, moves, holds and landing.
+
+        About 8 s of take-off and settling, 4 s per move between waypoints, the holds,
+        and 5 s of landing (the figures of the simulated Pluto); capped at
+        ``max_duration_s``. For progress bars: a real flight may take longer or shorter.
+        """
+        typical = 8.0 + sum(w.hold_s + 4.0 for w in self.waypoints)
+        return min(typical + (5.0 if self.land_at_end else 0.0), self.max_duration_s)
+
     @classmethod
     def hover(
         cls,

@@ -253,6 +253,7 @@ def fly_lockstep(
     max_seconds: float = 300.0,
     progress: Callable[[float], None] | None = None,
     controllers: Sequence[DroneController] | None = None,
+    on_event: Callable[[int, MissionEvent], None] | None = None,
 ) -> FlightLog:
     """Fly ``missions`` (one per drone) in the simulated arena until they end.
 
@@ -274,6 +275,8 @@ def fly_lockstep(
         Called with the simulation time after each frame.
     controllers : sequence of DroneController, optional
         Replace the position controllers (one per drone), e.g. with a relay experiment.
+    on_event : callable, optional
+        Called with (drone index, event) as each mission event happens.
     """
     params = params or arena.sim_params()
     render = render or arena.render_options()
@@ -343,6 +346,9 @@ def fly_lockstep(
         for i, d in enumerate(result.drones):
             heapq.heappush(pending, (due, next(order), i, d.command))
             rec.events.extend((i, e) for e in d.events)
+            if on_event is not None:
+                for e in d.events:
+                    on_event(i, e)
         _record(rec, t_frame, truth, result)
         if progress is not None:
             progress(t_frame)

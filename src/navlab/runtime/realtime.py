@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 from navlab.config import ArenaConfig
 from navlab.control.response import rms
 from navlab.errors import InputError
-from navlab.missions import MissionEvent, MissionSpec
+from navlab.missions import EventKind, MissionEvent, MissionSpec
 from navlab.msp import DroneLink, LinkConfig, Telemetry
 from navlab.runtime.flight import flight_config, flight_link_config
 from navlab.runtime.flight_metrics import hold_mask
@@ -227,6 +227,7 @@ def fly_realtime(
     progress: Callable[[float], None] | None = None,
     link_config: LinkConfig | None = None,
     controllers: Sequence[DroneController] | None = None,
+    on_event: Callable[[int, MissionEvent], None] | None = None,
 ) -> RealtimeResult:
     """Fly ``missions`` (one per drone) in real time, then land every drone.
 
@@ -252,6 +253,9 @@ def fly_realtime(
     link_config : LinkConfig, optional
     controllers : sequence of DroneController, optional
         Replace the position controllers (one per drone), e.g. with a relay experiment.
+    on_event : callable, optional
+        Called with (drone index, event) as each event happens: the missions' own, and
+        ``armed``, ``disarmed``, ``link_lost``, ``link_back`` seen on the links.
 
     Raises
     ------
@@ -306,6 +310,7 @@ def fly_realtime(
             progress=progress,
             sim=sim,
             controllers=controllers,
+            on_event=on_event,
         )
     raise AssertionError("unreachable")  # pragma: no cover
 
@@ -321,6 +326,7 @@ def _loop(
     progress: Callable[[float], None] | None,
     sim: bool,
     controllers: Sequence[DroneController] | None,
+    on_event: Callable[[int, MissionEvent], None] | None,
 ) -> RealtimeResult:
     pipeline = Pipeline(cfg, missions, controllers=controllers)
     t0 = time.monotonic()
@@ -338,6 +344,27 @@ def _loop(
     def send(i: int, command: DroneCommand) -> None:
         deliver(links[i], command)
 
+    connected = [True] * len(links)
+    armed: list[bool | None] = [None] * len(links)
+
+    def note(i: int, event: MissionEvent) -> None:
+        events.append((i, event))
+        if on_event is not None:
+            on_event(i, event)
+
+    def watch_links(t_s: float) -> None:
+        """Events for the links' state changes: connection and the armed flag."""
+        for i, link in enumerate(links):
+            up = link.health.connected
+            if up != connected[i]:
+                connected[i] = up
+                note(i, MissionEvent(t_s, EventKind.LINK_BACK if up else EventKind.LINK_LOST))
+            now = link.telemetry.armed
+            if now is not None and now != armed[i]:
+                if now or armed[i] is not None:
+                    note(i, MissionEvent(t_s, EventKind.ARMED if now else EventKind.DISARMED))
+                armed[i] = now
+
     # Pipeline times are relative to the start (missions start at cfg.mission_start_s).
     while True:
         frame = source.read()
@@ -353,7 +380,9 @@ def _loop(
         result = pipeline.process(local, telemetry, now_s=time.monotonic() - t0)
         for i, d in enumerate(result.drones):
             send(i, d.command)
-            events.extend((i, e) for e in d.events)
+            for e in d.events:
+                note(i, e)
+        watch_links(elapsed)
         frames += 1
         times.append(elapsed)
         est.append(np.array([d.state.position_m for d in result.drones]))

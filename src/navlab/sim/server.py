@@ -16,7 +16,7 @@ import selectors
 import socket
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from types import TracebackType
 from typing import Protocol, Self
 
@@ -56,6 +56,9 @@ class PlutoServer:
         What each drone reports (firmware variant, version, board).
     realtime : bool, optional
         Advance the simulation with the wall clock (False: the caller steps it).
+    on_client : callable, optional
+        Called from the network thread with (drone index, peer "host:port", connected)
+        when a client connects or goes away.
     """
 
     def __init__(
@@ -67,8 +70,10 @@ class PlutoServer:
         ports: Sequence[int] | None = None,
         identity: PlutoIdentity | None = None,
         realtime: bool = True,
+        on_client: Callable[[int, str, bool], None] | None = None,
     ) -> None:
         self.backend = backend
+        self.on_client = on_client
         self.host = host
         if ports is not None and len(ports) != backend.n:
             raise InputError(f"ports: need {backend.n} ports, got {len(ports)}")
@@ -84,6 +89,7 @@ class PlutoServer:
         self._selector: selectors.BaseSelector | None = None
         self._listeners: list[socket.socket] = []
         self._clients: dict[socket.socket, VirtualPluto] = {}
+        self._peers: dict[socket.socket, str] = {}
         self._threads: list[threading.Thread] = []
         self.ports: list[int] = []
 
@@ -189,14 +195,20 @@ class PlutoServer:
         self._clients[conn] = VirtualPluto(self.backend, index, self.identity)
         assert self._selector is not None
         self._selector.register(conn, selectors.EVENT_READ)
+        self._peers[conn] = f"{peer[0]}:{peer[1]}"
         _log.info("drone %d: client %s connected", index, peer)
+        if self.on_client is not None:
+            self.on_client(index, self._peers[conn], True)
 
     def _drop(self, conn: socket.socket) -> None:
         if self._selector is not None:
             with contextlib.suppress(KeyError, ValueError):
                 self._selector.unregister(conn)
-        self._clients.pop(conn, None)
+        pluto = self._clients.pop(conn, None)
+        peer = self._peers.pop(conn, "?")
         conn.close()
+        if pluto is not None and self.on_client is not None:
+            self.on_client(pluto.index, peer, False)
 
     def _serve(self, conn: socket.socket) -> None:
         pluto = self._clients.get(conn)
