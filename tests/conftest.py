@@ -1,15 +1,41 @@
-"""Shared fixtures: a virtual Pluto server on free loopback ports."""
+"""Shared fixtures: a virtual Pluto server on free loopback ports; kernels warmed first."""
 
 from __future__ import annotations
 
 import socket
 import threading
+import time
 from collections.abc import Iterator
 
 import pytest
 
 from navlab.sim import Fleet, PlutoServer
 from navlab.sim.fleet import grid_positions
+
+
+def pytest_sessionstart(session: pytest.Session) -> None:
+    """Compile the numba kernels before the first test when the cache is cold.
+
+    On a fresh clone the kernels compile once (about a minute on two cores, the detector
+    in a second process beside the simulator): outside every test, so no test pays it and
+    none comes near its timeout; later sessions load them from the cache in well under a
+    second.
+    """
+    from navlab.apps.doctor import kernel_cache
+    from navlab.apps.warm import warm_kernels
+
+    if kernel_cache().warm:
+        return
+    reporter = session.config.pluginmanager.get_plugin("terminalreporter")
+
+    def say(message: str) -> None:
+        if reporter is not None:
+            reporter.write_line(f"navlab: {message}")
+
+    say("compiling the numba kernels once for this checkout (about a minute on two cores)")
+    t0 = time.perf_counter()
+    warm_kernels(say=say)
+    say(f"kernels ready in {time.perf_counter() - t0:.0f} s")
 
 
 def free_port() -> int:

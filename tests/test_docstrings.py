@@ -35,7 +35,7 @@ PACKAGES = (
 
 
 def _public_objects() -> list[tuple[str, object]]:
-    found = []
+    found: list[tuple[str, object]] = []
     for package in PACKAGES:
         for info in pkgutil.iter_modules(package.__path__, package.__name__ + "."):
             if info.name.rsplit(".", 1)[-1].startswith("_"):

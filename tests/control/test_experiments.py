@@ -7,6 +7,7 @@ timeout, and aborts outside its box.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import pytest
@@ -39,7 +40,7 @@ def fly(exp: RelayExperiment, seconds: float) -> float:
     return seconds
 
 
-def relay(**kw: float) -> RelayExperiment:
+def relay(**kw: Any) -> RelayExperiment:
     settings = RelaySettings(100.0, hysteresis=0.02, box_m=1.0, timeout_s=40.0, **kw)
     return RelayExperiment(PositionController(ControllerConfig.default()), 0, settings)
 

@@ -8,7 +8,6 @@ import socket
 import subprocess
 import sys
 import time
-from collections.abc import Iterator
 
 import pytest
 
@@ -61,7 +60,7 @@ def _stop(proc: subprocess.Popen[bytes]) -> int:
 
 
 @pytest.fixture
-def server_port() -> Iterator[int]:
+def server_port() -> int:
     """A port for the server under test; the processes are stopped afterwards."""
     return free_port()
 

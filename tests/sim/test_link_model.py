@@ -35,10 +35,12 @@ def test_replies_come_back_after_a_round_trip() -> None:
     client.pump()
     world.step(0.05)
     client.pump()
-    assert client.telemetry.attitude is None
+    before = client.telemetry.attitude
+    assert before is None
     world.step(0.02)
     client.pump()
-    assert client.telemetry.attitude is not None
+    after = client.telemetry.attitude
+    assert after is not None
     rtt = client.session.rtt_s
     assert rtt is not None
     assert 0.06 - 1e-9 <= rtt <= 0.07 + 1e-9  # seen at the next pump after arrival

@@ -113,6 +113,7 @@ def test_fronto_parallel_centres_within_0_05_px(clean: Renderer) -> None:
     dark = _darkness(frame.image)
     for marker, truth in zip(markers, frame.truth, strict=True):
         assert truth.visible
+        assert marker.paper_scale is not None
         depth = CAMERA_HEIGHT_M - float(marker.position_m[2])
         ring_px = 0.5 * OUTER_M * F_PX / depth
         paper_px = 0.5 * marker.paper_scale * OUTER_M * F_PX / depth
@@ -187,6 +188,7 @@ def _reference_disc(
     t = (axes[:, 2] @ c) / (d @ axes[:, 2])
     p = t[..., None] * d - c
     a, b = p @ axes[:, 0], p @ axes[:, 1]
+    assert marker.paper_scale is not None
     half_paper = 0.5 * marker.paper_scale * marker.outer_m
     on_paper = (np.abs(a) <= half_paper) & (np.abs(b) <= half_paper) & (t > 0)
     r2 = a * a + b * b

@@ -24,7 +24,7 @@ def _circle_image(centre: np.ndarray, normal: np.ndarray, radius: float, n: int 
     w = np.cross(normal, u)
     s = np.linspace(0, 2 * np.pi, n, endpoint=False)
     pts = centre + radius * (np.cos(s)[:, None] * u + np.sin(s)[:, None] * w)
-    return pts[:, :2] / pts[:, 2:3]
+    return np.asarray(pts[:, :2] / pts[:, 2:3])
 
 
 @pytest.mark.parametrize("tilt_deg", [0.0, 5.0, 15.0, 30.0, 45.0, 60.0])

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import cv2
 import numpy as np
@@ -17,7 +18,7 @@ from navlab.vision.whycon import WhyconConfig, detect_markers
 OUTER, INNER = 0.122, 0.050
 
 
-def _match(dets: tuple, px: np.ndarray):  # type: ignore[no-untyped-def]
+def _match(dets: tuple[Any, ...], px: np.ndarray) -> Any:
     best = min(dets, key=lambda d: math.dist(d.center_px, px))
     assert math.dist(best.center_px, px) < 2.0
     return best
@@ -116,8 +117,8 @@ def test_frames_drawn_by_opencv() -> None:
         centre = np.array([x, y, depth])
         _draw_marker(image, camera, centre)
         truths.append(centre)
-    image = cv2.GaussianBlur(image, (0, 0), 0.7)
-    image = np.clip(image + rng.normal(0, 2.0, image.shape), 0, 255).astype(np.uint8)
+    blurred = cv2.GaussianBlur(image, (0, 0), 0.7)
+    image = np.clip(blurred + rng.normal(0, 2.0, image.shape), 0, 255).astype(np.uint8)
     dets = detect_markers(image, WhyconConfig(outer_m=OUTER, inner_m=INNER))
     localizer = MarkerLocalizer(camera, OUTER)
     assert len(dets) == len(truths)

@@ -149,7 +149,7 @@ def _screen_capture(rng: np.random.Generator) -> NDArray[np.uint8]:
         _icon(screen, kind, 60 + 100 * k, h - 40, 26 + 4 * (k % 3))
     ok, data = cv2.imencode(".jpg", screen, [cv2.IMWRITE_JPEG_QUALITY, 85])
     assert ok
-    return cv2.imdecode(data, cv2.IMREAD_GRAYSCALE)
+    return np.asarray(cv2.imdecode(data, cv2.IMREAD_GRAYSCALE), dtype=np.uint8)
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])

@@ -14,6 +14,8 @@ highlight and a veil), greyish paper and ink, and markers tilted 60° from the c
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any
 
 import cv2
 import numpy as np
@@ -211,7 +213,7 @@ def _defocus(image: NDArray[np.uint8], radius_px: float) -> NDArray[np.uint8]:
     ).mean(axis=(2, 3))
     kernel = inside / inside.sum()
     out = cv2.filter2D(image.astype(np.float64), -1, kernel, borderType=cv2.BORDER_REFLECT)
-    return np.clip(out + 0.5, 0, 255).astype(np.uint8)
+    return np.asarray(np.clip(out + 0.5, 0, 255), dtype=np.uint8)
 
 
 def _gamma(image: NDArray[np.uint8], gamma: float) -> NDArray[np.uint8]:
@@ -227,7 +229,7 @@ def _glare(image: NDArray[np.uint8], rng: np.random.Generator) -> NDArray[np.uin
     cx, cy = rng.uniform(0.25, 0.75) * w, rng.uniform(0.25, 0.75) * h
     spot = 400.0 * np.exp(-((xx - cx) ** 2 + (yy - cy) ** 2) / (2.0 * (0.06 * w) ** 2))
     veil = 35.0 * np.exp(-((xx - cx) ** 2 + (yy - cy) ** 2) / (2.0 * (0.4 * w) ** 2))
-    return np.clip(image + spot + veil, 0, 255).astype(np.uint8)
+    return np.asarray(np.clip(image + spot + veil, 0, 255), dtype=np.uint8)
 
 
 def _glare_hides(image: NDArray[np.uint8], uv: FloatArray) -> bool:
@@ -238,7 +240,7 @@ def _glare_hides(image: NDArray[np.uint8], uv: FloatArray) -> bool:
 
 
 # name: (render options, scene options, degradation applied to the rendered frame)
-DEGRADATIONS = {
+DEGRADATIONS: dict[str, tuple[RenderOptions, dict[str, Any], Callable[[Any, Any], Any] | None]] = {
     "defocus r1.5": (RenderOptions(), {}, lambda im, rng: _defocus(im, 1.5)),
     "defocus r2.5": (RenderOptions(), {}, lambda im, rng: _defocus(im, 2.5)),
     "jpeg50": (RenderOptions(jpeg_quality=50), {}, None),

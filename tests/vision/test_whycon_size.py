@@ -67,8 +67,10 @@ def _size_errors(
     """Relative errors of the apparent outer radius, one per rendered marker found."""
     rng = np.random.default_rng(seed)
     config = WhyconConfig(
-        outer_m=0.055, inner_m=0.020, gamma=float(kwargs.pop("config_gamma", 1.0))
-    )  # type: ignore[arg-type]
+        outer_m=0.055,
+        inner_m=0.020,
+        gamma=float(kwargs.pop("config_gamma", 1.0)),  # type: ignore[arg-type]
+    )
     errors = []
     for radius in radii:
         for _ in range(per_size):
