@@ -73,3 +73,73 @@ def test_missing_file() -> None:
     """A missing file is an InputError naming it."""
     with pytest.raises(InputError, match=r"cannot read arena file .*nope\.yaml"):
         load_arena("nope.yaml")
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        (
+            "drones:\n  - adress: 10.0.0.2\n",
+            "unknown field 'drones.0.adress'; did you mean 'address'?",
+        ),
+        ("dornes: []\n", "unknown field 'dornes'; did you mean 'drones'?"),
+        ("cameras:\n  - widht: 640\n", "unknown field 'cameras.0.widht'; did you mean 'width'?"),
+        (
+            "robot:\n  path: {circle_radius: 1.0}\n",
+            "unknown field 'robot.path.circle_radius'; did you mean 'circle_radius_m'?",
+        ),
+        (
+            "reference_markers:\n  - position_m: [0, 0]\n    marker: {outer: 0.1}\n",
+            "unknown field 'reference_markers.0.marker.outer'; did you mean 'outer_m'?",
+        ),
+        (
+            "drones:\n  - zzz: 1\n",
+            "unknown field 'drones.0.zzz' (known: address, heading_deg, start_m)",
+        ),
+    ],
+)
+def test_unknown_keys_get_a_suggestion(tmp_path: Path, text: str, message: str) -> None:
+    """An unknown key names its dotted path and the closest field at its own level."""
+    path = tmp_path / "arena.yaml"
+    path.write_text(text)
+    with pytest.raises(InputError) as info:
+        load_arena(path)
+    assert str(info.value) == f"{path}: {message}"
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("drones: [\n", ":2:1: not valid YAML: expected the node content, but found the end"),
+        ("drones:\n  - start_m: [0, 0, 0]\n   heading_deg: 3\n", ":3:4: not valid YAML: "),
+        ("drones:\n\t- start_m: [0, 0, 0]\n", ":2:1: not valid YAML: .*spaces, not tabs"),
+        ("name: a: b\n", ":1:8: not valid YAML: mapping values are not allowed"),
+    ],
+)
+def test_yaml_errors_name_the_file_line_and_column(tmp_path: Path, text: str, message: str) -> None:
+    """A YAML syntax error names the file (not ``<unicode string>``), the line and column."""
+    path = tmp_path / "arena.yaml"
+    path.write_text(text)
+    with pytest.raises(InputError, match=message) as info:
+        load_arena(path)
+    assert str(info.value).startswith(f"{path}:")
+    assert "unicode string" not in str(info.value)
+    assert "\n" not in str(info.value)
+
+
+def test_other_kinds_of_file_are_named(tmp_path: Path) -> None:
+    """A camera_info or mission file given as the arena says what it looks like."""
+    with pytest.raises(InputError, match="looks like a ROS camera_info file"):
+        load_arena(EXAMPLES / "camera.yaml")
+    with pytest.raises(InputError, match=r"not an arena file: looks like a mission file"):
+        load_arena(EXAMPLES / "missions" / "hover.yaml")
+
+
+def test_lists_of_the_wrong_length_say_how_many(tmp_path: Path) -> None:
+    """A position with 2 or 4 numbers says that it needs 3, at the field (not its item)."""
+    path = tmp_path / "arena.yaml"
+    for values, got in (("[0, 0]", 2), ("[0, 0, 0, 1]", 4)):
+        path.write_text(f"drones:\n  - start_m: {values}\n")
+        with pytest.raises(InputError) as info:
+            load_arena(path)
+        assert str(info.value) == f"{path}: field 'drones.0.start_m': needs 3 values, got {got}"

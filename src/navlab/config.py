@@ -24,12 +24,12 @@ from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
-import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from navlab.control import ControllerConfig
 from navlab.errors import InputError
 from navlab.estimate import EstimatorConfig
+from navlab.files import read_yaml, validate_file
 from navlab.missions import SafetyConfig
 from navlab.sim.params import SimParams, dataclass_from_dict, sim_params_from_dict
 from navlab.sim.render import RenderOptions
@@ -318,27 +318,19 @@ def load_arena(path: str | Path) -> ArenaConfig:
     Raises
     ------
     InputError
-        Missing or unreadable file, bad YAML, or a bad field (the message names it).
+        Missing or unreadable file, bad YAML (the message names the line and column),
+        a file of another kind, or a bad field (the message names it and, for an
+        unknown key, suggests the closest known one).
     """
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as err:
-        raise InputError(f"cannot read arena file {p}: {err.strerror or err}") from err
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as err:
-        raise InputError(f"{p} is not valid YAML: {err}") from err
-    if data is None:
-        data = {}
-    if not isinstance(data, dict):
-        raise InputError(f"{p}: the top level must be a mapping of sections")
-    try:
-        config = ArenaConfig.model_validate(data)
-    except ValidationError as err:
-        first = err.errors()[0]
-        where = ".".join(str(x) for x in first["loc"]) or "(top level)"
-        raise InputError(f"{p}: field '{where}': {first['msg']}") from err
+    data = read_yaml(p, "arena file")
+    config = validate_file(
+        ArenaConfig,
+        {} if data is None else data,
+        str(p),
+        what="an arena file",
+        hint="pass an arena file (drones:, cameras:, ...; see examples/sim.yaml)",
+    )
     try:
         config.sim_params(str(p))
         config.render_options(str(p))

@@ -115,7 +115,7 @@ def test_name_defaults_to_the_file_name(tmp_path: Path) -> None:
         ),
         (
             "kind: waypoints\nwaypoints:\n  - {position_m: [0, 0, 1], speed: 2}\n",
-            r"field 'waypoints\.0\.speed': Extra inputs",
+            r"unknown field 'waypoints\.0\.speed' \(known: hold_s, position_m, tolerance_m\)",
         ),
         ("kind: waypoints\nwaypoints:\n  - {position_m: [0, 1]}\n", "waypoints.0.position_m"),
         ("kind: waypoints\nwaypoints:\n  - {position_m: [0, 0, .nan]}\n", "position_m.2"),
@@ -167,3 +167,27 @@ def test_unreadable_file_is_an_input_error(tmp_path: Path) -> None:
     path.write_bytes(b"name: caf\xe9\n")
     with pytest.raises(InputError, match="cannot read mission file"):
         load_mission(path)
+
+
+def test_unknown_key_suggests_the_field(tmp_path: Path) -> None:
+    """A misspelt key names the waypoint and the field it probably meant."""
+    path = tmp_path / "m.yaml"
+    path.write_text("kind: waypoints\nwaypoints:\n  - {position_m: [0, 0, 1], hold: 2}\n")
+    with pytest.raises(InputError) as info:
+        load_mission(path)
+    assert str(info.value) == f"{path}: unknown field 'waypoints.0.hold'; did you mean 'hold_s'?"
+
+
+def test_yaml_error_names_line_and_column(tmp_path: Path) -> None:
+    """A YAML syntax error names the file, line and column, never ``<unicode string>``."""
+    path = tmp_path / "m.yaml"
+    path.write_text("kind: waypoints\nwaypoints:\n  - {position_m: [0, 0, 1]\n")
+    with pytest.raises(InputError, match=r"m\.yaml:4:1: not valid YAML") as info:
+        load_mission(path)
+    assert "unicode string" not in str(info.value)
+
+
+def test_an_arena_file_is_not_a_mission(tmp_path: Path) -> None:
+    """An arena file passed as the mission says what it looks like."""
+    with pytest.raises(InputError, match="not a mission file: looks like an arena file"):
+        load_mission(EXAMPLES.parent / "sim.yaml")

@@ -21,17 +21,16 @@ fails with one :class:`~navlab.errors.InputError` naming the file and the field:
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
-import yaml
 from numpy.typing import NDArray
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field
 
 from navlab.errors import InputError
+from navlab.files import read_yaml, validate_file
 
 __all__ = ["MissionKind", "MissionSpec", "Waypoint", "load_mission"]
 
@@ -275,16 +274,16 @@ class MissionSpec:
         Raises
         ------
         InputError
-            A bad or missing field; the message names ``source`` and the field.
+            Not a mapping, another kind of file, or a bad or missing field; the message
+            names ``source`` and the field (an unknown key with the closest known one).
         """
-        if not isinstance(data, Mapping):
-            raise InputError(f"{source}: a mission must be a mapping of fields")
-        try:
-            model = _MissionModel.model_validate(data)
-        except ValidationError as err:
-            first = err.errors()[0]
-            where = ".".join(str(x) for x in first["loc"]) or "(top level)"
-            raise InputError(f"{source}: field '{where}': {first['msg']}") from err
+        model = validate_file(
+            _MissionModel,
+            data,
+            source,
+            what="a mission file",
+            hint="pass a mission file (kind:, waypoints:; see examples/missions/hover.yaml)",
+        )
         return model.spec(source, default_name)
 
 
@@ -361,19 +360,12 @@ def load_mission(path: str | Path) -> MissionSpec:
     Raises
     ------
     InputError
-        Missing or unreadable file, bad YAML, or a bad field (the message names it,
-        e.g. ``FILE: field 'waypoints.1.hold_s': ...``).
+        Missing or unreadable file, bad YAML (``FILE:LINE:COLUMN: not valid YAML: ...``),
+        or a bad field (the message names it, e.g. ``FILE: field 'waypoints.1.hold_s': ...``
+        or ``FILE: unknown field 'waypoints.0.hold'; did you mean 'hold_s'?``).
     """
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as err:
-        detail = err.strerror if isinstance(err, OSError) and err.strerror else str(err)
-        raise InputError(f"cannot read mission file {p}: {detail}") from err
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as err:
-        raise InputError(f"{p} is not valid YAML: {err}") from err
+    data = read_yaml(p, "mission file")
     if data is None:
         raise InputError(f"{p}: the mission file is empty")
     return MissionSpec.from_json(data, source=str(p), default_name=p.stem)
