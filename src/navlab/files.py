@@ -13,6 +13,7 @@ pydantic and PyYAML are imported on first use, so the command line starts quickl
 from __future__ import annotations
 
 import contextlib
+import difflib
 import os
 import types
 import typing
@@ -283,11 +284,18 @@ def validation_message(err: ValidationError, model: type[BaseModel]) -> str:
     size = _fixed_size(model, (*loc, 0))
     if first["type"] == "too_long" and size is not None and isinstance(value, list | tuple):
         return f"field '{where}': needs {size} values, got {len(value)}"
+    if first["type"] == "missing" and isinstance(value, Mapping) and loc:
+        known = fields_at(model, loc[:-1]) or []
+        strays = [str(key) for key in value if str(key) not in known]
+        close = difflib.get_close_matches(str(loc[-1]), strays, n=1, cutoff=0.6)
+        if close:
+            return f"field '{where}': Field required; is '{close[0]}' a misspelling of it?"
     message = str(first["msg"]).removeprefix("Value error, ")
     for pydantic_word, yaml_word in (("a valid tuple", "a list"), ("a valid list", "a list")):
         message = message.replace(pydantic_word, yaml_word)
     message = message.replace("a valid dictionary", "a mapping")
-    if first["type"] != "missing" and isinstance(value, str | int | float | bool):
+    shown = first["type"] not in ("missing", "value_error")  # navlab's own say what they need
+    if shown and isinstance(value, str | int | float | bool):
         message += f", got {value!r}"
     return f"field '{where}': {message}"
 
