@@ -46,15 +46,20 @@ from navlab.vision.calibration import read_camera_info, read_extrinsics
 from navlab.vision.camera import CameraModel, DistortionModel
 
 __all__ = [
+    "DRONE_MARKER",
+    "REFERENCE_MARKER",
     "ArenaConfig",
     "CameraConfig",
     "DroneConfig",
+    "MarkerConfig",
     "load_arena",
+    "marker_sizes",
 ]
 
 _MARKER = MarkerSpec()
 _ROBOT = RobotSpec()
 _HOOP = HoopSpec((0.0, 0.0, 1.0))
+_REFERENCE = ReferenceMarkerSpec((0.0, 0.0))
 
 
 class _Model(BaseModel):
@@ -78,6 +83,53 @@ class MarkerConfig(_Model):
     def spec(self) -> MarkerSpec:
         """As a :class:`MarkerSpec`."""
         return MarkerSpec(self.outer_m, self.inner_m)
+
+    @classmethod
+    def of(cls, spec: MarkerSpec) -> MarkerConfig:
+        """From a :class:`MarkerSpec`."""
+        return cls(outer_m=spec.outer_m, inner_m=spec.inner_m)
+
+
+DRONE_MARKER = MarkerConfig()
+"""The drone's marker unless the arena says otherwise (the paper's 55/20 mm)."""
+
+REFERENCE_MARKER = MarkerConfig.of(_REFERENCE.marker)
+"""A floor reference marker unless the arena says otherwise (WhyCon's 122/50 mm)."""
+
+
+def marker_sizes(
+    outer_m: float | None,
+    inner_m: float | None,
+    default: MarkerConfig = DRONE_MARKER,
+    *,
+    names: tuple[str, str] = ("--outer", "--inner"),
+) -> MarkerConfig:
+    """Marker diameters given as options, each checked and named on its own.
+
+    Parameters
+    ----------
+    outer_m, inner_m : float or None
+        Outer diameter of the black ring and diameter of the white centre, m; None
+        takes ``default``'s.
+    default : MarkerConfig
+        The marker when a size is not given.
+    names : tuple of 2 str
+        How the two sizes are called in messages (the command's options).
+
+    Raises
+    ------
+    InputError
+        A size that is not a positive number, or an inner diameter not smaller than
+        the outer one.
+    """
+    outer = default.outer_m if outer_m is None else float(outer_m)
+    inner = default.inner_m if inner_m is None else float(inner_m)
+    for name, value in zip(names, (outer, inner), strict=True):
+        if not (math.isfinite(value) and value > 0.0):
+            raise InputError(f"{name} must be a positive diameter in m, got {value:g}")
+    if inner >= outer:
+        raise InputError(f"{names[1]} ({inner:g} m) must be smaller than {names[0]} ({outer:g} m)")
+    return MarkerConfig(outer_m=outer, inner_m=inner)
 
 
 class DroneConfig(_Model):
@@ -189,7 +241,7 @@ class RobotConfig(_Model):
     speed_m_s: float = Field(default=_ROBOT.speed_m_s, ge=0.0, le=3.0)
     deck_size_m: tuple[float, float] = _ROBOT.deck_size_m
     deck_height_m: float = Field(default=_ROBOT.deck_height_m, ge=0.0)
-    marker: MarkerConfig = Field(default_factory=lambda: MarkerConfig(outer_m=0.122, inner_m=0.050))
+    marker: MarkerConfig = Field(default_factory=lambda: MarkerConfig.of(_ROBOT.marker))
     start_s_m: float = 0.0
 
     def spec(self) -> RobotSpec:
@@ -227,7 +279,7 @@ class ReferenceMarkerConfig(_Model):
     """A marker on the floor at a measured position."""
 
     position_m: tuple[float, float]
-    marker: MarkerConfig = Field(default_factory=lambda: MarkerConfig(outer_m=0.122, inner_m=0.050))
+    marker: MarkerConfig = Field(default_factory=lambda: REFERENCE_MARKER)
 
 
 class ArenaConfig(_Model):

@@ -44,7 +44,7 @@ def test_extrinsics_recover_the_camera_pose(tmp_path: Path) -> None:
         yaml.safe_dump({"reference_markers": [{"position_m": [x, y]} for x, y in reversed(REFS)]})
     )
     out = tmp_path / "pose.yaml"
-    result = calibrate_extrinsics(str(folder), calib, refs, out)
+    result = calibrate_extrinsics(str(folder), calib, refs, out, outer_m=0.122, inner_m=0.050)
     pose = read_extrinsics(out)
     truth = camera.world_T_camera
     assert pose[:3, 3] == pytest.approx(truth[:3, 3], abs=0.02)
@@ -53,6 +53,9 @@ def test_extrinsics_recover_the_camera_pose(tmp_path: Path) -> None:
     )
     assert angle < 0.5
     assert result["residual_rms_m"] < 0.01
+    # the file is the plain YAML dump of the result, as it was before ExtrinsicsFile
+    doc = {k: result[k] for k in ("world_T_camera", "residual_rms_m", "residuals_m", "markers")}
+    assert out.read_text() == yaml.safe_dump(doc, sort_keys=False, default_flow_style=None)
 
 
 def test_zfit_reports_before_and_after(tmp_path: Path) -> None:
@@ -71,7 +74,9 @@ def test_zfit_reports_before_and_after(tmp_path: Path) -> None:
     calib = write_camera_info(camera.with_pose(np.eye(4)), tmp_path / "camera.yaml")
     pose = tmp_path / "pose.yaml"
     pose.write_text(yaml.safe_dump({"world_T_camera": camera.world_T_camera.tolist()}))
-    result = fit_z_correction(str(folder), calib, pose, 1.0, tmp_path / "z.yaml")
+    result = fit_z_correction(
+        str(folder), calib, pose, 1.0, tmp_path / "z.yaml", outer_m=0.122, inner_m=0.050
+    )
     assert result["readings"] >= 14
     assert result["z_mean_abs_before_m"] < 0.02
     assert result["z_mean_abs_after_m"] <= result["z_mean_abs_before_m"] + 1e-9

@@ -10,10 +10,13 @@ from typing import Any
 import numpy as np
 import yaml
 from numpy.typing import NDArray
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
+from navlab.config import REFERENCE_MARKER, marker_sizes
 from navlab.errors import InputError
-from navlab.files import write_atomic
+from navlab.files import read_yaml, validate, validate_file, write_atomic
 from navlab.vision.calibration import (
+    ExtrinsicsFile,
     RigidFit,
     ZCorrection,
     fit_rigid,
@@ -35,23 +38,54 @@ def write_yaml(path: Path, doc: dict[str, Any]) -> Path:
     return write_atomic(path, yaml.safe_dump(doc, sort_keys=False, default_flow_style=None))
 
 
+class _ReferenceMarker(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    position_m: tuple[float, ...]
+    marker: dict[str, Any] | None = Field(default=None, description="as in an arena file")
+
+    @field_validator("position_m")
+    @classmethod
+    def _two_or_three(cls, value: tuple[float, ...]) -> tuple[float, ...]:
+        if len(value) not in (2, 3):
+            n = len(value)
+            raise ValueError(f"must be [x, y] or [x, y, z] in m, got {n} value{'s' * (n != 1)}")
+        return value
+
+
+class _ReferenceFile(BaseModel):
+    """A list of floor markers at measured positions; an arena file's other sections pass."""
+
+    model_config = ConfigDict(extra="ignore", frozen=True)
+
+    reference_markers: tuple[_ReferenceMarker, ...]
+
+    @field_validator("reference_markers")
+    @classmethod
+    def _at_least_three(cls, value: tuple[_ReferenceMarker, ...]) -> tuple[_ReferenceMarker, ...]:
+        if len(value) < 3:
+            raise ValueError(f"must list at least 3 markers, got {len(value)}")
+        return value
+
+
 def _reference_points(path: Path) -> FloatArray:
-    try:
-        data = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as err:
-        raise InputError(f"cannot read reference marker file {path}: {err}") from err
-    items = data.get("reference_markers") if isinstance(data, dict) else None
-    if not isinstance(items, list) or len(items) < 3:
-        raise InputError(f"{path}: field 'reference_markers' must list at least 3 markers")
-    pts = []
-    for k, item in enumerate(items):
-        pos = item.get("position_m") if isinstance(item, dict) else None
-        if not isinstance(pos, list) or len(pos) not in (2, 3):
-            raise InputError(
-                f"{path}: field 'reference_markers.{k}.position_m' must be [x, y] or [x, y, z]"
-            )
-        pts.append([float(pos[0]), float(pos[1]), float(pos[2]) if len(pos) == 3 else 0.0])
-    return np.asarray(pts)
+    data = read_yaml(path, "reference marker file")
+    if isinstance(data, dict) and "reference_markers" in data:
+        refs = validate(_ReferenceFile, data, str(path))  # an arena file's other keys pass
+    else:
+        refs = validate_file(
+            _ReferenceFile,
+            {} if data is None else data,
+            str(path),
+            what="a reference marker file",
+            hint="list them as reference_markers: [{position_m: [x, y]}, ...] "
+            "(an arena file that has them will do)",
+        )
+    pts = [
+        (*r.position_m[:2], r.position_m[2] if len(r.position_m) == 3 else 0.0)
+        for r in refs.reference_markers
+    ]
+    return np.asarray(pts, dtype=np.float64)
 
 
 def _observe(
@@ -109,28 +143,54 @@ def calibrate_extrinsics(
     references: Path,
     output: Path,
     *,
-    outer_m: float = 0.122,
-    inner_m: float = 0.050,
+    outer_m: float | None = None,
+    inner_m: float | None = None,
     frames: int = 20,
 ) -> dict[str, Any]:
     """Fit ``world_T_camera`` to reference markers at measured floor positions.
 
     Each marker's camera-frame position is averaged over ``frames`` frames, matched
     to the listed positions by the assignment with the smallest rigid-fit residual,
-    and the rigid transform is written to ``output`` with its residuals.
+    and the rigid transform is written to ``output`` with its residuals
+    (:class:`~navlab.vision.calibration.ExtrinsicsFile`).
+
+    Parameters
+    ----------
+    source : str
+        Frames showing the reference markers.
+    calib : Path
+        ROS camera_info file of the camera.
+    references : Path
+        YAML with ``reference_markers: [{position_m: [x, y(, z)]}, ...]``, m (an arena
+        file will do).
+    output : Path
+        Where to write the extrinsics file.
+    outer_m, inner_m : float, optional
+        Reference marker diameters, m (default: the arena's reference marker,
+        :data:`~navlab.config.REFERENCE_MARKER`).
+    frames : int
+        Frames to average.
+
+    Raises
+    ------
+    InputError
+        A bad file or marker size, too few markers seen, or collinear markers.
     """
+    marker = marker_sizes(outer_m, inner_m, REFERENCE_MARKER)
     camera, _ = read_camera_info(calib)
     world = _reference_points(references)
-    cam_pts = _mean_positions(_observe(source, camera, outer_m, inner_m, frames))
+    cam_pts = _mean_positions(_observe(source, camera, marker.outer_m, marker.inner_m, frames))
     fit, _ = _best_assignment(cam_pts, world)
-    doc = {
-        "world_T_camera": [[round(float(v), 9) for v in row] for row in fit.world_T_camera],
-        "residual_rms_m": round(fit.rms_m, 6),
-        "residuals_m": [round(float(r), 6) for r in fit.residuals_m],
-        "markers": len(world),
-    }
-    write_yaml(output, doc)
-    return {"output": str(output), **doc}
+    result = ExtrinsicsFile.model_validate(
+        {
+            "world_T_camera": [[round(float(v), 9) for v in row] for row in fit.world_T_camera],
+            "residual_rms_m": round(fit.rms_m, 6),
+            "residuals_m": [round(float(r), 6) for r in fit.residuals_m],
+            "markers": len(world),
+        }
+    )
+    write_atomic(output, result.to_yaml())
+    return {"output": str(output), **result.model_dump(mode="json")}
 
 
 def fit_z_correction(
@@ -140,19 +200,22 @@ def fit_z_correction(
     height_m: float,
     output: Path,
     *,
-    outer_m: float = 0.122,
-    inner_m: float = 0.050,
+    outer_m: float | None = None,
+    inner_m: float | None = None,
     frames: int = 1000,
 ) -> dict[str, Any]:
     """The paper's z correction from readings of a marker moved at constant ``height_m``.
 
-    Writes the fitted surface and reports the mean |z error| before and after it.
+    Writes the fitted surface and reports the mean |z error| before and after it. The
+    marker's diameters, m, default to the arena's drone marker
+    (:data:`~navlab.config.DRONE_MARKER`).
     """
+    marker = marker_sizes(outer_m, inner_m)
     camera, _ = read_camera_info(calib)
     if extrinsics is not None:
         camera = camera.with_pose(read_extrinsics(extrinsics))
     pose = camera.world_T_camera
-    readings = _observe(source, camera, outer_m, inner_m, frames)
+    readings = _observe(source, camera, marker.outer_m, marker.inner_m, frames)
     points = np.asarray(
         [pose[:3, :3] @ p + pose[:3, 3] for frame in readings for p in frame]
     ).reshape(-1, 3)

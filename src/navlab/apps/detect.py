@@ -10,6 +10,7 @@ from typing import Any
 import cv2
 import numpy as np
 
+from navlab.config import marker_sizes
 from navlab.errors import InputError
 from navlab.files import write_atomic
 from navlab.vision.calibration import read_camera_info
@@ -53,8 +54,8 @@ def run_detect(
     source: str,
     *,
     calib: Path | None = None,
-    outer_m: float = 0.122,
-    inner_m: float = 0.050,
+    outer_m: float | None = None,
+    inner_m: float | None = None,
     identity_bits: int = 0,
     max_frames: int | None = None,
     annotate_path: Path | None = None,
@@ -64,21 +65,39 @@ def run_detect(
     ``position_m`` is the marker centre in the camera frame (m) when a calibration is
     given, else None.
 
+    Parameters
+    ----------
+    source : str
+        Camera index or /dev/videoN, video, image, folder or glob.
+    calib : Path, optional
+        ROS camera_info file; adds ``position_m``.
+    outer_m, inner_m : float, optional
+        Marker diameters, m (default: the arena's drone marker,
+        :data:`~navlab.config.DRONE_MARKER`).
+    identity_bits : int
+        WhyCode bits to decode ids (0: plain WhyCon, else 2..16).
+    max_frames : int, optional
+        Stop after this many frames (at least 1).
+    annotate_path : Path, optional
+        Write the last frame here with its detections drawn.
+
     Raises
     ------
     InputError
-        Unreadable source or calibration, bad marker sizes.
+        Unreadable source or calibration, a bad marker size, bit count or frame count
+        (the message names the option).
     """
-    if not 0.0 < inner_m < outer_m:
-        raise InputError(
-            f"--inner ({inner_m}) must be positive and smaller than --outer ({outer_m})"
-        )
+    marker = marker_sizes(outer_m, inner_m)
+    if identity_bits != 0 and not 2 <= identity_bits <= 16:
+        raise InputError(f"--bits must be 0 (plain WhyCon) or 2..16, got {identity_bits}")
+    if max_frames is not None and max_frames < 1:
+        raise InputError(f"--frames must be at least 1, got {max_frames}")
     localizer = None
     if calib is not None:
         camera, _ = read_camera_info(calib)
-        localizer = MarkerLocalizer(camera, outer_m)
+        localizer = MarkerLocalizer(camera, marker.outer_m)
     detector = WhyconDetector(
-        WhyconConfig(outer_m=outer_m, inner_m=inner_m, identity_bits=identity_bits)
+        WhyconConfig(outer_m=marker.outer_m, inner_m=marker.inner_m, identity_bits=identity_bits)
     )
     frames: list[dict[str, Any]] = []
     last: tuple[Frame, tuple[MarkerDetection, ...]] | None = None

@@ -12,7 +12,14 @@ from navlab.cli._common import (
     JsonFlag,
     emit,
     err_console,
+    positive,
     run,
+)
+from navlab.cli.markers import (
+    DRONE_INNER_HELP,
+    DRONE_OUTER_HELP,
+    REFERENCE_INNER_HELP,
+    REFERENCE_OUTER_HELP,
 )
 from navlab.errors import InputError
 
@@ -103,11 +110,21 @@ def calibrate_extrinsics_cmd(
     ],
     output: Annotated[Path, typer.Option("-o", "--output", help="Where to write world_T_camera.")],
     outer: Annotated[
-        float, typer.Option("--outer", help="Reference marker outer diameter, m.")
-    ] = 0.122,
+        float | None,
+        typer.Option(
+            "--outer",
+            callback=positive("--outer"),
+            help=f"Reference marker outer diameter, m.  {REFERENCE_OUTER_HELP}",
+        ),
+    ] = None,
     inner: Annotated[
-        float, typer.Option("--inner", help="Reference marker inner diameter, m.")
-    ] = 0.050,
+        float | None,
+        typer.Option(
+            "--inner",
+            callback=positive("--inner"),
+            help=f"Reference marker inner diameter, m.  {REFERENCE_INNER_HELP}",
+        ),
+    ] = None,
     frames: Annotated[int, typer.Option("--frames", min=1, help="Frames to average.")] = 20,
     as_json: JsonFlag = False,
 ) -> None:
@@ -136,8 +153,22 @@ def calibrate_zfit_cmd(
     extrinsics: Annotated[
         Path | None, typer.Option("--extrinsics", help="world_T_camera file.")
     ] = None,
-    outer: Annotated[float, typer.Option("--outer", help="Marker outer diameter, m.")] = 0.122,
-    inner: Annotated[float, typer.Option("--inner", help="Marker inner diameter, m.")] = 0.050,
+    outer: Annotated[
+        float | None,
+        typer.Option(
+            "--outer",
+            callback=positive("--outer"),
+            help=f"Marker outer diameter, m.  {DRONE_OUTER_HELP}",
+        ),
+    ] = None,
+    inner: Annotated[
+        float | None,
+        typer.Option(
+            "--inner",
+            callback=positive("--inner"),
+            help=f"Marker inner diameter, m.  {DRONE_INNER_HELP}",
+        ),
+    ] = None,
     as_json: JsonFlag = False,
 ) -> None:
     """Fit the paper's z correction surface across the field (and report what it still gains)."""

@@ -11,8 +11,10 @@ from navlab.cli._common import (
     JsonFlag,
     emit,
     err_console,
+    positive,
     run,
 )
+from navlab.cli.markers import DRONE_INNER_HELP, DRONE_OUTER_HELP
 
 __all__ = ["detect"]
 
@@ -25,14 +27,26 @@ def detect(
         Path | None, typer.Option("--calib", help="ROS camera_info YAML: adds position_m.")
     ] = None,
     outer: Annotated[
-        float, typer.Option("--outer", help="Outer diameter of the markers, m.")
-    ] = 0.122,
-    inner: Annotated[float, typer.Option("--inner", help="Inner (white) diameter, m.")] = 0.050,
+        float | None,
+        typer.Option(
+            "--outer",
+            callback=positive("--outer"),
+            help=f"Outer diameter of the markers, m.  {DRONE_OUTER_HELP}",
+        ),
+    ] = None,
+    inner: Annotated[
+        float | None,
+        typer.Option(
+            "--inner",
+            callback=positive("--inner"),
+            help=f"Inner (white) diameter, m.  {DRONE_INNER_HELP}",
+        ),
+    ] = None,
     bits: Annotated[
-        int, typer.Option("--bits", help="WhyCode bits to decode ids (0: plain WhyCon).")
+        int, typer.Option("--bits", help="WhyCode bits to decode ids (0: plain WhyCon; 2..16).")
     ] = 0,
     frames: Annotated[
-        int | None, typer.Option("--frames", help="Stop after this many frames.")
+        int | None, typer.Option("--frames", min=1, help="Stop after this many frames.")
     ] = None,
     annotate: Annotated[
         Path | None, typer.Option("--annotate", help="Write the last frame, annotated.")

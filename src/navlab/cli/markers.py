@@ -9,11 +9,26 @@ import typer
 
 from navlab.cli._common import (
     err_console,
+    positive,
     run,
 )
 from navlab.errors import InputError
 
-__all__ = ["app"]
+__all__ = [
+    "DRONE_INNER_HELP",
+    "DRONE_OUTER_HELP",
+    "REFERENCE_INNER_HELP",
+    "REFERENCE_OUTER_HELP",
+    "app",
+]
+
+# Marker sizes left out are navlab.config's DRONE_MARKER and REFERENCE_MARKER; the
+# help says so in typer's words without importing navlab.config (which would slow
+# every `navlab` start). tests/cli/test_input_errors.py keeps these equal to config's.
+DRONE_OUTER_HELP = "[default: 0.055, the drone marker]"
+DRONE_INNER_HELP = "[default: 0.02, the drone marker]"
+REFERENCE_OUTER_HELP = "[default: 0.122, a floor reference marker]"
+REFERENCE_INNER_HELP = "[default: 0.05, a floor reference marker]"
 
 app = typer.Typer(help="Printable markers.", no_args_is_help=True)
 
@@ -21,10 +36,22 @@ app = typer.Typer(help="Printable markers.", no_args_is_help=True)
 @app.command("make")
 def markers_make(
     output: Annotated[Path, typer.Option("-o", "--output", help="FILE.pdf or FILE.png")],
-    outer: Annotated[float, typer.Option("--outer", help="Outer diameter of the ring, m.")] = 0.122,
+    outer: Annotated[
+        float | None,
+        typer.Option(
+            "--outer",
+            callback=positive("--outer"),
+            help=f"Outer diameter of the ring, m.  {DRONE_OUTER_HELP}",
+        ),
+    ] = None,
     inner: Annotated[
-        float, typer.Option("--inner", help="Diameter of the white centre, m.")
-    ] = 0.050,
+        float | None,
+        typer.Option(
+            "--inner",
+            callback=positive("--inner"),
+            help=f"Diameter of the white centre, m.  {DRONE_INNER_HELP}",
+        ),
+    ] = None,
     marker_id: Annotated[
         int | None, typer.Option("--id", help="WhyCode identity (needs --bits).")
     ] = None,
@@ -32,10 +59,12 @@ def markers_make(
     dpi: Annotated[int, typer.Option("--dpi", min=72, max=2400, help="PNG resolution.")] = 600,
 ) -> None:
     """Write a printable WhyCon (or WhyCode) marker at true size: print at 100 %."""
+    from navlab.config import marker_sizes
     from navlab.vision.printing import save_marker
     from navlab.vision.whycode import whycode_texture
 
     def go() -> Path:
+        marker = marker_sizes(outer, inner)
         texture = None
         if (marker_id is None) != (bits is None):
             raise InputError("--id and --bits go together (a WhyCode marker needs both)")
@@ -44,10 +73,15 @@ def markers_make(
         caption = (
             None
             if texture is None
-            else f"WhyCode id {marker_id} ({bits} bits), outer {outer * 1000:.0f} mm"
+            else f"WhyCode id {marker_id} ({bits} bits), outer {marker.outer_m * 1000:.0f} mm"
         )
         return save_marker(
-            output, outer_m=outer, inner_m=inner, code_texture=texture, caption=caption, dpi=dpi
+            output,
+            outer_m=marker.outer_m,
+            inner_m=marker.inner_m,
+            code_texture=texture,
+            caption=caption,
+            dpi=dpi,
         )
 
     path = run(go)
