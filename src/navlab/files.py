@@ -129,6 +129,8 @@ def yaml_error_message(err: yaml.YAMLError, path: str | os.PathLike[str]) -> str
             and (context.line, context.column) != (mark.line, mark.column)
         ):
             message += f" ({err.context} at {context.line + 1}:{context.column + 1})"
+            if "could not find expected ':'" in problem:
+                return message + f"; is the ':' after the key on line {context.line + 1} missing?"
         return message + _yaml_hint(problem)
     if isinstance(err, yaml.reader.ReaderError):
         return (
