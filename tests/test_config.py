@@ -114,7 +114,7 @@ def test_unknown_keys_get_a_suggestion(tmp_path: Path, text: str, message: str) 
         ("drones:\n  - start_m: [0, 0, 0]\n   heading_deg: 3\n", ":3:4: not valid YAML: "),
         ("drones:\n\t- start_m: [0, 0, 0]\n", ":2:1: not valid YAML: .*spaces, not tabs"),
         ("name: a: b\n", ":1:8: not valid YAML: mapping values are not allowed"),
-        ("name arena\ndrones: []\n", r":2:1: not valid YAML: .*':' after the key on line 1"),
+        ("name: a\ncameras 2\ndrones: []\n", r":3:1: .*':' after the key on line 2"),
     ],
 )
 def test_yaml_errors_name_the_file_line_and_column(tmp_path: Path, text: str, message: str) -> None:
