@@ -58,7 +58,7 @@ def _root(
     if verbose:
         os.environ["OPENCV_LOG_LEVEL"] = "INFO"
         if "cv2" in sys.modules:
-            sys.modules["cv2"].setLogLevel(3)  # cv2.utils.logging.LOG_LEVEL_INFO
+            sys.modules["cv2"].setLogLevel(4)  # cv2.utils.logging.LOG_LEVEL_INFO
 
 
 app.command()(demo.demo)
@@ -81,6 +81,8 @@ def main(argv: list[str] | None = None) -> None:
     silenced below errors unless ``--verbose``.
     """
     os.environ.setdefault("OPENCV_LOG_LEVEL", "ERROR")
+    if "cv2" in sys.modules:  # imported by an in-process caller before main()
+        sys.modules["cv2"].setLogLevel(2)  # cv2.utils.logging.LOG_LEVEL_ERROR
     try:
         code = app(args=argv, standalone_mode=False)
     except click.NoArgsIsHelpError as err:

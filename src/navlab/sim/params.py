@@ -18,7 +18,7 @@ from typing import Any, TypeVar, get_type_hints
 
 from pydantic import TypeAdapter, ValidationError
 
-from navlab.errors import InputError
+from navlab.errors import InputError, unknown_field
 from navlab.sim.firmware import FirmwareParams
 
 T = TypeVar("T")
@@ -285,8 +285,7 @@ def dataclass_from_dict(cls: type[T], data: Any, *, source: str, prefix: str = "
     for key, value in data.items():
         where = f"{prefix}.{key}" if prefix else str(key)
         if key not in names:
-            known = ", ".join(sorted(names))
-            raise InputError(f"{source}: unknown field '{where}' (known: {known})")
+            raise InputError(f"{source}: {unknown_field(where, names)}")
         hint = hints[key]
         if is_dataclass(hint):
             kwargs[key] = dataclass_from_dict(hint, value, source=source, prefix=where)  # type: ignore[arg-type]
