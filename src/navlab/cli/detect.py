@@ -10,6 +10,7 @@ import typer
 from navlab.cli._common import (
     JsonFlag,
     emit,
+    ensure_kernels,
     err_console,
     positive,
     run,
@@ -57,6 +58,7 @@ def detect(
     from navlab.apps.detect import run_detect
 
     def go() -> Any:
+        ensure_kernels(quiet=as_json)
         return run_detect(
             source,
             calib=calib,
