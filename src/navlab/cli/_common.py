@@ -108,18 +108,28 @@ def stop_on_signals(what: str = "stopping") -> threading.Event:
     return stop
 
 
-def ensure_kernels(*, quiet: bool) -> None:
+def ensure_kernels(*, quiet: bool, warm: bool = True) -> None:
     """Compile the numba kernels now, with a notice, when the on-disk cache is cold.
 
     Once per install (about a minute on two cores); later runs load them in well under
-    a second. ``quiet`` (``--json``) still compiles, silently.
+    a second. ``quiet`` (``--json``) still compiles, silently. With ``warm`` False only
+    the notice is printed and the kernels compile when first used.
     """
     from navlab.apps.doctor import kernel_cache
-    from navlab.apps.warm import warm_kernels
 
     cache = kernel_cache()
     if cache.warm:
         return
+    if not warm:
+        say(
+            "first run",
+            "the detector compiles on its first frame, once for this install (about 45 s "
+            f"on two cores; cached in {cache.path})",
+            quiet=quiet,
+        )
+        return
+    from navlab.apps.warm import warm_kernels
+
     say(
         "first run",
         "compiling navlab's kernels once for this install (about a minute on two cores; "
