@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -14,6 +16,7 @@ from typer.testing import CliRunner
 from navlab import __version__
 from navlab.cli import app
 from navlab.sim import Fleet, PlutoServer
+from tests.cli.conftest import Ran
 from tests.conftest import free_port
 
 runner = CliRunner()
@@ -79,13 +82,20 @@ def test_drone_status_non_msp_exits_2_within_timeout(silent_server: int) -> None
     assert time.monotonic() - t0 < 3.0
 
 
-def test_drone_takeoff_and_land(served_fleet: tuple[Fleet, PlutoServer]) -> None:
-    """`navlab drone takeoff --seconds` hovers, then lands and disarms on exit."""
+def test_drone_takeoff_and_land(
+    served_fleet: tuple[Fleet, PlutoServer], navlab_main: Callable[..., Ran]
+) -> None:
+    """`navlab drone takeoff --seconds` says each state as it hovers, lands and disarms."""
     fleet, server = served_fleet
-    result = runner.invoke(
-        app, ["drone", "takeoff", f"127.0.0.1:{server.ports[0]}", "--seconds", "1.5"]
-    )
-    assert result.exit_code == 0, result.output
+    ran = navlab_main("drone", "takeoff", f"127.0.0.1:{server.ports[0]}", "--seconds", "1.5")
+    assert ran.code == 0, ran.err
+    said = [line.split(": ", 1)[1] for line in ran.err.splitlines() if ": " in line]
+    steps = ["connected", "take-off command sent", "armed", "airborne", "landing", "landed"]
+    at = [next(i for i, line in enumerate(said) if line.startswith(s)) for s in steps]
+    assert at == sorted(at), said
+    airborne = re.search(r"airborne at ([0-9.]+) m", ran.err)
+    assert airborne is not None
+    assert float(airborne.group(1)) >= 0.3  # said once it has climbed, not at arming
     with server.lock:
         assert not fleet.readout(0).armed
         assert fleet.pos[0, 2] < 0.05

@@ -28,3 +28,22 @@ def test_usage_errors_are_one_line_exit_2(
     assert lines[0].startswith("error: ")
     assert says in lines[0]
     assert "╭" not in ran.err
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ("drone", "arm", "127.0.0.1:9", "--seconds", "-1"),
+        ("drone", "takeoff", "127.0.0.1:9", "--seconds", "0"),
+        ("drone", "status", "127.0.0.1:9", "--timeout", "0"),
+        ("fly", "examples/sim.yaml", "--sim", "--max-seconds", "-1"),
+        ("demo", "hover", "--seconds", "0"),
+        ("demo", "hover", "--seconds", "nan"),
+    ],
+)
+def test_durations_must_be_positive(navlab_main: Callable[..., Ran], args: tuple[str, ...]) -> None:
+    """Zero, negative or non-finite durations are refused before anything connects or flies."""
+    ran = navlab_main(*args)
+    assert ran.code == 2
+    assert ran.err.startswith("error: ")
+    assert "must be a positive number" in ran.err

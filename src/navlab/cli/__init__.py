@@ -32,6 +32,14 @@ app = typer.Typer(
 )
 
 
+def _opencv_log_level(level: str) -> None:
+    """Set OpenCV's log level when cv2 is already imported (the env var covers later imports)."""
+    cv2 = sys.modules.get("cv2")
+    logging_ = getattr(getattr(cv2, "utils", None), "logging", None)
+    if logging_ is not None:
+        logging_.setLogLevel(getattr(logging_, level))
+
+
 def _version(value: bool) -> None:
     if value:
         typer.echo(f"navlab {__version__}")
@@ -57,8 +65,7 @@ def _root(
     )
     if verbose:
         os.environ["OPENCV_LOG_LEVEL"] = "INFO"
-        if "cv2" in sys.modules:
-            sys.modules["cv2"].setLogLevel(4)  # cv2.utils.logging.LOG_LEVEL_INFO
+        _opencv_log_level("LOG_LEVEL_INFO")
 
 
 app.command()(demo.demo)
@@ -81,8 +88,7 @@ def main(argv: list[str] | None = None) -> None:
     silenced below errors unless ``--verbose``.
     """
     os.environ.setdefault("OPENCV_LOG_LEVEL", "ERROR")
-    if "cv2" in sys.modules:  # imported by an in-process caller before main()
-        sys.modules["cv2"].setLogLevel(2)  # cv2.utils.logging.LOG_LEVEL_ERROR
+    _opencv_log_level("LOG_LEVEL_ERROR")  # cv2 may be imported by an in-process caller
     try:
         code = app(args=argv, standalone_mode=False)
     except click.NoArgsIsHelpError as err:
