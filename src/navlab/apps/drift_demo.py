@@ -9,11 +9,13 @@ neutral sticks and records how far it wanders from the take-off point.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
 from navlab.errors import InputError
@@ -23,7 +25,7 @@ from navlab.sim.params import SimParams
 from navlab.sim.world import World, WorldSpec
 from navlab.viz.figures import drift_figure, save_figure
 
-__all__ = ["DriftResult", "run_drift_demo"]
+__all__ = ["DriftResult", "drift_demo_figure", "run_drift_demo"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -45,6 +47,8 @@ class DriftResult:
     error_m : ndarray of shape (T, 3)
         Position minus the take-off point, m.
     figure : Path or None
+    radius_m : float
+        The "left the spot" radius, m.
     """
 
     seconds: float
@@ -55,6 +59,7 @@ class DriftResult:
     t_s: NDArray[np.float64]
     error_m: NDArray[np.float64]
     figure: Path | None
+    radius_m: float = 0.5
 
     def to_json(self) -> dict[str, Any]:
         """JSON-ready figures."""
@@ -114,10 +119,7 @@ def run_drift_demo(
     err = np.asarray(errors).reshape(-1, 3)
     horizontal = np.hypot(err[:, 0], err[:, 1])
     outside = np.flatnonzero(horizontal > radius_m)
-    figure = None
-    if out is not None:
-        figure = save_figure(drift_figure(t, err, radius_m=radius_m), Path(out) / "drift.png")
-    return DriftResult(
+    result = DriftResult(
         seconds=seconds,
         seed=seed,
         max_drift_m=float(horizontal.max()) if len(horizontal) else 0.0,
@@ -125,5 +127,20 @@ def run_drift_demo(
         left_radius_s=float(t[outside[0]]) if len(outside) else None,
         t_s=t,
         error_m=err,
-        figure=figure,
+        figure=None,
+        radius_m=radius_m,
     )
+    if out is None:
+        return result
+    path = save_figure(drift_demo_figure(result), Path(out) / "drift.png")
+    return dataclasses.replace(result, figure=path)
+
+
+def drift_demo_figure(result: DriftResult) -> Figure:
+    """The figure ``drift.png`` of a drift run: drift per axis and horizontally, against time.
+
+    Parameters
+    ----------
+    result : DriftResult
+    """
+    return drift_figure(result.t_s, result.error_m, radius_m=result.radius_m)

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
+from matplotlib.figure import Figure
 
 from navlab.config import ArenaConfig, CameraConfig, DroneConfig, MarkerConfig
 from navlab.control.sample_time import sample_time_s
@@ -25,13 +26,24 @@ from navlab.errors import InputError
 from navlab.files import write_atomic
 from navlab.missions import MissionSpec
 from navlab.runtime.flight import Fault, FlightLog, fly_lockstep
-from navlab.runtime.flight_metrics import FlightMetrics, flight_metrics
+from navlab.runtime.flight_metrics import FlightMetrics, flight_metrics, hold_mask
 from navlab.sim.fleet import grid_positions
 from navlab.viz.figures import hold_figure, save_figure, steps_figure
 
-__all__ = ["FlightDemoResult", "paper_arena", "run_flight_demo", "write_flight_log"]
+__all__ = [
+    "HOLD_SETTLE_S",
+    "FlightDemoResult",
+    "flight_figures",
+    "paper_arena",
+    "run_flight_demo",
+    "write_flight_log",
+]
 
 DemoKind = Literal["hover", "waypoints"]
+
+HOLD_SETTLE_S = 3.0
+"""Seconds after a setpoint change (or the take-off) left out of the hold, s: the
+default of :func:`~navlab.runtime.flight_metrics.flight_metrics`, which the demos use."""
 
 
 def paper_arena(drones: int = 1) -> ArenaConfig:
@@ -194,7 +206,7 @@ def run_flight_demo(
         max_seconds=min(spec.max_duration_s + 15.0, 600.0),
         progress=None if progress is None else (lambda t: progress(t, expected)),
     )
-    metrics = tuple(flight_metrics(log, i) for i in range(log.n))
+    metrics = tuple(flight_metrics(log, i, settle_s=HOLD_SETTLE_S) for i in range(log.n))
     latency = log.latency_ms()
     fps = arena.cameras[0].fps
     pid = latency["control"] / 1e3
@@ -219,17 +231,38 @@ def run_flight_demo(
     )
 
 
-def _figures(kind: str, log: FlightLog, out: Path) -> list[Path]:
+def flight_figures(kind: str, log: FlightLog, drone: int = 0) -> dict[str, Figure]:
+    """The figures of a flight demo, by file name: ``hold.png`` (hover) or ``steps.png``.
+
+    The hold figure shows the true position minus the setpoint over the frames the hold
+    metrics use (:func:`~navlab.runtime.flight_metrics.hold_mask`, the same settling
+    time), so its RMS values are ``hold_rms_xy_m`` and ``hold_rms_z_m``. The steps figure
+    shows the setpoint, the truth and the estimate, with the firmware's take-off and land
+    shaded.
+
+    Parameters
+    ----------
+    kind : {"hover", "waypoints"}
+    log : FlightLog
+    drone : int
+        Which drone to draw.
+    """
     t = log.t_s
-    truth = log.truth_m[:, 0]
-    sp = log.setpoint_m[:, 0]
+    truth = log.truth_m[:, drone]
+    sp = log.setpoint_m[:, drone]
+    phase = log.phase[:, drone]
     if kind == "hover":
-        fly = log.phase[:, 0] == "fly"
-        err = np.where(fly[:, None], truth - sp, np.nan)
-        fig = hold_figure(t, err)
-        return [save_figure(fig, out / "hold.png")]
-    fig = steps_figure(t, truth, sp, estimate_m=log.estimate_m[:, 0])
-    return [save_figure(fig, out / "steps.png")]
+        hold = hold_mask(t, sp, phase == "fly", HOLD_SETTLE_S)
+        return {"hold.png": hold_figure(t, truth - sp, hold, settle_s=HOLD_SETTLE_S)}
+    fig = steps_figure(
+        t, truth, sp, estimate_m=log.estimate_m[:, drone], phase=phase,
+        title="Waypoint steps A → B → C → A: setpoint, true position and estimate per axis",
+    )  # fmt: skip
+    return {"steps.png": fig}
+
+
+def _figures(kind: str, log: FlightLog, out: Path) -> list[Path]:
+    return [save_figure(fig, out / name) for name, fig in flight_figures(kind, log).items()]
 
 
 def write_flight_log(log: FlightLog, path: Path) -> Path:

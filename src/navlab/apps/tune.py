@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 import yaml
+from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
 from navlab.config import ArenaConfig, load_arena
@@ -51,7 +52,7 @@ from navlab.runtime.flight import fly_lockstep
 from navlab.runtime.flight_metrics import hold_mask, step_records
 from navlab.runtime.pipeline import DroneController
 from navlab.runtime.realtime import fly_realtime
-from navlab.viz.figures import relay_figure, save_figure, tune_step_figure
+from navlab.viz.figures import gain_units, relay_figure, save_figure, tune_step_figure
 
 __all__ = [
     "AXES",
@@ -63,10 +64,12 @@ __all__ = [
     "TuneResult",
     "default_iterative",
     "default_relay",
+    "output_unit",
     "run_relay",
     "run_sweep",
     "run_tune",
     "save_gains",
+    "tune_figures",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -227,6 +230,8 @@ class RuleFlight:
         The flight for figures: times (F,), s; positions and setpoints (F, 3), m; the
         tuned axis's controller demand at each control step (F',) with its times ``output_t_s``.
     output_t_s : ndarray
+    phase : ndarray of shape (F,), object
+        Mission phase per frame (empty if not recorded).
     """
 
     name: str
@@ -239,6 +244,7 @@ class RuleFlight:
     setpoint_m: FloatArray = field(repr=False)
     output_t_s: FloatArray = field(repr=False)
     output: FloatArray = field(repr=False)
+    phase: NDArray[np.object_] = field(repr=False, default_factory=lambda: np.empty(0, object))
 
     @property
     def ok(self) -> bool:
@@ -425,7 +431,7 @@ def _step_flight(
     metrics = next((s.metrics for s in steps if s.axis == axis), None)
     return RuleFlight(
         name, gains, metrics, hold, tr.crashed, tr.t_s, tr.position_m, tr.setpoint_m,
-        np.asarray(ctl.t_s), np.asarray(ctl.output),
+        np.asarray(ctl.t_s), np.asarray(ctl.output), tr.phase,
     )  # fmt: skip
 
 
@@ -672,26 +678,75 @@ def run_tune(
                 axis, run.relay, model, (t, e, u, y), flights, default, _best(flights), None, run
             )
         if out is not None:
-            figures.extend(_figures(results[axis], Path(out)))
+            for name, fig in tune_figures(results[axis], config, sim=sim).items():
+                figures.append(save_figure(fig, Path(out) / name))
     return TuneResult(method, seed, results, tuple(figures), flyer.elapsed_s)
 
 
-def _figures(tune: AxisTune, out: Path) -> list[Path]:
-    paths: list[Path] = []
+def output_unit(axis: str, config: ControllerConfig) -> str:
+    """Unit of an axis's PID output: ``"m/s"`` (altitude-hold z: climb rate) or ``"µs"``."""
+    return "m/s" if axis == "z" and config.throttle_mode == ThrottleMode.ALT_HOLD else "µs"
+
+
+def _gains_text(gains: PidGains, unit: str) -> str:
+    kp, ki, kd = gain_units(unit)
+    return f"kp {gains.kp:.4g} {kp}, ki {gains.ki:.4g} {ki}, kd {gains.kd:.4g} {kd}"
+
+
+def _origin_text(tune: AxisTune, name: str, unit: str) -> str:
+    if name == "default":
+        return "the shipped defaults"
+    if name == "iterative":
+        return "the paper's iterative tuner"
+    if name in _MODEL_DESIGNS:
+        return "designed on the model fitted to the relay record"
+    u = tune.ultimate
+    if u is None:
+        return f"rule {name}"
+    origin = "fitted model" if u.source == "model" else "relay's describing function"
+    kp_unit = gain_units(unit)[0]
+    return f"rule {name} on Ku = {u.ku:.4g} {kp_unit}, Tu = {u.tu_s:.3g} s ({origin})"
+
+
+def tune_figures(
+    tune: AxisTune, config: ControllerConfig, *, sim: bool = True
+) -> dict[str, Figure]:
+    """The figures of one tuned axis, by file name: ``relay_AXIS.png`` and ``step_AXIS_RULE.png``.
+
+    The relay figure is titled with the ultimate point the rules used (``tune.ultimate``:
+    the fitted model's, or the relay's own when there is no model) and also gives the
+    describing-function estimate; every step figure's title gives its gains with units.
+
+    Parameters
+    ----------
+    tune : AxisTune
+    config : ControllerConfig
+        The configuration flown (its throttle mode sets z's output unit).
+    sim : bool
+        The positions are the simulator's truth (True) or the estimate (hardware).
+    """
+    out: dict[str, Figure] = {}
     k = AXES.index(tune.axis)
-    if tune.relay_record is not None and tune.relay is not None:
+    unit = output_unit(tune.axis, config)
+    relay, run = tune.relay, tune.ultimate
+    if tune.relay_record is not None and relay is not None and run is not None:
         t, e, u, _ = tune.relay_record
-        fig = relay_figure(t, e, u, ku=tune.relay.ku, tu_s=tune.relay.tu_s,
-                           hysteresis=tune.relay.hysteresis, axis=tune.axis)  # fmt: skip
-        paths.append(save_figure(fig, out / f"relay_{tune.axis}.png"))
-    for f in [*tune.rules.values(), tune.default]:
-        fig = tune_step_figure(
-            f.t_s, f.position_m, f.setpoint_m, f.output_t_s, f.output, axis=k,
-            title=f"{tune.axis}: {f.name} (kp {f.gains.kp:.4g}, ki {f.gains.ki:.4g}, "
-            f"kd {f.gains.kd:.4g})",
+        out[f"relay_{tune.axis}.png"] = relay_figure(
+            t, e, u, ku=run.ku, tu_s=run.tu_s, hysteresis=relay.hysteresis, axis=tune.axis,
+            source=run.source, ku_describing=relay.ku, tu_describing_s=relay.tu_s,
+            output_unit=unit, cycles_s=(relay.t_start_s, relay.t_end_s),
         )  # fmt: skip
-        paths.append(save_figure(fig, out / f"step_{tune.axis}_{f.name}.png"))
-    return paths
+    for f in [*tune.rules.values(), tune.default]:
+        title = (
+            f"{tune.axis} step, {f.name}: {_origin_text(tune, f.name, unit)}\n"
+            f"{_gains_text(f.gains, unit)}"
+        )
+        out[f"step_{tune.axis}_{f.name}.png"] = tune_step_figure(
+            f.t_s, f.position_m, f.setpoint_m, f.output_t_s, f.output, axis=k, title=title,
+            phase=f.phase if len(f.phase) == len(f.t_s) else None, output_unit=unit,
+            measured="true position" if sim else "estimate",
+        )  # fmt: skip
+    return out
 
 
 def save_gains(path: Path, gains: dict[str, PidGains]) -> Path:
