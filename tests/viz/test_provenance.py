@@ -70,3 +70,19 @@ def test_fingerprint_ignores_line_endings_only(tmp_path: Path) -> None:
     other.write_bytes(b"x = 1\ny = 3\n")
     assert file_sha256(lf) == file_sha256(crlf)
     assert file_sha256(lf) != file_sha256(other)
+
+
+def test_closures_can_share_one_parse(tmp_path: Path) -> None:
+    """With a shared cache each module is parsed once; the closures are the same."""
+    _write(
+        tmp_path, {"navlab/__init__.py": "", "navlab/a.py": "import navlab.b\n", "navlab/b.py": ""}
+    )
+    cache: dict[str, set[str]] = {}
+    first = module_closure(["navlab.a"], tmp_path, imports=cache)
+    assert cache["navlab.a"] == {"navlab.b"}
+    (tmp_path / "navlab/a.py").write_text("", encoding="utf-8")  # the cache is not re-read
+    assert module_closure(["navlab.a"], tmp_path, imports=cache) == first
+    assert module_closure(["navlab.a"], tmp_path) == {
+        "navlab": tmp_path / "navlab/__init__.py",
+        "navlab.a": tmp_path / "navlab/a.py",
+    }

@@ -89,7 +89,9 @@ def imported_modules(name: str, root: Path) -> set[str]:
     }
 
 
-def module_closure(names: Iterable[str], root: Path) -> dict[str, Path]:
+def module_closure(
+    names: Iterable[str], root: Path, *, imports: dict[str, set[str]] | None = None
+) -> dict[str, Path]:
     """Every ``navlab`` module that importing ``names`` can reach, with its source file.
 
     Parent packages are included (importing ``a.b.c`` runs ``a/__init__.py`` and
@@ -101,6 +103,9 @@ def module_closure(names: Iterable[str], root: Path) -> dict[str, Path]:
         Dotted module names to start from.
     root : Path
         The source root.
+    imports : dict of str to set of str, optional
+        A cache of :func:`imported_modules` per module, filled in place: pass the same
+        dict to closures of one unchanged source tree to parse each file once.
 
     Returns
     -------
@@ -108,6 +113,7 @@ def module_closure(names: Iterable[str], root: Path) -> dict[str, Path]:
         Module name to source file, sorted by name.
     """
     seen: dict[str, Path] = {}
+    cache = {} if imports is None else imports
     todo = list(names)
     while todo:
         name = todo.pop()
@@ -119,7 +125,9 @@ def module_closure(names: Iterable[str], root: Path) -> dict[str, Path]:
         seen[name] = path
         parts = name.split(".")
         todo.extend(".".join(parts[:n]) for n in range(1, len(parts)))
-        todo.extend(imported_modules(name, root) - seen.keys())
+        if name not in cache:
+            cache[name] = imported_modules(name, root)
+        todo.extend(cache[name] - seen.keys())
     return dict(sorted(seen.items()))
 
 
