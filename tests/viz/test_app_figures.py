@@ -18,6 +18,7 @@ from navlab.control.autotune import RelayResult
 from navlab.control.identify import PlantModel
 from navlab.runtime.flight import FlightLog
 from navlab.runtime.flight_metrics import flight_metrics
+from tests.viz.test_figures import legend_labels
 
 T = np.arange(0.0, 25.0, 1.0 / 120.0)
 
@@ -96,7 +97,7 @@ def test_z_step_figure_in_altitude_hold_masks_the_firmware_phases() -> None:
     assert output_unit("z", ControllerConfig.default(ThrottleMode.MANUAL)) == "µs"
     fig = tune_figures(_axis_tune("z"), config)["step_z_pd.png"]
     assert "kp 473 (m/s)/m" in fig.get_suptitle()
-    legends = [[t.get_text() for t in ax.get_legend().get_texts()] for ax in fig.axes]
+    legends = [legend_labels(ax) for ax in fig.axes]
     assert "x setpoint" in legends[0]
     assert "z true position" in legends[2]
     (demand,) = fig.axes[3].get_lines()
@@ -109,7 +110,7 @@ def test_z_step_figure_in_altitude_hold_masks_the_firmware_phases() -> None:
 def test_step_figure_on_hardware_says_it_shows_the_estimate() -> None:
     """Off the simulator the recorded positions are the estimate, and the legend says so."""
     fig = tune_figures(_axis_tune("x"), ControllerConfig.default(), sim=False)["step_x_h2.png"]
-    assert "x estimate" in [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    assert "x estimate" in legend_labels(fig.axes[0])
 
 
 def _log() -> FlightLog:

@@ -54,7 +54,7 @@ def _truth(t: np.ndarray) -> np.ndarray:
     """The setpoint plus a 2 cm wobble and a 20 cm take-off transient that decays."""
     sp = np.nan_to_num(_setpoint(t))
     wobble = 0.02 * np.sin(np.outer(t, [1.3, 1.7, 2.9]))
-    return sp + wobble + 0.2 * np.exp(-np.clip(t - 2.5, 0.0, None))[:, None]
+    return np.asarray(sp + wobble + 0.2 * np.exp(-np.clip(t - 2.5, 0.0, None))[:, None])
 
 
 def _hold_fig() -> Figure:
@@ -97,6 +97,13 @@ FIGURES: dict[str, Callable[[], Figure]] = {
     "tune_step": _tune_step_fig,
     "drift": _drift_fig,
 }
+
+
+def legend_labels(ax: Axes) -> list[str]:
+    """The entries of ``ax``'s legend (it must have one)."""
+    legend = ax.get_legend()
+    assert legend is not None, f"no legend on {ax.get_title()!r}"
+    return [t.get_text() for t in legend.get_texts()]
 
 
 def _line(ax: Axes, label: str) -> Line2D:
@@ -188,7 +195,7 @@ def test_firmware_phases_are_shaded() -> None:
     """Take-off and land are shaded and named in the legend of every panel."""
     fig = _steps_fig()
     for ax in fig.axes:
-        assert "firmware take-off / land" in [t.get_text() for t in ax.get_legend().get_texts()]
+        assert "firmware take-off / land" in legend_labels(ax)
         assert len(ax.patches) == 2  # take-off and land
 
 
@@ -220,7 +227,7 @@ def test_tune_step_legends_name_their_own_axis() -> None:
     """Each position panel's legend names that panel's axis (not the first panel's)."""
     fig = _tune_step_fig(axis=2)
     for k, ax in enumerate(fig.axes[:3]):
-        entries = [t.get_text() for t in ax.get_legend().get_texts()]
+        entries = legend_labels(ax)
         name = "xyz"[k]
         assert f"{name} setpoint" in entries
         assert f"{name} true position" in entries
@@ -235,7 +242,7 @@ def test_z_demand_is_not_drawn_while_the_firmware_takes_off_or_lands() -> None:
     firmware = np.isin(_phase(T).astype(str), ["takeoff", "land"])
     assert np.all(np.isnan(y[firmware]))
     np.testing.assert_allclose(y[~firmware], np.sin(T)[~firmware])
-    legend = [t.get_text() for t in fig.axes[3].get_legend().get_texts()]
+    legend = legend_labels(fig.axes[3])
     assert "firmware take-off / land: z demand not in force" in legend
 
 

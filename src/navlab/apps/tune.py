@@ -46,7 +46,7 @@ from navlab.control.identify import PlantModel, fit_relay_model
 from navlab.control.iterative import GainRange, IterativeConfig, IterativeResult, iterative_tune
 from navlab.control.response import StepMetrics, rms
 from navlab.errors import InputError, NavlabError
-from navlab.files import write_atomic
+from navlab.files import read_yaml, write_atomic
 from navlab.missions import MissionSpec, Waypoint
 from navlab.runtime.flight import fly_lockstep
 from navlab.runtime.flight_metrics import hold_mask, step_records
@@ -771,10 +771,7 @@ def save_gains(path: Path, gains: dict[str, PidGains]) -> Path:
     """
     data: dict[str, Any] = {}
     if path.exists():
-        try:
-            loaded = yaml.safe_load(path.read_text(encoding="utf-8"))
-        except (OSError, yaml.YAMLError) as err:
-            raise InputError(f"--save {path}: cannot read it as YAML: {err}") from err
+        loaded = read_yaml(path, "--save file")
         if loaded is not None and not isinstance(loaded, dict):
             raise InputError(f"--save {path}: the top level must be a mapping of sections")
         data = loaded or {}
