@@ -108,7 +108,7 @@ def stop_on_signals(what: str = "stopping") -> threading.Event:
     return stop
 
 
-def ensure_kernels(*, quiet: bool, warm: bool = True) -> None:
+def ensure_kernels(*, quiet: bool = False, warm: bool = True) -> None:
     """Compile the numba kernels now, with a notice, when the on-disk cache is cold.
 
     Once per install (about a minute on two cores); later runs load them in well under

@@ -79,7 +79,6 @@ def demo(
     from navlab.apps import run_drift_demo, run_flight_demo, run_link_demo
     from navlab.config import load_arena
 
-    quiet = as_json
     started = time.perf_counter()
     written: list[Path] = []
 
@@ -87,13 +86,13 @@ def demo(
         arena = None if config is None else load_arena(config)
         results: dict[str, Any] = {}
         if name == DemoName.link:
-            link = run_link_demo(drones, progress=lambda msg: say("link demo", msg, quiet=quiet))
+            link = run_link_demo(drones, progress=lambda msg: say("link demo", msg))
             results["link"] = link.to_json()
-            if not quiet:
+            if not as_json:
                 _print_link_table(link)
         if name in (DemoName.drift, DemoName.all):
             drift_s = 10.0 if seconds is None else seconds
-            say("drift demo", f"neutral sticks for {drift_s:g} s, no external control", quiet=quiet)
+            say("drift demo", f"neutral sticks for {drift_s:g} s, no external control")
             drift = run_drift_demo(seconds=drift_s, seed=seed, out=out / "drift")
             results["drift"] = drift.to_json()
             if drift.figure is not None:
@@ -102,15 +101,14 @@ def demo(
                 "drift demo",
                 f"max drift {drift.max_drift_m:.2f} m, left 0.5 m after "
                 f"{'-' if drift.left_radius_s is None else f'{drift.left_radius_s:.1f} s'}",
-                quiet=quiet,
             )
         kinds: list[Literal["hover", "waypoints"]] = [
             k for k in ("hover", "waypoints") if name in (k, DemoName.all)
         ]
         if kinds:
-            ensure_kernels(quiet=quiet)
+            ensure_kernels()
         for kind in kinds:
-            with progress(f"{kind} demo", enabled=not quiet) as tick:
+            with progress(f"{kind} demo", enabled=True) as tick:
 
                 def on_event(i: int, e: MissionEvent, tick: Progress = tick) -> None:
                     tick(e.t_s, 0.0, event_phase(e))
@@ -129,17 +127,16 @@ def demo(
             written.extend(flight.figures)
             if flight.log_path is not None:
                 written.append(flight.log_path)
-            if not quiet:
+            if not as_json:
                 _print_flight_table(kind, results[kind])
         metrics = write_atomic(out / "metrics.json", json.dumps(results, indent=2))
         written.append(metrics)
         return results
 
     results = run(go)
-    if not quiet:
-        folders = sorted({str(p.parent) for p in written})
-        say("demo", f"wrote {len(written)} files in {', '.join(folders)} (metrics.json in {out})")
-        say("demo", f"total wall time {time.perf_counter() - started:.0f} s")
+    folders = sorted({str(p.parent) for p in written})
+    say("demo", f"wrote {len(written)} files in {', '.join(folders)} (metrics.json in {out})")
+    say("demo", f"total wall time {time.perf_counter() - started:.0f} s")
     if as_json:
         emit(results if len(results) > 1 else next(iter(results.values())))
     if not all(r.get("ok", True) for r in results.values()):

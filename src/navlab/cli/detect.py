@@ -58,7 +58,7 @@ def detect(
     from navlab.apps.detect import run_detect
 
     def go() -> Any:
-        ensure_kernels(quiet=as_json, warm=False)
+        ensure_kernels(warm=False)
         return run_detect(
             source,
             calib=calib,

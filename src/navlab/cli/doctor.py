@@ -23,11 +23,10 @@ def doctor(as_json: JsonFlag = False) -> None:
             f"{mark}  {check.name} ({check.seconds:.1f} s): {check.detail}", soft_wrap=True
         )
 
-    if not as_json:
-        err_console.print(
-            "navlab doctor: the first run compiles the kernels (about a minute on two cores)"
-        )
-    result = run(lambda: run_doctor(report=None if as_json else show))
+    err_console.print(
+        "navlab doctor: the first run compiles the kernels (about a minute on two cores)"
+    )
+    result = run(lambda: run_doctor(report=show))
     if as_json:
         emit(result.to_json())
     if not result.ok:

@@ -55,7 +55,6 @@ def fly(
     from navlab.missions import MissionSpec, load_mission
     from navlab.runtime.realtime import fly_realtime
 
-    quiet = as_json
     stop = stop_on_signals("landing every drone, then disarming")
 
     def go() -> Any:
@@ -63,7 +62,7 @@ def fly(
         spec = MissionSpec.hover() if mission is None else load_mission(mission)
         starts = [d.start_m for d in arena.drones]
         missions = [spec.offset(s[0] - starts[0][0], s[1] - starts[0][1], 0.0) for s in starts]
-        ensure_kernels(quiet=quiet)
+        ensure_kernels()
         limit = min(seconds, spec.max_duration_s)
         where = "virtual drones (simulator, real time)" if sim else "real drones"
         say(
@@ -71,14 +70,12 @@ def fly(
             f"{len(missions)} {where} from {config}, mission {spec.name!r}: about "
             f"{spec.expected_duration_s():.0f} s, landing after {limit:.0f} s at the latest; "
             "Ctrl-C lands",
-            quiet=quiet,
         )
-        with progress("flying", enabled=not quiet, clock="") as tick:
+        with progress("flying", enabled=True, clock="") as tick:
 
             def on_event(i: int, e: MissionEvent) -> None:
                 tick(e.t_s, 0.0, event_phase(e))
-                if not quiet:
-                    err_console.print(event_line(i, e), highlight=False)
+                err_console.print(event_line(i, e), highlight=False)
 
             return fly_realtime(
                 arena,

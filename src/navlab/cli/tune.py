@@ -87,17 +87,17 @@ def tune(
         axes = AXES if axis == TuneAxis.all else (axis.value,)
         rules = None if rule == "all" else [r.strip() for r in rule.split(",") if r.strip()]
         if sim:
-            ensure_kernels(quiet=as_json)
-        with progress("tuning", enabled=not as_json, clock="simulated" if sim else "") as tick:
+            ensure_kernels()
+        with progress("tuning", enabled=True, clock="simulated" if sim else "") as tick:
             result = run_tune(
                 arena, axes=axes, method=method.value, rules=rules, sim=sim, seed=seed, out=out,
                 base_dir=None if config is None else config.parent, stop=stop, progress=tick,
             )  # fmt: skip
         if save is not None:
             save_gains(save, result.best_gains())
-            say("tune", f"wrote the best gains into {save} (control:)", quiet=as_json)
+            say("tune", f"wrote the best gains into {save} (control:)")
         if out is not None:
-            say("tune", f"{len(result.figures)} figures in {out}", quiet=as_json)
+            say("tune", f"{len(result.figures)} figures in {out}")
         return result
 
     result = run(go)
