@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import logging
 import os
+import signal
 import sys
 from typing import Annotated
 
@@ -89,6 +90,7 @@ def main(argv: list[str] | None = None) -> None:
     """
     os.environ.setdefault("OPENCV_LOG_LEVEL", "ERROR")
     _opencv_log_level("LOG_LEVEL_ERROR")  # cv2 may be imported by an in-process caller
+    handlers = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         code = app(args=argv, standalone_mode=False)
     except click.NoArgsIsHelpError as err:
@@ -106,6 +108,9 @@ def main(argv: list[str] | None = None) -> None:
     except typer.Abort:
         print_error("interrupted")
         code = 130
+    finally:  # commands install Ctrl-C handlers; an in-process caller gets its own back
+        for sig, handler in handlers.items():
+            signal.signal(sig, handler)
     sys.exit(code if isinstance(code, int) else 0)
 
 
