@@ -50,6 +50,8 @@ __all__ = ["PlantModel", "fit_relay_model", "simulate_plant"]
 
 FloatArray = NDArray[np.float64]
 
+_MAX_NFEV = 100  # criterion evaluations per start, besides the Jacobians' (6 each)
+
 
 @dataclass(frozen=True, slots=True)
 class PlantModel:
@@ -255,8 +257,10 @@ def fit_relay_model(
     disturbance acceleration tracks it, and ``K, T, L``, the trim, ``τd`` and the noise
     ratio minimise the squared errors of its predictions ``horizon_s`` ahead. Starts come
     from the relay's ultimate point (phase −180° and gain 1/Ku at ωu) when ``relay`` is
-    given; the best of four starts (delay ×0.5 and ×1.5, lag ×1 and ×4 at the same
-    acceleration gain K/T) is kept.
+    given. Of four starts (delay ×0.5 and ×1.5, lag ×1 and ×4 at the same acceleration
+    gain K/T), the one whose predictions fit best is refined (trust-region least squares,
+    finite-difference Jacobian, at most 100 evaluations of the criterion besides the
+    Jacobians'); the next ones only if it does not converge.
 
     Parameters
     ----------
@@ -312,7 +316,7 @@ def fit_relay_model(
     def residual(p: FloatArray) -> FloatArray:
         return predictor.errors(p)[skip:] / scale
 
-    best = None
+    starts: list[FloatArray] = []
     for delay_start in (0.5 * delay0, 1.5 * delay0):
         for lag_start in (lag0, 4.0 * lag0):
             gain_start = gain0 * lag_start / lag0  # keep K/T, the acceleration per output
@@ -320,15 +324,28 @@ def fit_relay_model(
                 math.log(max(gain_start, 1e-12)), math.log(lag_start), delay_start, bias0,
                 math.log(1e3), math.log(0.3),
             ])  # fmt: skip
-            x0 = np.clip(x0, lower + 1e-9, upper - 1e-9)
-            try:
-                sol = least_squares(
-                    residual, x0, bounds=(lower, upper), x_scale="jac", diff_step=1e-5
-                )  # steps well above the filters' rounding (~1e-10 m)
-            except ValueError as err:  # pragma: no cover - scipy input checks
-                raise ValueError(f"fit_relay_model: the fit failed: {err}") from err
-            if sol.success and (best is None or sol.cost < best.cost):
-                best = sol
+            starts.append(np.clip(x0, lower + 1e-9, upper - 1e-9))
+    # Refine the start that predicts best first, the others only if it does not converge.
+    # On the tests' records and the simulator's relay flights that start reached the best
+    # minimum found from all four, or one within 0.1 % of its cost; the others reached the
+    # same minimum or stalled at the bounds, there using up the default budget of 600.
+    costs = [float(np.sum(residual(x0) ** 2)) for x0 in starts]
+    best = None
+    for i in np.argsort(costs, kind="stable"):
+        try:
+            sol = least_squares(
+                residual,
+                starts[i],
+                bounds=(lower, upper),
+                x_scale="jac",
+                diff_step=1e-5,  # steps well above the filters' rounding (~1e-10 m)
+                max_nfev=_MAX_NFEV,
+            )
+        except ValueError as err:  # pragma: no cover - scipy input checks
+            raise ValueError(f"fit_relay_model: the fit failed: {err}") from err
+        if sol.success:
+            best = sol
+            break
     if best is None:
         raise ValueError("fit_relay_model: the fit did not converge from any start")
     p = best.x
