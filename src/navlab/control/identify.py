@@ -40,7 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.linalg import expm, solve_discrete_are
+from scipy.linalg import expm
 from scipy.optimize import least_squares
 from scipy.signal import lfilter, ss2tf
 
@@ -189,6 +189,60 @@ def _discretise(
     return e[:3, :3], e[:3, 3], 0.5 * (q + q.T)
 
 
+def _prior_covariance(a: FloatArray, q: FloatArray) -> FloatArray | None:
+    """Steady-state prior covariance of the Kalman filter that measures the first state.
+
+    The stabilising solution of ``P = A P Aᵀ − A P cᵀ (1 + c P cᵀ)⁻¹ c P Aᵀ + Q`` with
+    ``c = e₁ᵀ`` (unit measurement noise), by the structure-preserving doubling algorithm
+    [3]_: each step doubles the horizon of the Riccati recursion started from ``P = Q``,
+    so the error falls quadratically (10 steps typically, 25 at most over the fit's
+    bounds). It costs a few 3×3 products and one 3×6 solve per step; scipy's
+    :func:`~scipy.linalg.solve_discrete_are` (a QZ decomposition, the same answer to
+    ~1e-8) cost 0.6 ms, and 10 ms under load, in OpenBLAS's threaded triangular solves.
+
+    Parameters
+    ----------
+    a : ndarray of shape (3, 3)
+        State transition over one sample.
+    q : ndarray of shape (3, 3)
+        Process noise covariance over one sample, symmetric positive definite.
+
+    Returns
+    -------
+    ndarray of shape (3, 3) or None
+        P, in the squared units of the states; None if the iteration does not converge
+        in 64 steps or overflows.
+
+    References
+    ----------
+    .. [3] W.-W. Lin and S.-F. Xu, "Convergence analysis of structure-preserving doubling
+       algorithms for Riccati-type matrix equations", *SIAM J. Matrix Anal. Appl.* 28(1),
+       2006, 26–39.
+    """
+    # With W = I + G H: A ← A W⁻¹ A, G ← G + A W⁻¹ G Aᵀ, H ← H + Aᵀ H W⁻¹ A, from
+    # A = aᵀ, G = cᵀc, H = Q (the filter's Riccati equation as the dual control one);
+    # A → 0 and H → P.
+    eye = np.eye(3)
+    ak = a.T.copy()
+    gk = np.zeros((3, 3))
+    gk[0, 0] = 1.0
+    hk = q.copy()
+    for _ in range(64):
+        try:
+            sol = np.linalg.solve(eye + gk @ hk, np.hstack((ak, gk)))
+        except np.linalg.LinAlgError:
+            return None
+        step = ak.T @ hk @ sol[:, :3]
+        hk = hk + 0.5 * (step + step.T)
+        gk = gk + ak @ sol[:, 3:] @ ak.T
+        ak = ak @ sol[:, :3]
+        if not np.all(np.isfinite(hk)):
+            return None
+        if np.max(np.abs(step)) <= 1e-14 * np.max(np.abs(hk)):
+            return hk
+    return None
+
+
 class _Predictor:
     """H-step-ahead predictions of the model's steady-state Kalman filter over a record."""
 
@@ -204,12 +258,11 @@ class _Predictor:
         ratio, tau_d = math.exp(p[4]), math.exp(p[5])
         n, hsteps = self.y.size, self.steps
         a, b, q = _discretise(gain, lag, tau_d, self.h)
-        c = np.array([[1.0, 0.0, 0.0]])
-        try:
-            p_ss = solve_discrete_are(a.T, c.T, ratio * q + 1e-12 * np.eye(3), np.eye(1))
-        except (ValueError, np.linalg.LinAlgError):
+        p_ss = _prior_covariance(a, ratio * q + 1e-12 * np.eye(3))
+        if p_ss is None:
             return np.full(n - hsteps, self.fail)
-        kf = (p_ss @ c.T).reshape(3) / (1.0 + float(p_ss[0, 0]))
+        kf = p_ss[:, 0] / (1.0 + float(p_ss[0, 0]))
+        c = np.array([[1.0, 0.0, 0.0]])
         # filtered state: x̂[k+1] = (I − kf c)(A x̂[k] + B u[k]) + kf y[k+1]
         m = np.eye(3) - np.outer(kf, c[0])
         af, bu = m @ a, m @ b
