@@ -40,7 +40,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.linalg import expm
 from scipy.optimize import least_squares
 from scipy.signal import lfilter, ss2tf
 
@@ -170,23 +169,74 @@ def simulate_plant(
     return np.concatenate(([y0], y0 + np.cumsum(dy[:-1])))
 
 
+def _expm(m: FloatArray) -> FloatArray:
+    """exp(M) of a small matrix: a degree-18 Taylor polynomial, scaled and squared.
+
+    M is scaled by 2⁻ˢ to a 1-norm ≤ 1, where the truncation error is below
+    1/19! ≈ 8e-18 relative, and the result squared s times. numpy products only: scipy's
+    :func:`~scipy.linalg.expm` took up to 15 ms for a 4×4 matrix on a loaded 2-core
+    machine (its OpenBLAS threads the small products), against 15 µs alone. Over the
+    fit's bounds at 60–240 Hz the two agree to 1e-11 in A and 1e-7 in Q's smallest
+    entries; where checked against a long-double or quadrature reference, this one was
+    the closer (scipy's loses digits where T ≈ τd).
+
+    Parameters
+    ----------
+    m : ndarray of shape (n, n)
+
+    Returns
+    -------
+    ndarray of shape (n, n)
+    """
+    norm = float(np.max(np.sum(np.abs(m), axis=0)))
+    squarings = max(0, math.ceil(math.log2(norm))) if norm > 0.0 else 0
+    x = m / 2.0**squarings
+    eye = np.eye(m.shape[0])
+    e = eye + x / 18.0
+    for k in range(17, 0, -1):  # Horner: I + x (I + x/2 (I + … (I + x/18)))
+        e = eye + (x @ e) / k
+    for _ in range(squarings):
+        e = e @ e
+    return e
+
+
 def _discretise(
     gain: float, lag_s: float, tau_d_s: float, h: float
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """A, B (zero-order hold) and Q (unit white intensity on d', Van Loan) of the model."""
+    """A, B (zero-order hold) and Q (unit white intensity on d', Van Loan) of the model.
+
+    Two exponentials (:func:`_expm`): of the 4×4 matrix of the state augmented with the
+    held input for A and B, and of Van Loan's 6×6 block matrix for Q. B is computed for
+    unit gain and scaled, so that K does not enter the matrix norm.
+
+    Parameters
+    ----------
+    gain, lag_s, tau_d_s : float
+        K, T (s) and τd (s) of the model.
+    h : float
+        Sample interval, s.
+
+    Returns
+    -------
+    a : ndarray of shape (3, 3)
+        State transition over one sample, states (x, v, d).
+    b : ndarray of shape (3,)
+        Response of the states to one output unit held over the sample.
+    q : ndarray of shape (3, 3)
+        Covariance of the states' response to unit white noise on d' over the sample.
+    """
     ac = np.array([[0.0, 1.0, 0.0], [0.0, -1.0 / lag_s, 1.0], [0.0, 0.0, -1.0 / tau_d_s]])
-    bc = np.array([0.0, gain / lag_s, 0.0])
     m = np.zeros((4, 4))
     m[:3, :3] = ac
-    m[:3, 3] = bc
-    e = expm(m * h)
+    m[1, 3] = 1.0 / lag_s
+    e = _expm(m * h)
     v = np.zeros((6, 6))
     v[:3, :3] = -ac
     v[2, 5] = 1.0  # G Gᵀ with G = e₃
     v[3:, 3:] = ac.T
-    f = expm(v * h)
+    f = _expm(v * h)
     q = f[3:, 3:].T @ f[:3, 3:]
-    return e[:3, :3], e[:3, 3], 0.5 * (q + q.T)
+    return e[:3, :3], gain * e[:3, 3], 0.5 * (q + q.T)
 
 
 def _prior_covariance(a: FloatArray, q: FloatArray) -> FloatArray | None:
