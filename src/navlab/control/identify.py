@@ -25,6 +25,14 @@ outputs that already reacted to the disturbance after the prediction's start. Th
 correlation can bias the fit (a limit of multi-step criteria on closed-loop data); on the
 simulator the fitted models reproduce the relay's own limit cycle within 10 % in period.
 
+One evaluation of the criterion discretises the model (a 4×4 and a 6×6 matrix
+exponential), solves the filter's Riccati equation by doubling and runs three linear
+filters and a convolution over the record, in numpy (about 1.5 ms for 40 s at 120 Hz).
+The fit refines one start, chosen by one evaluation from each of four, by trust-region
+least squares with a forward-difference Jacobian (seven evaluations per iteration):
+8–25 iterations, 0.1–0.5 s on an idle machine, on the tests' records and the
+simulator's relay flights.
+
 References
 ----------
 .. [1] L. Ljung, *System Identification: Theory for the User*, 2nd ed., Prentice Hall,
@@ -362,8 +370,8 @@ def fit_relay_model(
     from the relay's ultimate point (phase −180° and gain 1/Ku at ωu) when ``relay`` is
     given. Of four starts (delay ×0.5 and ×1.5, lag ×1 and ×4 at the same acceleration
     gain K/T), the one whose predictions fit best is refined (trust-region least squares,
-    finite-difference Jacobian, at most 100 evaluations of the criterion besides the
-    Jacobians'); the next ones only if it does not converge.
+    forward-difference Jacobian, at most 100 evaluations of the criterion besides the six
+    per Jacobian); the next ones, in the same order, only if it does not converge.
 
     Parameters
     ----------
