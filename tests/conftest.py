@@ -1,6 +1,15 @@
 """Shared fixtures: a virtual Pluto server on free loopback ports; kernels warmed first."""
 
+# ruff: noqa: E402  (the BLAS setting must precede numpy's import)
+
 from __future__ import annotations
+
+import os
+
+# Single-threaded BLAS, as navlab's own command sets it (navlab.cli.main): every matrix here
+# is small, and on a loaded 2-core machine OpenBLAS's threads made 4×4 solves 10–500× slower.
+for _var in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
 import socket
 import threading

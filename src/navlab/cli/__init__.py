@@ -89,6 +89,10 @@ def main(argv: list[str] | None = None) -> None:
     silenced below errors unless ``--verbose``.
     """
     os.environ.setdefault("OPENCV_LOG_LEVEL", "ERROR")
+    # navlab's matrices are small (4×4 filters, 6-parameter fits): BLAS threads only contend
+    # with the loop's own threads; on a loaded 2-core machine they made solves 10–500× slower.
+    for var in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
     _opencv_log_level("LOG_LEVEL_ERROR")  # cv2 may be imported by an in-process caller
     handlers = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
