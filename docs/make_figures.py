@@ -81,12 +81,16 @@ FIGURES = (
     DocFigure("hold.png", "navlab demo hover --seed 0", "navlab.apps.flight_demo"),
     DocFigure("steps.png", "navlab demo waypoints --seed 0", "navlab.apps.flight_demo"),
     DocFigure(
-        "tune_relay_x.png", "navlab tune --sim --axis x --seed 0 (relay_x.png)", "navlab.apps.tune"
+        "tune_relay_x.png",
+        "navlab tune --sim --axis x --seed 0 (relay_x.png)",
+        "navlab.apps.tune",
+        ("navlab.apps.tune_report",),
     ),
     DocFigure(
         "tune_step_x_h2.png",
         "navlab tune --sim --axis x --rule h2 --seed 0 (step_x_h2.png)",
         "navlab.apps.tune",
+        ("navlab.apps.tune_report",),
     ),
     DocFigure(
         "sim_frame.png",
