@@ -24,12 +24,15 @@ edge skip the sub-sampling (same value, less work).
 Image model, per pixel, in DN: ``black_dn + white_dn · albedo · gain`` plus noise
 of variance ``noise_sigma_dn² + shot_noise_dn · (I − black_dn)``, rounded and clipped
 to 0..255.
+
+:class:`Renderer` is defined here; its options (``_render_options``), its output types
+(``_render_frame``) and the geometry of its planar objects (``_render_geometry``) live in
+private modules, re-exported from this one.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Any
 
 import cv2
@@ -37,7 +40,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from navlab.sim import _render_kernels as _k
-from navlab.sim.scene import DiscMarker, FloorParams, Hoop, Scene, TexturedPatch, TextureFilter
+from navlab.sim._render_frame import MarkerTruth, RenderedFrame
+from navlab.sim._render_geometry import _TILE_PX, _PlaneGeometry
+from navlab.sim._render_options import RenderOptions
+from navlab.sim.scene import DiscMarker, FloorParams, Hoop, Scene, TextureFilter
 from navlab.vision import _camera_kernels as _ck
 from navlab.vision.camera import (
     CameraModel,
@@ -52,144 +58,12 @@ __all__ = ["MarkerTruth", "RenderOptions", "RenderedFrame", "Renderer"]
 FloatArray = NDArray[np.float64]
 Box = tuple[int, int, int, int]
 
-_TILE_PX = 16
 _NOISE_PAD_PX = 32
 _NOISE_SCALE = 32.0  # bank value = N(0, 1) × 32, stored as int8 (±3.97 σ)
 _HOOP_POINTS = 180
 
 
-@dataclass(frozen=True, slots=True)
-class RenderOptions:
-    """How a camera turns light into DN.
-
-    Parameters
-    ----------
-    noise_sigma_dn : float
-        Signal-independent (read) noise, DN 1σ (2.0).
-    shot_noise_dn : float
-        Signal-dependent noise variance per DN of signal above black, DN (0.02: 2.8 DN
-        1σ total on white paper at 200 DN).
-    floor_texture : bool
-        Draw the floor's tiles and mottling; False gives a uniform floor.
-    lighting_amplitude : float
-        Peak relative deviation of the smooth uneven illumination, 0..1 (0.15); an
-        image-space pattern, fixed per renderer by ``bank_seed``.
-    vignetting : float
-        Relative darkening at the farthest image corner, 0..1 (0.3), falling off as r².
-    exposure_s : float
-        Exposure time for motion blur, s (0.008; 0 disables blur).
-    jpeg_quality : int or None
-        JPEG round-trip quality 1..100 (MJPEG webcams), or None for none.
-    supersampling : int
-        Sub-pixel samples per pixel side for objects, 1..16 (4 → 16 rays per pixel).
-    white_dn : float
-        DN of a perfect white surface at unit gain, above ``black_dn`` (235).
-    black_dn : float
-        Sensor black level, DN (4).
-    max_blur_steps : int
-        Cap on the sub-exposure positions per ray sample (4). The exposure is cut into
-        ``supersampling² × steps`` slots spread over the sub-pixel samples, with
-        enough steps to keep positions ≤ 0.5 px apart (one step up to 7.5 px of blur
-        at the default supersampling).
-    bank_seed : int
-        Seed of the noise bank and of the lighting pattern (fixed per renderer).
-    bank_size : int
-        Frames in the noise bank (4).
-
-    Raises
-    ------
-    ValueError
-        If a parameter is out of range (named in the message).
-    """
-
-    noise_sigma_dn: float = 2.0
-    shot_noise_dn: float = 0.02
-    floor_texture: bool = True
-    lighting_amplitude: float = 0.15
-    vignetting: float = 0.3
-    exposure_s: float = 0.008
-    jpeg_quality: int | None = None
-    supersampling: int = 4
-    white_dn: float = 235.0
-    black_dn: float = 4.0
-    max_blur_steps: int = 4
-    bank_seed: int = 0
-    bank_size: int = 4
-
-    def __post_init__(self) -> None:
-        for name in ("noise_sigma_dn", "shot_noise_dn", "exposure_s", "black_dn"):
-            value = float(getattr(self, name))
-            if not (math.isfinite(value) and value >= 0.0):
-                raise ValueError(f"{name} must be finite and >= 0, got {value}")
-            object.__setattr__(self, name, value)
-        for name in ("lighting_amplitude", "vignetting"):
-            value = float(getattr(self, name))
-            if not (math.isfinite(value) and 0.0 <= value < 1.0):
-                raise ValueError(f"{name} must be in [0, 1), got {value}")
-            object.__setattr__(self, name, value)
-        white = float(self.white_dn)
-        if not (math.isfinite(white) and white > 0.0):
-            raise ValueError(f"white_dn must be finite and > 0, got {self.white_dn}")
-        object.__setattr__(self, "white_dn", white)
-        object.__setattr__(self, "floor_texture", bool(self.floor_texture))
-        if self.jpeg_quality is not None:
-            _check_int(self.jpeg_quality, "jpeg_quality", 1, 100)
-        _check_int(self.supersampling, "supersampling", 1, 16)
-        _check_int(self.max_blur_steps, "max_blur_steps", 1, 256)
-        _check_int(self.bank_size, "bank_size", 1, 64)
-        _check_int(self.bank_seed, "bank_seed", 0, 2**63 - 1)
-
-
-def _check_int(value: object, name: str, lo: int, hi: int) -> None:
-    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-        raise ValueError(f"{name} must be an integer in {lo}..{hi}, got {value!r}")
-
-
-@dataclass(frozen=True, slots=True, eq=False)
-class MarkerTruth:
-    """Where a marker really is, in the world and in the image.
-
-    Attributes
-    ----------
-    id : int
-        The marker's id.
-    center_px : ndarray of shape (2,)
-        Projection of the marker's 3-D centre through the full lens model, px (not the
-        centroid of its ellipse, which perspective shifts); NaN behind the camera.
-    position_m : ndarray of shape (3,)
-        Centre in the world frame, m.
-    world_R_marker : ndarray of shape (3, 3)
-        Orientation.
-    visible : bool
-        The centre is in front of the camera, inside the lens model's valid range,
-        inside the image, and the printed side faces the camera. Occlusion by other
-        objects is not considered.
-    """
-
-    id: int
-    center_px: FloatArray
-    position_m: FloatArray
-    world_R_marker: FloatArray
-    visible: bool
-
-
-@dataclass(frozen=True, slots=True, eq=False)
-class RenderedFrame:
-    """One rendered image with its ground truth.
-
-    Attributes
-    ----------
-    image : ndarray of shape (H, W), uint8
-        The grey frame (a new array, owned by the caller).
-    truth : tuple of MarkerTruth
-        One entry per scene marker, in scene order.
-    """
-
-    image: NDArray[np.uint8]
-    truth: tuple[MarkerTruth, ...]
-
-
-class Renderer:
+class Renderer(_PlaneGeometry):
     """Renders scenes as seen by one camera.
 
     Parameters
@@ -457,123 +331,6 @@ class Renderer:
             )
         return tuple(out)
 
-    def _plane_geometry(
-        self,
-        *,
-        centres: FloatArray,
-        rotations: FloatArray,
-        velocities: FloatArray,
-        half_a: FloatArray,
-        half_b: FloatArray,
-        extra: FloatArray,
-    ) -> tuple[FloatArray, NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]:
-        n = len(centres)
-        rot = self._rot_cw
-        geo = np.empty((n, _k.GEO_COLS + extra.shape[1]))
-        geo[:, 0:3] = centres @ rot.T + self._t_cw
-        geo[:, 3:6] = (velocities * self._options.exposure_s) @ rot.T
-        cam_rot = np.einsum("ij,njk->nik", rot, rotations)
-        geo[:, 6:9] = cam_rot[:, :, 0]
-        geo[:, 9:12] = cam_rot[:, :, 1]
-        geo[:, 12:15] = cam_rot[:, :, 2]
-        geo[:, _k.GEO_COLS :] = extra
-        facing = np.einsum("ni,ni->n", geo[:, 12:15], geo[:, 0:3]) < 0.0
-        boxes = np.zeros((n, 4), dtype=np.int64)
-        cam = self._camera
-        _k.plane_boxes(
-            geo,
-            np.ascontiguousarray(half_a),
-            np.ascontiguousarray(half_b),
-            cam.fx,
-            cam.fy,
-            cam.cx,
-            cam.cy,
-            self._code,
-            self._kcoef,
-            self._r_valid,
-            cam.width,
-            cam.height,
-            self._tiles,
-            _TILE_PX,
-            boxes,
-        )
-        steps = self._blur_steps(geo)
-        ok = facing & (boxes[:, 2] > boxes[:, 0]) & (boxes[:, 3] > boxes[:, 1])
-        return geo, boxes, steps, ok
-
-    def _blur_steps(self, geo: FloatArray) -> NDArray[np.int64]:
-        opts, cam = self._options, self._camera
-        n = len(geo)
-        steps = np.ones(n, dtype=np.int64)
-        moving = np.linalg.norm(geo[:, 3:6], axis=1) > 0.0
-        if not np.any(moving):
-            return steps
-        ends = np.concatenate((geo[:, 0:3] - 0.5 * geo[:, 3:6], geo[:, 0:3] + 0.5 * geo[:, 3:6]))
-        z = ends[:, 2]
-        ok = z > 1e-9
-        xy = np.where(ok[:, None], ends[:, :2] / np.where(ok, z, 1.0)[:, None], 0.0)
-        r_ok = np.hypot(xy[:, 0], xy[:, 1]) < self._r_valid
-        px = np.empty_like(xy)
-        _ck.distort_normalized(
-            np.ascontiguousarray(xy), cam.fx, cam.fy, cam.cx, cam.cy, self._code, self._kcoef, px
-        )
-        length = np.linalg.norm(px[:n] - px[n:], axis=1)
-        good = ok[:n] & ok[n:] & r_ok[:n] & r_ok[n:]
-        # Enough exposure slots (S² per step) to space the positions <= 0.5 px apart.
-        slots = opts.supersampling**2
-        wanted = np.where(good, np.ceil((length / 0.5 + 1.0) / slots), opts.max_blur_steps)
-        steps[moving] = np.clip(wanted[moving], 1, opts.max_blur_steps).astype(np.int64)
-        return steps
-
-    def _disc_geometry(
-        self, markers: tuple[DiscMarker, ...]
-    ) -> tuple[FloatArray, NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]:
-        if not markers:
-            return _empty_geometry(_k.DISC_COLS)
-        half = np.array([m.paper_half_m for m in markers])
-        extra = np.array(
-            [
-                [
-                    (0.5 * m.inner_m) ** 2,
-                    (0.5 * m.outer_m) ** 2,
-                    m.paper_half_m,
-                    m.ink_albedo,
-                    m.paper_albedo,
-                ]
-                for m in markers
-            ]
-        )
-        return self._plane_geometry(
-            centres=np.array([m.position_m for m in markers]),
-            rotations=np.array([m.world_R_marker for m in markers]),
-            velocities=np.array([m.velocity_m_s for m in markers]),
-            half_a=half,
-            half_b=half,
-            extra=extra,
-        )
-
-    def _patch_geometry(
-        self, patches: tuple[TexturedPatch, ...]
-    ) -> tuple[FloatArray, NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]:
-        if not patches:
-            return _empty_geometry(_k.PATCH_COLS)
-        half_a = np.array([0.5 * p.size_m[0] for p in patches])
-        half_b = np.array([0.5 * p.size_m[1] for p in patches])
-        extra = np.array(
-            [
-                [0.5 * p.size_m[0], 0.5 * p.size_m[1], p.black_albedo, p.white_albedo]
-                for p in patches
-            ]
-        )
-        return self._plane_geometry(
-            centres=np.array([p.centre_m for p in patches]),
-            rotations=np.array([p.world_R_patch for p in patches]),
-            velocities=np.array([p.velocity_m_s for p in patches]),
-            half_a=half_a,
-            half_b=half_b,
-            extra=extra,
-        )
-
     def _draw_hoop(self, hoop: Hoop) -> Box | None:
         cam, opts = self._camera, self._options
         t = np.linspace(0.0, 2.0 * np.pi, _HOOP_POINTS + 1)
@@ -669,17 +426,6 @@ class Renderer:
 
 def _box(row: NDArray[np.int64]) -> Box:
     return (int(row[0]), int(row[1]), int(row[2]), int(row[3]))
-
-
-def _empty_geometry(
-    cols: int,
-) -> tuple[FloatArray, NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]:
-    return (
-        np.zeros((0, cols)),
-        np.zeros((0, 4), dtype=np.int64),
-        np.zeros(0, dtype=np.int64),
-        np.zeros(0, dtype=bool),
-    )
 
 
 def _jpeg_roundtrip(image: NDArray[np.uint8], quality: int) -> NDArray[np.uint8]:
