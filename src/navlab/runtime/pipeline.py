@@ -7,6 +7,9 @@ The same :class:`Pipeline` runs in simulated time (:mod:`navlab.runtime.flight`)
 real time against TCP links (:mod:`navlab.runtime.realtime`); only the frame source and
 the link differ. It never talks to a link itself: :meth:`Pipeline.process` returns one
 :class:`DroneCommand` per drone and the runner hands it to that drone's link.
+
+The loop's configuration lives in ``_flight_config`` and its interfaces to controllers and
+links in ``_drone_command``, re-exported from this module.
 """
 
 from __future__ import annotations
@@ -14,18 +17,16 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
-from typing import Protocol
+from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
-from navlab.control import ControllerConfig, ControlOutput, PositionController
+from navlab.control import PositionController
 from navlab.estimate import (
     CameraMeasurement,
     DroneEstimator,
     DroneState,
-    EstimatorConfig,
     Identifier,
     bearing_sigma_rad,
     camera_measurement,
@@ -37,12 +38,11 @@ from navlab.missions import (
     MissionRunner,
     MissionSpec,
     Phase,
-    SafetyConfig,
 )
 from navlab.msp import RcCommand, Telemetry
 from navlab.msp.messages import rc_frame
-from navlab.msp.rc import HeadingMode
-from navlab.vision.camera import CameraModel
+from navlab.runtime._drone_command import CommandLink, DroneCommand, DroneController, deliver
+from navlab.runtime._flight_config import FlightConfig
 from navlab.vision.localize import MarkerLocalizer, MarkerObservation
 from navlab.vision.sources import Frame
 from navlab.vision.whycon import WhyconConfig, WhyconDetector
@@ -62,141 +62,6 @@ FloatArray = NDArray[np.float64]
 
 #: Stages timed on every frame (wall clock), in pipeline order.
 COMPUTE_STAGES = ("detect", "identify", "estimate", "control", "encode")
-
-
-@dataclass(frozen=True, slots=True)
-class FlightConfig:
-    """What the closed loop needs to know about the arena and its drones.
-
-    Attributes
-    ----------
-    camera : CameraModel
-        Calibrated camera with ``world_T_camera``.
-    marker_outer_m, marker_inner_m : float
-        The drones' WhyCon marker diameters, m.
-    starts_m : tuple of (x, y, z)
-        Where each drone starts (identities come from these), world frame, m.
-    headings_rad : tuple of float
-        Each drone's heading (world yaw of its nose) where it starts, rad; the loop follows
-        turns from there with the drone's own heading telemetry.
-    controller : ControllerConfig
-    estimator : EstimatorConfig
-    safety : SafetyConfig
-    act_delay_s : float
-        Latency compensation horizon: from the frame's capture to the moment its command
-        acts on the drone (capture, compute, waiting for the RC writer, Wi-Fi), s.
-    center_sigma_px : float
-        1σ error of a marker's image centre, px (sets the bearing noise).
-    gate_m : float
-        Identity gate: how far an observation may be from a drone's prediction, m.
-    telemetry_timeout_s : float
-        No telemetry for this long → the link counts as lost, s.
-    mission_start_s : float
-        Stream disarmed sticks until this time before starting the missions, s (the
-        firmware must see the switch off before it arms).
-    heading : HeadingMode
-        AUX1 heading mode streamed with every command.
-    """
-
-    camera: CameraModel
-    marker_outer_m: float
-    marker_inner_m: float
-    starts_m: tuple[tuple[float, float, float], ...]
-    headings_rad: tuple[float, ...]
-    controller: ControllerConfig = field(default_factory=ControllerConfig.default)
-    estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
-    safety: SafetyConfig = field(default_factory=SafetyConfig)
-    act_delay_s: float = 0.06
-    center_sigma_px: float = 0.05
-    gate_m: float = 0.3
-    telemetry_timeout_s: float = 1.0
-    mission_start_s: float = 0.3
-    heading: HeadingMode = HeadingMode.FREE
-
-    def __post_init__(self) -> None:
-        if len(self.starts_m) == 0:
-            raise ValueError("starts_m: at least one drone is needed")
-        if len(self.headings_rad) != len(self.starts_m):
-            raise ValueError(
-                f"headings_rad: need {len(self.starts_m)} headings, got {len(self.headings_rad)}"
-            )
-        if not 0.0 <= self.act_delay_s <= 1.0:
-            raise ValueError(f"act_delay_s must be within 0..1 s, got {self.act_delay_s}")
-
-    @property
-    def n(self) -> int:
-        """Number of drones."""
-        return len(self.starts_m)
-
-
-class DroneController(Protocol):
-    """What the pipeline needs of a drone's controller.
-
-    :class:`~navlab.control.PositionController` is one; the auto-tuner's relay
-    experiment is another.
-    """
-
-    def update(
-        self,
-        setpoint_m: ArrayLike,
-        position_m: ArrayLike,
-        velocity_m_s: ArrayLike,
-        yaw_rad: float,
-        t_s: float,
-    ) -> ControlOutput:
-        """One control step toward ``setpoint_m`` (world frame, m) at time ``t_s``."""
-        ...
-
-    def reset(self, t_s: float | None = None) -> None:
-        """Forget the loop state (bumpless restart at ``t_s``)."""
-        ...
-
-    def neutral(self) -> RcCommand:
-        """Armed, centred sticks, altitude hold."""
-        ...
-
-
-@dataclass(frozen=True, slots=True)
-class DroneCommand:
-    """What the runner must do with one drone's link after a frame.
-
-    Attributes
-    ----------
-    action : Action
-        TAKEOFF and LAND are sent once (on the frame they first appear); the others
-        mean "stream ``rc``".
-    rc : RcCommand
-        The command to stream.
-    """
-
-    action: Action
-    rc: RcCommand
-
-
-class CommandLink(Protocol):
-    """What a runner's link offers (:class:`~navlab.msp.DroneLink`, ``SimTimeLink``)."""
-
-    def takeoff(self) -> object:
-        """Send the take-off sequence."""
-        ...
-
-    def land(self) -> object:
-        """Send the land sequence."""
-        ...
-
-    def set_rc(self, rc: RcCommand) -> object:
-        """Replace the streamed command."""
-        ...
-
-
-def deliver(link: CommandLink, command: DroneCommand) -> None:
-    """Hand one drone's command to its link: take-off and land once, otherwise stream ``rc``."""
-    if command.action == Action.TAKEOFF:
-        link.takeoff()
-    elif command.action == Action.LAND:
-        link.land()
-    else:
-        link.set_rc(command.rc)
 
 
 @dataclass(frozen=True, slots=True)

@@ -1,0 +1,82 @@
+"""What the closed loop knows about the arena and its drones: :class:`FlightConfig`.
+
+Camera, marker size, start poses, the controller, estimator and safety settings, and the
+loop's latency, identity-gate, link-timeout and start-up settings.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from navlab.control import ControllerConfig
+from navlab.estimate import EstimatorConfig
+from navlab.missions import SafetyConfig
+from navlab.msp.rc import HeadingMode
+from navlab.vision.camera import CameraModel
+
+__all__ = ["FlightConfig"]
+
+
+@dataclass(frozen=True, slots=True)
+class FlightConfig:
+    """What the closed loop needs to know about the arena and its drones.
+
+    Attributes
+    ----------
+    camera : CameraModel
+        Calibrated camera with ``world_T_camera``.
+    marker_outer_m, marker_inner_m : float
+        The drones' WhyCon marker diameters, m.
+    starts_m : tuple of (x, y, z)
+        Where each drone starts (identities come from these), world frame, m.
+    headings_rad : tuple of float
+        Each drone's heading (world yaw of its nose) where it starts, rad; the loop follows
+        turns from there with the drone's own heading telemetry.
+    controller : ControllerConfig
+    estimator : EstimatorConfig
+    safety : SafetyConfig
+    act_delay_s : float
+        Latency compensation horizon: from the frame's capture to the moment its command
+        acts on the drone (capture, compute, waiting for the RC writer, Wi-Fi), s.
+    center_sigma_px : float
+        1σ error of a marker's image centre, px (sets the bearing noise).
+    gate_m : float
+        Identity gate: how far an observation may be from a drone's prediction, m.
+    telemetry_timeout_s : float
+        No telemetry for this long → the link counts as lost, s.
+    mission_start_s : float
+        Stream disarmed sticks until this time before starting the missions, s (the
+        firmware must see the switch off before it arms).
+    heading : HeadingMode
+        AUX1 heading mode streamed with every command.
+    """
+
+    camera: CameraModel
+    marker_outer_m: float
+    marker_inner_m: float
+    starts_m: tuple[tuple[float, float, float], ...]
+    headings_rad: tuple[float, ...]
+    controller: ControllerConfig = field(default_factory=ControllerConfig.default)
+    estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
+    safety: SafetyConfig = field(default_factory=SafetyConfig)
+    act_delay_s: float = 0.06
+    center_sigma_px: float = 0.05
+    gate_m: float = 0.3
+    telemetry_timeout_s: float = 1.0
+    mission_start_s: float = 0.3
+    heading: HeadingMode = HeadingMode.FREE
+
+    def __post_init__(self) -> None:
+        if len(self.starts_m) == 0:
+            raise ValueError("starts_m: at least one drone is needed")
+        if len(self.headings_rad) != len(self.starts_m):
+            raise ValueError(
+                f"headings_rad: need {len(self.starts_m)} headings, got {len(self.headings_rad)}"
+            )
+        if not 0.0 <= self.act_delay_s <= 1.0:
+            raise ValueError(f"act_delay_s must be within 0..1 s, got {self.act_delay_s}")
+
+    @property
+    def n(self) -> int:
+        """Number of drones."""
+        return len(self.starts_m)
