@@ -17,6 +17,9 @@ disarm, streams disarm frames and only then closes the socket.
 
 Every link owns its own parser, buffers and state; any number of links can run
 in one process.
+
+:class:`LinkConfig` (and :data:`FC_COMMANDS_PER_S`) lives in ``_link_config``, re-exported
+from this module.
 """
 
 from __future__ import annotations
@@ -25,14 +28,15 @@ import logging
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from types import TracebackType
-from typing import Final, Self
+from typing import Self
 
+from navlab.msp._link_config import FC_COMMANDS_PER_S as FC_COMMANDS_PER_S  # noqa: PLC0414 (re-export)
+from navlab.msp._link_config import LinkConfig
 from navlab.msp.errors import LinkError, LinkUnreachableError
 from navlab.msp.ids import MspId, PlutoCommand
 from navlab.msp.messages import ApiVersion, FcVariant, Message, RawMessage, SetCommand
-from navlab.msp.rc import HeadingMode, RcCommand
+from navlab.msp.rc import RcCommand
 from navlab.msp.session import MspSession
 from navlab.msp.telemetry import LinkHealth, Telemetry
 from navlab.msp.transport import DroneAddress, TcpTransport, Transport, parse_address
@@ -44,90 +48,6 @@ _log = logging.getLogger(__name__)
 
 TransportFactory = Callable[[DroneAddress, float], Transport]
 """Opens a transport to an address within a timeout (s); raises LinkUnreachableError."""
-
-FC_COMMANDS_PER_S: Final = 1e6 / 3500.0
-"""Firmware ceiling: one MSP command per 3.5 ms control loop."""
-
-_DEFAULT_TELEMETRY: Final = (
-    MspId.ATTITUDE,
-    MspId.ALTITUDE,
-    MspId.STATUS,
-    MspId.ATTITUDE,
-    MspId.ALTITUDE,
-    MspId.ANALOG,
-    MspId.ATTITUDE,
-    MspId.ALTITUDE,
-    MspId.RC,
-)
-
-
-@dataclass(frozen=True, slots=True)
-class LinkConfig:
-    """How a :class:`DroneLink` streams and polls.
-
-    Attributes
-    ----------
-    rate_hz : float
-        RC stream rate, Hz (45; ≥ 5 so the 0.5 s firmware failsafe never trips).
-    telemetry : tuple of MspId
-        Round-robin schedule of telemetry requests.
-    telemetry_per_cycle : int
-        Requests sent per RC frame.
-    budget_fraction : float
-        Share of the firmware's ≈ 285 commands/s the stream may use.
-    connect_timeout_s, identify_timeout_s : float
-        Limits for the TCP connection and for the first MSP reply, s.
-    reconnect : bool
-        Reconnect when the connection drops.
-    backoff_initial_s, backoff_max_s : float
-        Reconnection backoff, doubling from initial to max, s.
-    land_timeout_s : float
-        How long :meth:`DroneLink.close` waits for the drone to land and disarm, s.
-    disarm_hold_s : float
-        How long disarm frames are streamed before the socket closes, s.
-    alt_hold : bool
-        Fly in altitude-hold mode (AUX3): the throttle stick commands a climb rate.
-    heading : HeadingMode
-        AUX1 heading mode.
-    assume_variant : FirmwareVariant
-        Decoders to use if the firmware does not identify itself.
-    oneshot_per_cycle : int
-        Queued commands and queries sent per RC frame.
-    stream_rc : bool
-        Stream RC frames (False: a read-only monitor that never commands the drone,
-        for looking at a drone someone else flies).
-    """
-
-    rate_hz: float = 45.0
-    telemetry: tuple[MspId, ...] = _DEFAULT_TELEMETRY
-    telemetry_per_cycle: int = 2
-    budget_fraction: float = 0.6
-    connect_timeout_s: float = 2.0
-    identify_timeout_s: float = 2.0
-    reconnect: bool = True
-    backoff_initial_s: float = 0.1
-    backoff_max_s: float = 2.0
-    land_timeout_s: float = 8.0
-    disarm_hold_s: float = 0.3
-    alt_hold: bool = True
-    heading: HeadingMode = HeadingMode.FREE
-    assume_variant: FirmwareVariant = FirmwareVariant.MAGIS
-    oneshot_per_cycle: int = 1
-    stream_rc: bool = True
-
-    def __post_init__(self) -> None:
-        if not 5.0 <= self.rate_hz <= 100.0:
-            raise ValueError(f"rate_hz must be within 5..100 Hz, got {self.rate_hz}")
-        per_s = self.rate_hz * (1 + self.telemetry_per_cycle)
-        budget = self.budget_fraction * FC_COMMANDS_PER_S
-        if per_s > budget:
-            raise ValueError(
-                f"rate_hz={self.rate_hz} with telemetry_per_cycle={self.telemetry_per_cycle} sends "
-                f"{per_s:.0f} commands/s, above the budget of {budget:.0f}/s "
-                f"({self.budget_fraction:.0%} of the firmware's {FC_COMMANDS_PER_S:.0f}/s)"
-            )
-        if self.telemetry_per_cycle and not self.telemetry:
-            raise ValueError("telemetry schedule is empty but telemetry_per_cycle > 0")
 
 
 def _tcp_factory(address: DroneAddress, timeout_s: float) -> Transport:
