@@ -26,7 +26,9 @@ def test_stop_lands_and_disarms_every_drone() -> None:
         timer.cancel()
     kinds = [str(e.kind) for _, e in result.events]
     assert "abort" in kinds
-    assert kinds[-1] == "done"
+    mission = [k for k in kinds if k not in {"armed", "disarmed", "link_lost", "link_back"}]
+    assert mission[-1] == "done"
+    assert kinds[-1] == "disarmed"  # seen on the link once the landing ended
     assert result.landed == (True,)
     assert result.link_lost == (False,)
     assert result.seconds < 20.0
