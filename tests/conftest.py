@@ -33,8 +33,8 @@ def pytest_sessionstart(session: pytest.Session) -> None:
     from navlab.apps.doctor import kernel_cache
     from navlab.apps.warm import warm_kernels
 
-    if kernel_cache().warm:
-        return
+    if hasattr(session.config, "workerinput") or kernel_cache().warm:
+        return  # pytest-xdist workers start after the controller has warmed the cache
     reporter = session.config.pluginmanager.get_plugin("terminalreporter")
 
     def say(message: str) -> None:
