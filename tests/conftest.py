@@ -1,15 +1,50 @@
-"""Shared fixtures: a virtual Pluto server on free loopback ports."""
+"""Shared fixtures: a virtual Pluto server on free loopback ports; kernels warmed first."""
+
+# ruff: noqa: E402  (the BLAS setting must precede numpy's import)
 
 from __future__ import annotations
 
+import os
+
+# Single-threaded BLAS, as navlab's own command sets it (navlab.cli.main): every matrix here
+# is small, and on a loaded 2-core machine OpenBLAS's threads made 4×4 solves 10–500× slower.
+for _var in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
 import socket
 import threading
+import time
 from collections.abc import Iterator
 
 import pytest
 
 from navlab.sim import Fleet, PlutoServer
 from navlab.sim.fleet import grid_positions
+
+
+def pytest_sessionstart(session: pytest.Session) -> None:
+    """Compile the numba kernels before the first test when the cache is cold.
+
+    On a fresh clone the kernels compile once (about a minute on two cores, the detector
+    in a second process beside the simulator): outside every test, so no test pays it and
+    none comes near its timeout; later sessions load them from the cache in well under a
+    second.
+    """
+    from navlab.apps.doctor import kernel_cache
+    from navlab.apps.warm import warm_kernels
+
+    if hasattr(session.config, "workerinput") or kernel_cache().warm:
+        return  # pytest-xdist workers start after the controller has warmed the cache
+    reporter = session.config.pluginmanager.get_plugin("terminalreporter")
+
+    def say(message: str) -> None:
+        if reporter is not None:
+            reporter.write_line(f"navlab: {message}")
+
+    say("compiling the numba kernels once for this checkout (about a minute on two cores)")
+    t0 = time.perf_counter()
+    warm_kernels(say=say)
+    say(f"kernels ready in {time.perf_counter() - t0:.0f} s")
 
 
 def free_port() -> int:

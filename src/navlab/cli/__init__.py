@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import logging
 import os
+import signal
 import sys
 from typing import Annotated
 
@@ -30,6 +31,14 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
     rich_markup_mode=None,
 )
+
+
+def _opencv_log_level(level: str) -> None:
+    """Set OpenCV's log level when cv2 is already imported (the env var covers later imports)."""
+    cv2 = sys.modules.get("cv2")
+    logging_ = getattr(getattr(cv2, "utils", None), "logging", None)
+    if logging_ is not None:
+        logging_.setLogLevel(getattr(logging_, level))
 
 
 def _version(value: bool) -> None:
@@ -57,8 +66,7 @@ def _root(
     )
     if verbose:
         os.environ["OPENCV_LOG_LEVEL"] = "INFO"
-        if "cv2" in sys.modules:
-            sys.modules["cv2"].setLogLevel(3)  # cv2.utils.logging.LOG_LEVEL_INFO
+        _opencv_log_level("LOG_LEVEL_INFO")
 
 
 app.command()(demo.demo)
@@ -81,6 +89,12 @@ def main(argv: list[str] | None = None) -> None:
     silenced below errors unless ``--verbose``.
     """
     os.environ.setdefault("OPENCV_LOG_LEVEL", "ERROR")
+    # navlab's matrices are small (4×4 filters, 6-parameter fits): BLAS threads only contend
+    # with the loop's own threads; on a loaded 2-core machine they made solves 10–500× slower.
+    for var in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
+    _opencv_log_level("LOG_LEVEL_ERROR")  # cv2 may be imported by an in-process caller
+    handlers = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         code = app(args=argv, standalone_mode=False)
     except click.NoArgsIsHelpError as err:
@@ -98,6 +112,9 @@ def main(argv: list[str] | None = None) -> None:
     except typer.Abort:
         print_error("interrupted")
         code = 130
+    finally:  # commands install Ctrl-C handlers; an in-process caller gets its own back
+        for sig, handler in handlers.items():
+            signal.signal(sig, handler)
     sys.exit(code if isinstance(code, int) else 0)
 
 

@@ -25,6 +25,14 @@ outputs that already reacted to the disturbance after the prediction's start. Th
 correlation can bias the fit (a limit of multi-step criteria on closed-loop data); on the
 simulator the fitted models reproduce the relay's own limit cycle within 10 % in period.
 
+One evaluation of the criterion discretises the model (a 4×4 and a 6×6 matrix
+exponential), solves the filter's Riccati equation by doubling and runs three linear
+filters and a convolution over the record, in numpy (about 1.5 ms for 40 s at 120 Hz).
+The fit refines one start, chosen by one evaluation from each of four, by trust-region
+least squares with a forward-difference Jacobian (seven evaluations per iteration):
+8–25 iterations, 0.1–0.5 s on an idle machine, on the tests' records and the
+simulator's relay flights.
+
 References
 ----------
 .. [1] L. Ljung, *System Identification: Theory for the User*, 2nd ed., Prentice Hall,
@@ -40,7 +48,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.linalg import expm, solve_discrete_are
 from scipy.optimize import least_squares
 from scipy.signal import lfilter, ss2tf
 
@@ -49,6 +56,8 @@ from navlab.control.autotune import RelayResult, _arrays
 __all__ = ["PlantModel", "fit_relay_model", "simulate_plant"]
 
 FloatArray = NDArray[np.float64]
+
+_MAX_NFEV = 100  # criterion evaluations per start, besides the Jacobians' (6 each)
 
 
 @dataclass(frozen=True, slots=True)
@@ -168,23 +177,128 @@ def simulate_plant(
     return np.concatenate(([y0], y0 + np.cumsum(dy[:-1])))
 
 
+def _expm(m: FloatArray) -> FloatArray:
+    """exp(M) of a small matrix: a degree-18 Taylor polynomial, scaled and squared.
+
+    M is scaled by 2⁻ˢ to a 1-norm ≤ 1, where the truncation error is below
+    1/19! ≈ 8e-18 relative, and the result squared s times. numpy products only: scipy's
+    :func:`~scipy.linalg.expm` took up to 15 ms for a 4×4 matrix on a loaded 2-core
+    machine (its OpenBLAS threads the small products), against 15 µs alone. Over the
+    fit's bounds at 60–240 Hz the two agree to 1e-11 in A and 1e-7 in Q's smallest
+    entries; where checked against a long-double or quadrature reference, this one was
+    the closer (scipy's loses digits where T ≈ τd).
+
+    Parameters
+    ----------
+    m : ndarray of shape (n, n)
+
+    Returns
+    -------
+    ndarray of shape (n, n)
+    """
+    norm = float(np.max(np.sum(np.abs(m), axis=0)))
+    squarings = max(0, math.ceil(math.log2(norm))) if norm > 0.0 else 0
+    x = m / 2.0**squarings
+    eye = np.eye(m.shape[0])
+    e = eye + x / 18.0
+    for k in range(17, 0, -1):  # Horner: I + x (I + x/2 (I + … (I + x/18)))
+        e = eye + (x @ e) / k
+    for _ in range(squarings):
+        e = e @ e
+    return e
+
+
 def _discretise(
     gain: float, lag_s: float, tau_d_s: float, h: float
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """A, B (zero-order hold) and Q (unit white intensity on d', Van Loan) of the model."""
+    """A, B (zero-order hold) and Q (unit white intensity on d', Van Loan) of the model.
+
+    Two exponentials (:func:`_expm`): of the 4×4 matrix of the state augmented with the
+    held input for A and B, and of Van Loan's 6×6 block matrix for Q. B is computed for
+    unit gain and scaled, so that K does not enter the matrix norm.
+
+    Parameters
+    ----------
+    gain, lag_s, tau_d_s : float
+        K, T (s) and τd (s) of the model.
+    h : float
+        Sample interval, s.
+
+    Returns
+    -------
+    a : ndarray of shape (3, 3)
+        State transition over one sample, states (x, v, d).
+    b : ndarray of shape (3,)
+        Response of the states to one output unit held over the sample.
+    q : ndarray of shape (3, 3)
+        Covariance of the states' response to unit white noise on d' over the sample.
+    """
     ac = np.array([[0.0, 1.0, 0.0], [0.0, -1.0 / lag_s, 1.0], [0.0, 0.0, -1.0 / tau_d_s]])
-    bc = np.array([0.0, gain / lag_s, 0.0])
     m = np.zeros((4, 4))
     m[:3, :3] = ac
-    m[:3, 3] = bc
-    e = expm(m * h)
+    m[1, 3] = 1.0 / lag_s
+    e = _expm(m * h)
     v = np.zeros((6, 6))
     v[:3, :3] = -ac
     v[2, 5] = 1.0  # G Gᵀ with G = e₃
     v[3:, 3:] = ac.T
-    f = expm(v * h)
+    f = _expm(v * h)
     q = f[3:, 3:].T @ f[:3, 3:]
-    return e[:3, :3], e[:3, 3], 0.5 * (q + q.T)
+    return e[:3, :3], gain * e[:3, 3], 0.5 * (q + q.T)
+
+
+def _prior_covariance(a: FloatArray, q: FloatArray) -> FloatArray | None:
+    """Steady-state prior covariance of the Kalman filter that measures the first state.
+
+    The stabilising solution of ``P = A P Aᵀ − A P cᵀ (1 + c P cᵀ)⁻¹ c P Aᵀ + Q`` with
+    ``c = e₁ᵀ`` (unit measurement noise), by the structure-preserving doubling algorithm
+    [3]_: each step doubles the horizon of the Riccati recursion started from ``P = Q``,
+    so the error falls quadratically (10 steps typically, 25 at most over the fit's
+    bounds). It costs a few 3×3 products and one 3×6 solve per step; scipy's
+    :func:`~scipy.linalg.solve_discrete_are` (a QZ decomposition, the same answer to
+    ~1e-8) cost 0.6 ms, and 10 ms under load, in OpenBLAS's threaded triangular solves.
+
+    Parameters
+    ----------
+    a : ndarray of shape (3, 3)
+        State transition over one sample.
+    q : ndarray of shape (3, 3)
+        Process noise covariance over one sample, symmetric positive definite.
+
+    Returns
+    -------
+    ndarray of shape (3, 3) or None
+        P, in the squared units of the states; None if the iteration does not converge
+        in 64 steps or overflows.
+
+    References
+    ----------
+    .. [3] W.-W. Lin and S.-F. Xu, "Convergence analysis of structure-preserving doubling
+       algorithms for Riccati-type matrix equations", *SIAM J. Matrix Anal. Appl.* 28(1),
+       2006, 26–39.
+    """
+    # With W = I + G H: A ← A W⁻¹ A, G ← G + A W⁻¹ G Aᵀ, H ← H + Aᵀ H W⁻¹ A, from
+    # A = aᵀ, G = cᵀc, H = Q (the filter's Riccati equation as the dual control one);
+    # A → 0 and H → P.
+    eye = np.eye(3)
+    ak = a.T.copy()
+    gk = np.zeros((3, 3))
+    gk[0, 0] = 1.0
+    hk = q.copy()
+    for _ in range(64):
+        try:
+            sol = np.linalg.solve(eye + gk @ hk, np.hstack((ak, gk)))
+        except np.linalg.LinAlgError:
+            return None
+        step = ak.T @ hk @ sol[:, :3]
+        hk = hk + 0.5 * (step + step.T)
+        gk = gk + ak @ sol[:, 3:] @ ak.T
+        ak = ak @ sol[:, :3]
+        if not np.all(np.isfinite(hk)):
+            return None
+        if np.max(np.abs(step)) <= 1e-14 * np.max(np.abs(hk)):
+            return hk
+    return None
 
 
 class _Predictor:
@@ -202,12 +316,11 @@ class _Predictor:
         ratio, tau_d = math.exp(p[4]), math.exp(p[5])
         n, hsteps = self.y.size, self.steps
         a, b, q = _discretise(gain, lag, tau_d, self.h)
-        c = np.array([[1.0, 0.0, 0.0]])
-        try:
-            p_ss = solve_discrete_are(a.T, c.T, ratio * q + 1e-12 * np.eye(3), np.eye(1))
-        except (ValueError, np.linalg.LinAlgError):
+        p_ss = _prior_covariance(a, ratio * q + 1e-12 * np.eye(3))
+        if p_ss is None:
             return np.full(n - hsteps, self.fail)
-        kf = (p_ss @ c.T).reshape(3) / (1.0 + float(p_ss[0, 0]))
+        kf = p_ss[:, 0] / (1.0 + float(p_ss[0, 0]))
+        c = np.array([[1.0, 0.0, 0.0]])
         # filtered state: x̂[k+1] = (I − kf c)(A x̂[k] + B u[k]) + kf y[k+1]
         m = np.eye(3) - np.outer(kf, c[0])
         af, bu = m @ a, m @ b
@@ -255,8 +368,10 @@ def fit_relay_model(
     disturbance acceleration tracks it, and ``K, T, L``, the trim, ``τd`` and the noise
     ratio minimise the squared errors of its predictions ``horizon_s`` ahead. Starts come
     from the relay's ultimate point (phase −180° and gain 1/Ku at ωu) when ``relay`` is
-    given; the best of four starts (delay ×0.5 and ×1.5, lag ×1 and ×4 at the same
-    acceleration gain K/T) is kept.
+    given. Of four starts (delay ×0.5 and ×1.5, lag ×1 and ×4 at the same acceleration
+    gain K/T), the one whose predictions fit best is refined (trust-region least squares,
+    forward-difference Jacobian, at most 100 evaluations of the criterion besides the six
+    per Jacobian); the next ones, in the same order, only if it does not converge.
 
     Parameters
     ----------
@@ -312,7 +427,7 @@ def fit_relay_model(
     def residual(p: FloatArray) -> FloatArray:
         return predictor.errors(p)[skip:] / scale
 
-    best = None
+    starts: list[FloatArray] = []
     for delay_start in (0.5 * delay0, 1.5 * delay0):
         for lag_start in (lag0, 4.0 * lag0):
             gain_start = gain0 * lag_start / lag0  # keep K/T, the acceleration per output
@@ -320,15 +435,28 @@ def fit_relay_model(
                 math.log(max(gain_start, 1e-12)), math.log(lag_start), delay_start, bias0,
                 math.log(1e3), math.log(0.3),
             ])  # fmt: skip
-            x0 = np.clip(x0, lower + 1e-9, upper - 1e-9)
-            try:
-                sol = least_squares(
-                    residual, x0, bounds=(lower, upper), x_scale="jac", diff_step=1e-5
-                )  # steps well above the filters' rounding (~1e-10 m)
-            except ValueError as err:  # pragma: no cover - scipy input checks
-                raise ValueError(f"fit_relay_model: the fit failed: {err}") from err
-            if sol.success and (best is None or sol.cost < best.cost):
-                best = sol
+            starts.append(np.clip(x0, lower + 1e-9, upper - 1e-9))
+    # Refine the start that predicts best first, the others only if it does not converge.
+    # On the tests' records and the simulator's relay flights that start reached the best
+    # minimum found from all four, or one within 0.1 % of its cost; the others reached the
+    # same minimum or stalled at the bounds, there using up the default budget of 600.
+    costs = [float(np.sum(residual(x0) ** 2)) for x0 in starts]
+    best = None
+    for i in np.argsort(costs, kind="stable"):
+        try:
+            sol = least_squares(
+                residual,
+                starts[i],
+                bounds=(lower, upper),
+                x_scale="jac",
+                diff_step=1e-5,  # steps well above the filters' rounding (~1e-10 m)
+                max_nfev=_MAX_NFEV,
+            )
+        except ValueError as err:  # pragma: no cover - scipy input checks
+            raise ValueError(f"fit_relay_model: the fit failed: {err}") from err
+        if sol.success:
+            best = sol
+            break
     if best is None:
         raise ValueError("fit_relay_model: the fit did not converge from any start")
     p = best.x

@@ -1,11 +1,9 @@
-"""Camera calibration: ROS ``camera_info`` files, intrinsics from boards, extrinsics, z correction.
+"""Camera calibration: intrinsics from boards, extrinsics, z correction; and its files.
 
-* :func:`read_camera_info` / :func:`write_camera_info`: the ROS YAML format
-  (``image_width``, ``image_height``, ``camera_name``, ``camera_matrix``,
-  ``distortion_model``, ``distortion_coefficients``, ``rectification_matrix``,
-  ``projection_matrix``), so files from ROS's calibrator load here and ours load in ROS.
-  ``plumb_bob`` (5), ``rational_polynomial`` (8) and ``equidistant`` (4; ``fisheye``
-  accepted on read) distortion models.
+* The files (ROS ``camera_info``, the extrinsics pose) live in
+  :mod:`navlab.vision.calibration_files` and are re-exported here: :func:`read_camera_info`,
+  :func:`write_camera_info`, :func:`read_extrinsics`, :class:`CameraInfoFile`,
+  :class:`ExtrinsicsFile`, :class:`RosMatrix`.
 * :func:`calibrate_intrinsics`: checkerboard or ChArUco views → camera model.
 * :func:`fit_rigid`: ``world_T_camera`` from matched 3D points (Kabsch/Umeyama without
   scale), with residuals: the extrinsic calibration from reference markers.
@@ -19,23 +17,31 @@ import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from enum import Enum
-from pathlib import Path
 from typing import Any
 
 import cv2
 import numpy as np
-import yaml
 from numpy.typing import ArrayLike, NDArray
 
 from navlab.errors import InputError
-from navlab.files import write_atomic
+from navlab.vision.calibration_files import (
+    CameraInfoFile,
+    ExtrinsicsFile,
+    RosMatrix,
+    read_camera_info,
+    read_extrinsics,
+    write_camera_info,
+)
 from navlab.vision.camera import CameraModel, DistortionModel
 
 __all__ = [
     "BoardKind",
     "BoardSpec",
+    "CameraInfoFile",
+    "ExtrinsicsFile",
     "IntrinsicsResult",
     "RigidFit",
+    "RosMatrix",
     "ZCorrection",
     "calibrate_intrinsics",
     "fit_rigid",
@@ -45,123 +51,6 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
-
-
-# -- ROS camera_info YAML -------------------------------------------------------------------
-def _matrix(data: dict[str, Any], key: str, rows: int, cols: int | None, path: Path) -> FloatArray:
-    entry = data.get(key)
-    if not isinstance(entry, dict) or "data" not in entry:
-        raise InputError(f"{path}: field '{key}' must be a mapping with rows, cols and data")
-    values = entry["data"]
-    if not isinstance(values, list) or not all(isinstance(v, int | float) for v in values):
-        raise InputError(f"{path}: field '{key}.data' must be a list of numbers")
-    r = int(entry.get("rows", rows))
-    c = int(entry.get("cols", len(values) // max(r, 1)))
-    if r != rows or (cols is not None and c != cols) or r * c != len(values):
-        want = f"{rows}x{cols}" if cols is not None else f"{rows}xN"
-        raise InputError(
-            f"{path}: field '{key}' must be {want}, got {r}x{c} with {len(values)} values"
-        )
-    return np.asarray(values, dtype=np.float64).reshape(r, c)
-
-
-def read_camera_info(path: str | Path) -> tuple[CameraModel, str]:
-    """Load a ROS ``camera_info`` YAML file.
-
-    Returns
-    -------
-    camera : CameraModel
-        Intrinsics and distortion (pose: identity; extrinsics come separately).
-    name : str
-        ``camera_name`` (``"unknown"`` if absent).
-
-    Raises
-    ------
-    InputError
-        Missing, unreadable or malformed file; the message names the field.
-    """
-    p = Path(path)
-    try:
-        data = yaml.safe_load(p.read_text(encoding="utf-8"))
-    except OSError as err:
-        raise InputError(f"cannot read calibration file {p}: {err.strerror or err}") from err
-    except yaml.YAMLError as err:
-        raise InputError(f"calibration file {p} is not valid YAML: {err}") from err
-    if not isinstance(data, dict):
-        raise InputError(f"{p}: not a camera_info file (expected a mapping)")
-    for key in ("image_width", "image_height"):
-        if not isinstance(data.get(key), int):
-            raise InputError(f"{p}: field '{key}' must be an integer")
-    k = _matrix(data, "camera_matrix", 3, 3, p)
-    d = _matrix(data, "distortion_coefficients", 1, None, p).ravel()
-    model_name = str(data.get("distortion_model", "plumb_bob")).lower()
-    if model_name == "fisheye":
-        model_name = "equidistant"
-    try:
-        model = DistortionModel(model_name)
-    except ValueError as err:
-        known = ", ".join(m.value for m in DistortionModel)
-        raise InputError(
-            f"{p}: field 'distortion_model': {model_name!r} is not one of {known}"
-        ) from err
-    n = model.n_coefficients
-    if len(d) < n:
-        d = np.concatenate((d, np.zeros(n - len(d))))
-    elif len(d) > n:
-        if np.any(d[n:] != 0.0):
-            raise InputError(
-                f"{p}: field 'distortion_coefficients': {model.value} takes {n} values, "
-                f"got {len(d)}"
-            )
-        d = d[:n]
-    try:
-        camera = CameraModel(
-            width=int(data["image_width"]),
-            height=int(data["image_height"]),
-            fx=float(k[0, 0]),
-            fy=float(k[1, 1]),
-            cx=float(k[0, 2]),
-            cy=float(k[1, 2]),
-            distortion=model,
-            coefficients=tuple(float(v) for v in d),
-        )
-    except ValueError as err:
-        raise InputError(f"{p}: {err}") from err
-    return camera, str(data.get("camera_name", "unknown"))
-
-
-def write_camera_info(
-    camera: CameraModel, path: str | Path, *, name: str = "navlab_camera"
-) -> Path:
-    """Write ``camera`` as a ROS ``camera_info`` YAML file (atomically).
-
-    The projection matrix is ``[K | 0]`` and the rectification the identity, as for
-    any monocular camera.
-    """
-    k = camera.camera_matrix
-    proj = np.zeros((3, 4))
-    proj[:, :3] = k
-
-    def mat(m: FloatArray) -> dict[str, Any]:
-        return {
-            "rows": int(m.shape[0]),
-            "cols": int(m.shape[1]),
-            "data": [float(v) for v in m.ravel()],
-        }
-
-    doc = {
-        "image_width": camera.width,
-        "image_height": camera.height,
-        "camera_name": name,
-        "camera_matrix": mat(k),
-        "distortion_model": camera.distortion.value,
-        "distortion_coefficients": mat(
-            np.asarray(camera.coefficients, dtype=np.float64).reshape(1, -1)
-        ),
-        "rectification_matrix": mat(np.eye(3)),
-        "projection_matrix": mat(proj),
-    }
-    return write_atomic(path, yaml.safe_dump(doc, sort_keys=False, default_flow_style=None))
 
 
 # -- intrinsics from boards -------------------------------------------------------------------
@@ -453,26 +342,3 @@ def rms(values: Sequence[float] | FloatArray) -> float:
     """Root mean square."""
     arr = np.asarray(values, dtype=np.float64)
     return float(math.sqrt(float(np.mean(arr**2)))) if arr.size else 0.0
-
-
-def read_extrinsics(path: str | Path) -> FloatArray:
-    """``world_T_camera`` (4×4) from a file written by ``navlab calibrate extrinsics``.
-
-    Returns
-    -------
-    ndarray of shape (4, 4)
-
-    Raises
-    ------
-    InputError
-        Unreadable file or no 4×4 ``world_T_camera`` in it (the message names the file).
-    """
-    path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-        pose = np.asarray(data["world_T_camera"], dtype=np.float64)
-    except (OSError, yaml.YAMLError, KeyError, TypeError, ValueError) as err:
-        raise InputError(f"{path}: expected a 'world_T_camera' 4x4 matrix ({err})") from err
-    if pose.shape != (4, 4):
-        raise InputError(f"{path}: field 'world_T_camera' must be 4x4, got {pose.shape}")
-    return pose
