@@ -27,6 +27,10 @@ if TYPE_CHECKING:
     from navlab.missions import MissionEvent
 
 __all__ = [
+    "DRONE_INNER_HELP",
+    "DRONE_OUTER_HELP",
+    "REFERENCE_INNER_HELP",
+    "REFERENCE_OUTER_HELP",
     "JsonFlag",
     "Progress",
     "emit",
@@ -40,6 +44,7 @@ __all__ = [
     "progress",
     "run",
     "say",
+    "size_option",
     "stop_on_signals",
 ]
 
@@ -164,6 +169,20 @@ def event_line(drone: int, event: MissionEvent) -> str:
     kind = str(event.kind).replace("_", " ")
     detail = f"  {event.detail}" if event.detail else ""
     return f"  {event.t_s:7.2f} s  drone {drone}  {kind}{detail}"
+
+
+# Marker sizes left out are navlab.config's DRONE_MARKER and REFERENCE_MARKER; the help
+# says so in typer's words without importing navlab.config (which would slow every
+# `navlab` start). tests/cli/test_input_errors.py keeps these equal to config's.
+DRONE_OUTER_HELP = "[default: 0.055, the drone marker]"
+DRONE_INNER_HELP = "[default: 0.02, the drone marker]"
+REFERENCE_OUTER_HELP = "[default: 0.122, a floor reference marker]"
+REFERENCE_INNER_HELP = "[default: 0.05, a floor reference marker]"
+
+
+def size_option(flag: str, help_text: str) -> Any:
+    """A ``--outer``/``--inner`` style option: metres, positive, None means the default size."""
+    return typer.Option(flag, callback=positive(flag), help=help_text)
 
 
 def positive(option: str) -> Callable[[float | None], float | None]:

@@ -9,17 +9,15 @@ from typing import Annotated, Any
 import typer
 
 from navlab.cli._common import (
-    JsonFlag,
-    emit,
-    err_console,
-    positive,
-    run,
-)
-from navlab.cli.markers import (
     DRONE_INNER_HELP,
     DRONE_OUTER_HELP,
     REFERENCE_INNER_HELP,
     REFERENCE_OUTER_HELP,
+    JsonFlag,
+    emit,
+    err_console,
+    run,
+    size_option,
 )
 from navlab.errors import InputError
 
@@ -111,19 +109,11 @@ def calibrate_extrinsics_cmd(
     output: Annotated[Path, typer.Option("-o", "--output", help="Where to write world_T_camera.")],
     outer: Annotated[
         float | None,
-        typer.Option(
-            "--outer",
-            callback=positive("--outer"),
-            help=f"Reference marker outer diameter, m.  {REFERENCE_OUTER_HELP}",
-        ),
+        size_option("--outer", f"Reference marker outer diameter, m.  {REFERENCE_OUTER_HELP}"),
     ] = None,
     inner: Annotated[
         float | None,
-        typer.Option(
-            "--inner",
-            callback=positive("--inner"),
-            help=f"Reference marker inner diameter, m.  {REFERENCE_INNER_HELP}",
-        ),
+        size_option("--inner", f"Reference marker inner diameter, m.  {REFERENCE_INNER_HELP}"),
     ] = None,
     frames: Annotated[int, typer.Option("--frames", min=1, help="Frames to average.")] = 20,
     as_json: JsonFlag = False,
@@ -154,20 +144,10 @@ def calibrate_zfit_cmd(
         Path | None, typer.Option("--extrinsics", help="world_T_camera file.")
     ] = None,
     outer: Annotated[
-        float | None,
-        typer.Option(
-            "--outer",
-            callback=positive("--outer"),
-            help=f"Marker outer diameter, m.  {DRONE_OUTER_HELP}",
-        ),
+        float | None, size_option("--outer", f"Marker outer diameter, m.  {DRONE_OUTER_HELP}")
     ] = None,
     inner: Annotated[
-        float | None,
-        typer.Option(
-            "--inner",
-            callback=positive("--inner"),
-            help=f"Marker inner diameter, m.  {DRONE_INNER_HELP}",
-        ),
+        float | None, size_option("--inner", f"Marker inner diameter, m.  {DRONE_INNER_HELP}")
     ] = None,
     as_json: JsonFlag = False,
 ) -> None:

@@ -8,14 +8,15 @@ from typing import Annotated, Any
 import typer
 
 from navlab.cli._common import (
+    DRONE_INNER_HELP,
+    DRONE_OUTER_HELP,
     JsonFlag,
     emit,
     ensure_kernels,
     err_console,
-    positive,
     run,
+    size_option,
 )
-from navlab.cli.markers import DRONE_INNER_HELP, DRONE_OUTER_HELP
 
 __all__ = ["detect"]
 
@@ -29,19 +30,10 @@ def detect(
     ] = None,
     outer: Annotated[
         float | None,
-        typer.Option(
-            "--outer",
-            callback=positive("--outer"),
-            help=f"Outer diameter of the markers, m.  {DRONE_OUTER_HELP}",
-        ),
+        size_option("--outer", f"Outer diameter of the markers, m.  {DRONE_OUTER_HELP}"),
     ] = None,
     inner: Annotated[
-        float | None,
-        typer.Option(
-            "--inner",
-            callback=positive("--inner"),
-            help=f"Inner (white) diameter, m.  {DRONE_INNER_HELP}",
-        ),
+        float | None, size_option("--inner", f"Inner (white) diameter, m.  {DRONE_INNER_HELP}")
     ] = None,
     bits: Annotated[
         int, typer.Option("--bits", help="WhyCode bits to decode ids (0: plain WhyCon; 2..16).")

@@ -8,9 +8,13 @@ from typing import Annotated
 import typer
 
 from navlab.cli._common import (
+    DRONE_INNER_HELP,
+    DRONE_OUTER_HELP,
+    REFERENCE_INNER_HELP,
+    REFERENCE_OUTER_HELP,
     err_console,
-    positive,
     run,
+    size_option,
 )
 from navlab.errors import InputError
 
@@ -22,13 +26,6 @@ __all__ = [
     "app",
 ]
 
-# Marker sizes left out are navlab.config's DRONE_MARKER and REFERENCE_MARKER; the
-# help says so in typer's words without importing navlab.config (which would slow
-# every `navlab` start). tests/cli/test_input_errors.py keeps these equal to config's.
-DRONE_OUTER_HELP = "[default: 0.055, the drone marker]"
-DRONE_INNER_HELP = "[default: 0.02, the drone marker]"
-REFERENCE_OUTER_HELP = "[default: 0.122, a floor reference marker]"
-REFERENCE_INNER_HELP = "[default: 0.05, a floor reference marker]"
 
 app = typer.Typer(help="Printable markers.", no_args_is_help=True)
 
@@ -37,20 +34,11 @@ app = typer.Typer(help="Printable markers.", no_args_is_help=True)
 def markers_make(
     output: Annotated[Path, typer.Option("-o", "--output", help="FILE.pdf or FILE.png")],
     outer: Annotated[
-        float | None,
-        typer.Option(
-            "--outer",
-            callback=positive("--outer"),
-            help=f"Outer diameter of the ring, m.  {DRONE_OUTER_HELP}",
-        ),
+        float | None, size_option("--outer", f"Outer diameter of the ring, m.  {DRONE_OUTER_HELP}")
     ] = None,
     inner: Annotated[
         float | None,
-        typer.Option(
-            "--inner",
-            callback=positive("--inner"),
-            help=f"Diameter of the white centre, m.  {DRONE_INNER_HELP}",
-        ),
+        size_option("--inner", f"Diameter of the white centre, m.  {DRONE_INNER_HELP}"),
     ] = None,
     marker_id: Annotated[
         int | None, typer.Option("--id", help="WhyCode identity (needs --bits).")
