@@ -21,7 +21,7 @@ from navlab.apps.flight_demo import paper_arena
 from navlab.apps.tune import TuneResult, run_relay, run_sweep, run_tune
 from navlab.config import ArenaConfig
 
-pytestmark = pytest.mark.timeout(120)
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(120)]
 
 SEED = 0
 CALM = {"drone": {"turbulence_sigma_m_s2": 0.0, "turbulence_z_sigma_m_s2": 0.0}}

@@ -266,6 +266,7 @@ def test_calibrate_intrinsics_from_rendered_views(tmp_path: Path) -> None:
     assert "COLSxROWS" in bad.output
 
 
+@pytest.mark.slow
 def test_tune_sim_z_pd_json_and_save(tmp_path: Path) -> None:
     """`navlab tune --sim --axis z --rule pd --json --save`: the contract; the file's gains fly."""
     from navlab.config import load_arena

@@ -12,6 +12,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
+pytestmark = pytest.mark.slow  # end to end, real time: `pytest -m "not slow"` skips
+
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 #: Lockstep hold error of the same set-up (README table, `navlab demo hover`), m.

@@ -15,6 +15,8 @@ from navlab.msp import DroneLink, LinkConfig, PlutoCommand, RcCommand, Telemetry
 from navlab.msp.messages import SetCommand, command_frame, rc_frame
 from tests.conftest import free_port
 
+pytestmark = pytest.mark.slow  # end to end, real time: `pytest -m "not slow"` skips
+
 
 def _low(t: Telemetry) -> bool:
     return t.altitude_m is not None and t.altitude_m < 0.1
