@@ -208,10 +208,23 @@ def progress(label: str, *, enabled: bool, clock: str = "simulated") -> Iterator
     if not enabled:
         yield lambda t, total, phase="": None
         return
+    start = time.perf_counter()
+    if not err_console.is_terminal:  # a log, not a screen: one line per phase, no bar
+        seen = [""]
+        last_t = [0.0]
+
+        def line(t: float, total: float, phase: str = "") -> None:
+            last_t[0] = t
+            if phase and phase != seen[0]:
+                seen[0] = phase
+                err_console.print(f"[cyan]{label}:[/] {t:6.1f} s  {phase}", highlight=False)
+
+        yield line
+        _done(label, last_t[0], clock, start)
+        return
     from rich.progress import BarColumn, TextColumn, TimeElapsedColumn
     from rich.progress import Progress as RichProgress
 
-    start = time.perf_counter()
     now = [0.0]
     phase_now = [""]
     with RichProgress(
@@ -239,9 +252,14 @@ def progress(label: str, *, enabled: bool, clock: str = "simulated") -> Iterator
 
         yield tick
         bar.update(task, completed=now[0], total=max(now[0], 1e-9))
+    _done(label, now[0], clock, start)
+
+
+def _done(label: str, t: float, clock: str, start: float) -> None:
+    """The line that ends a progress report: the task's clock and, if simulated, the wall time."""
     wall = time.perf_counter() - start
     err_console.print(
-        f"[cyan]{label}:[/] done, {now[0]:.1f} s{' ' + clock if clock else ''}"
+        f"[cyan]{label}:[/] done, {t:.1f} s{' ' + clock if clock else ''}"
         + (f" in {wall:.1f} s wall time" if clock else ""),
         highlight=False,
     )

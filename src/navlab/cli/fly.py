@@ -74,7 +74,8 @@ def fly(
         with progress("flying", enabled=True, clock="") as tick:
 
             def on_event(i: int, e: MissionEvent) -> None:
-                tick(e.t_s, 0.0, event_phase(e))
+                if err_console.is_terminal:  # the bar shows the phase; a log has the lines
+                    tick(e.t_s, 0.0, event_phase(e))
                 err_console.print(event_line(i, e), highlight=False)
 
             return fly_realtime(
