@@ -1,4 +1,9 @@
-"""Shared fixtures: a virtual Pluto server on free loopback ports; kernels warmed first."""
+"""Shared fixtures: virtual Pluto servers, ``navlab`` run in-process; kernels warmed first.
+
+``navlab_main`` runs ``navlab`` through its real entry point (``navlab.cli.main``): typer's
+``CliRunner`` calls the app in standalone mode, which formats usage errors its own way,
+while users get ``main()``'s one ``error:`` line.
+"""
 
 # ruff: noqa: E402  (the BLAS setting must precede numpy's import)
 
@@ -11,13 +16,16 @@ import os
 for _var in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
+import signal
 import socket
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 
 import pytest
 
+from navlab.cli import main
 from navlab.sim import Fleet, PlutoServer
 from navlab.sim.fleet import grid_positions
 
@@ -89,3 +97,36 @@ def silent_server() -> Iterator[int]:
     for conn in conns:
         conn.close()
     listener.close()
+
+
+@dataclass(frozen=True)
+class Ran:
+    """Exit code, stdout and stderr of one ``navlab`` run."""
+
+    code: int
+    out: str
+    err: str
+
+
+@pytest.fixture(autouse=True)
+def _restore_signal_handlers() -> Iterator[None]:
+    """Commands install Ctrl-C/SIGTERM handlers; give pytest its own back after each test."""
+    saved = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+    yield
+    for sig, handler in saved.items():
+        signal.signal(sig, handler)
+
+
+@pytest.fixture
+def navlab_main(capsys: pytest.CaptureFixture[str]) -> Callable[..., Ran]:
+    """``navlab_main("demo", "--seed", "abc")`` → :class:`Ran`."""
+
+    def invoke(*args: str) -> Ran:
+        capsys.readouterr()
+        with pytest.raises(SystemExit) as exc:
+            main(list(args))
+        cap = capsys.readouterr()
+        code = exc.value.code
+        return Ran(code if isinstance(code, int) else 0, cap.out, cap.err)
+
+    return invoke

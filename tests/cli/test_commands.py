@@ -16,8 +16,7 @@ from typer.testing import CliRunner
 from navlab import __version__
 from navlab.cli import app
 from navlab.sim import Fleet, PlutoServer
-from tests.cli.conftest import Ran
-from tests.conftest import free_port
+from tests.conftest import Ran, free_port
 
 runner = CliRunner()
 

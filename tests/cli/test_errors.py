@@ -6,7 +6,7 @@ from collections.abc import Callable
 
 import pytest
 
-from tests.cli.conftest import Ran
+from tests.conftest import Ran
 
 
 @pytest.mark.parametrize(

@@ -13,7 +13,7 @@ import pytest
 
 import navlab
 from navlab.config import DRONE_MARKER, REFERENCE_MARKER, MarkerConfig
-from tests.cli.conftest import Ran
+from tests.conftest import Ran
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 

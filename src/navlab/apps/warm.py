@@ -39,14 +39,16 @@ def warm_detector() -> int:
     int
         Markers found in the synthetic 640×480 frame (4 when the detector works).
     """
+    config = WhyconConfig(max_markers=6)
+    ratio = config.inner_m / config.outer_m  # the printed marker's white centre
     image = np.full((480, 640), 128, np.uint8)
     for k, (u, v) in enumerate(((120, 100), (500, 120), (160, 380), (470, 360))):
         r = 14 + 3 * k
         cv2.rectangle(image, (u - r - 6, v - r - 6), (u + r + 6, v + r + 6), 235, -1)
         cv2.circle(image, (u, v), r, 20, -1, cv2.LINE_AA)
-        cv2.circle(image, (u, v), int(0.45 * r), 235, -1, cv2.LINE_AA)
+        cv2.circle(image, (u, v), round(ratio * r), 235, -1, cv2.LINE_AA)
     image = np.asarray(cv2.GaussianBlur(image, (0, 0), 0.8), dtype=np.uint8)
-    detector = WhyconDetector(WhyconConfig(max_markers=6))
+    detector = WhyconDetector(config)
     found = detector.detect(image)
     detector.detect(image)  # a tracked frame
     return len(found)
