@@ -38,8 +38,7 @@ def pytest_sessionstart(session: pytest.Session) -> None:
     none comes near its timeout; later sessions load them from the cache in well under a
     second.
     """
-    from navlab.apps.doctor import kernel_cache
-    from navlab.apps.warm import warm_kernels
+    from navlab.apps.warm import kernel_cache, warm_kernels
 
     if hasattr(session.config, "workerinput") or kernel_cache().warm:
         return  # pytest-xdist workers start after the controller has warmed the cache

@@ -5,8 +5,7 @@ from __future__ import annotations
 import json
 from collections.abc import Callable
 
-from navlab.apps.doctor import KERNELS, kernel_cache
-from navlab.apps.warm import warm_detector, warm_kernels
+from navlab.apps.warm import KERNELS, kernel_cache, warm_detector, warm_kernels
 from tests.conftest import Ran
 
 

@@ -1,11 +1,8 @@
 """``navlab doctor``: check the installation and warm every compiled kernel.
 
-The detector, renderer and physics are numba kernels compiled at first use and cached on
-disk (``__pycache__`` beside the installed sources, or ``NUMBA_CACHE_DIR``); a cold cache
-costs about a minute of compilation on two cores, once per install. :func:`kernel_cache`
-says whether the cache is warm without compiling anything, and :func:`run_doctor` warms
-it with a short lockstep flight while checking Python, the packages, camera devices and
-a detection on a rendered frame.
+:func:`run_doctor` checks Python, the packages, camera devices, the numba kernel cache
+(warming it with :func:`~navlab.apps.warm.warm_kernels` when cold, then flying a short
+lockstep hover from it) and a detection on a rendered frame.
 """
 
 from __future__ import annotations
@@ -26,23 +23,12 @@ import numpy as np
 
 from navlab.apps.flight_demo import paper_arena
 from navlab.apps.render import render_arena
+from navlab.apps.warm import KERNELS, kernel_cache, warm_kernels
 from navlab.missions import MissionSpec
 from navlab.runtime.flight import fly_lockstep
 from navlab.vision.whycon import WhyconConfig, WhyconDetector
 
-__all__ = ["Check", "DoctorReport", "KernelCache", "kernel_cache", "run_doctor"]
-
-#: (module, function) of the kernels a flight compiles: physics, renderer, camera model,
-#: detector (search, tracking, template) and circle pose.
-KERNELS = (
-    ("navlab.sim._dynamics_kernels", "advance"),
-    ("navlab.sim._render_kernels", "render_discs"),
-    ("navlab.vision._camera_kernels", "project_world"),
-    ("navlab.vision._geometry_kernels", "circle_poses"),
-    ("navlab.vision._whycon_kernels.search", "detect_frame"),
-    ("navlab.vision._whycon_kernels.search", "update_tracks"),
-    ("navlab.vision._whycon_kernels.template", "track_template"),
-)
+__all__ = ["Check", "DoctorReport", "run_doctor"]
 
 #: Distribution names of the dependencies, and of each extra's packages.
 REQUIRED = (
@@ -54,47 +40,6 @@ EXTRAS = {
     "bus": ("eclipse-zenoh", "rosbags"),
     "viz": ("foxglove-sdk", "mcap"),
 }
-
-
-@dataclass(frozen=True, slots=True)
-class KernelCache:
-    """Whether the compiled kernels are on disk.
-
-    Attributes
-    ----------
-    cached, missing : tuple of str
-        ``module.function`` of the kernels with, and without, a cached compilation
-        for this source version.
-    path : str
-        Directory of the detector's cache files.
-    """
-
-    cached: tuple[str, ...]
-    missing: tuple[str, ...]
-    path: str
-
-    @property
-    def warm(self) -> bool:
-        """True when every kernel of a flight loads from the cache."""
-        return not self.missing
-
-
-def kernel_cache() -> KernelCache:
-    """Inspect numba's on-disk cache of the flight's kernels (compiles nothing)."""
-    cached: list[str] = []
-    missing: list[str] = []
-    path = ""
-    for module_name, name in KERNELS:
-        dispatcher = getattr(importlib.import_module(module_name), name)
-        label = f"{module_name}.{name}"
-        try:
-            cache_file = dispatcher._cache._cache_file
-            path = str(dispatcher._cache._cache_path)
-            entries = cache_file._load_index()  # empty when absent or stale
-        except (AttributeError, OSError):  # numba's internals moved: assume cold
-            entries = {}
-        (cached if entries else missing).append(label)
-    return KernelCache(tuple(cached), tuple(missing), path)
 
 
 @dataclass(frozen=True, slots=True)
@@ -185,10 +130,11 @@ def _cameras() -> tuple[bool, str]:
 
 def _warm_flight() -> tuple[bool, str]:
     before = kernel_cache()
+    compile_s = warm_kernels()  # the two-process compile when cold; a no-op when warm
     log = fly_lockstep(paper_arena(), [MissionSpec.hover(seconds=1.0)], seed=0, max_seconds=6.0)
     after = kernel_cache()
     airborne = float(log.truth_m[:, 0, 2].max()) if log.n else 0.0
-    state = "were cached" if before.warm else "compiled now"
+    state = "were cached" if before.warm else f"compiled now in {compile_s:.0f} s"
     frames = int(log.t_s.size)
     ok = frames > 0 and airborne > 0.3 and after.warm
     return ok, (

@@ -79,11 +79,12 @@ def _watch(
     world: World, server: PlutoServer, stop: threading.Event, say: Callable[[str], None] | None
 ) -> None:
     """Report each drone's state changes (armed, airborne, landed, disarmed) until ``stop``."""
+    if say is None:
+        stop.wait()
+        return
     armed = [False] * world.n
     airborne = [False] * world.n
     while not stop.wait(0.1):
-        if say is None:
-            continue
         with server.lock:
             readouts = [world.readout(i) for i in range(world.n)]
         for i, r in enumerate(readouts):

@@ -7,20 +7,23 @@ process compiles the simulator (physics, renderer, camera model); then it flies 
 lockstep hover, which loads the detector from the cache and compiles what is left (circle
 pose, undistortion). Both processes write numba's ordinary on-disk cache, so everything
 after loads in a fraction of a second. A failure of the helper process only costs time:
-the flight then compiles the detector itself.
+the flight then compiles the detector itself. :func:`kernel_cache` says whether the cache
+is warm (``__pycache__`` beside the installed sources, or ``NUMBA_CACHE_DIR``) without
+compiling anything.
 """
 
 from __future__ import annotations
 
+import importlib
 import subprocess
 import sys
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
 
-from navlab.apps.doctor import kernel_cache
 from navlab.apps.flight_demo import paper_arena
 from navlab.apps.render import render_arena
 from navlab.missions import MissionSpec
@@ -28,7 +31,61 @@ from navlab.runtime.flight import fly_lockstep
 from navlab.sim.world import World, WorldSpec
 from navlab.vision.whycon import WhyconConfig, WhyconDetector
 
-__all__ = ["warm_detector", "warm_kernels"]
+__all__ = ["KERNELS", "KernelCache", "kernel_cache", "warm_detector", "warm_kernels"]
+
+
+#: (module, function) of the kernels a flight compiles: physics, renderer, camera model,
+#: detector (search, tracking, template) and circle pose.
+KERNELS = (
+    ("navlab.sim._dynamics_kernels", "advance"),
+    ("navlab.sim._render_kernels", "render_discs"),
+    ("navlab.vision._camera_kernels", "project_world"),
+    ("navlab.vision._geometry_kernels", "circle_poses"),
+    ("navlab.vision._whycon_kernels.search", "detect_frame"),
+    ("navlab.vision._whycon_kernels.search", "update_tracks"),
+    ("navlab.vision._whycon_kernels.template", "track_template"),
+)
+
+
+@dataclass(frozen=True, slots=True)
+class KernelCache:
+    """Whether the compiled kernels are on disk.
+
+    Attributes
+    ----------
+    cached, missing : tuple of str
+        ``module.function`` of the kernels with, and without, a cached compilation
+        for this source version.
+    path : str
+        Directory of the detector's cache files.
+    """
+
+    cached: tuple[str, ...]
+    missing: tuple[str, ...]
+    path: str
+
+    @property
+    def warm(self) -> bool:
+        """True when every kernel of a flight loads from the cache."""
+        return not self.missing
+
+
+def kernel_cache() -> KernelCache:
+    """Inspect numba's on-disk cache of the flight's kernels (compiles nothing)."""
+    cached: list[str] = []
+    missing: list[str] = []
+    path = ""
+    for module_name, name in KERNELS:
+        dispatcher = getattr(importlib.import_module(module_name), name)
+        label = f"{module_name}.{name}"
+        try:
+            cache_file = dispatcher._cache._cache_file
+            path = str(dispatcher._cache._cache_path)
+            entries = cache_file._load_index()  # empty when absent or stale
+        except (AttributeError, OSError):  # numba's internals moved: assume cold
+            entries = {}
+        (cached if entries else missing).append(label)
+    return KernelCache(tuple(cached), tuple(missing), path)
 
 
 def warm_detector() -> int:
@@ -61,10 +118,11 @@ def warm_kernels(*, say: Callable[[str], None] | None = None) -> float:
     ``say`` receives one line per stage for humans.
     """
     t0 = time.perf_counter()
-    if kernel_cache().warm:
+    cache = kernel_cache()
+    if cache.warm:
         return time.perf_counter() - t0
     helper = None
-    if "navlab.vision._whycon_kernels.search.detect_frame" in kernel_cache().missing:
+    if "navlab.vision._whycon_kernels.search.detect_frame" in cache.missing:
         helper = subprocess.Popen(
             [sys.executable, "-m", "navlab.apps.warm"],
             stdin=subprocess.DEVNULL,

@@ -120,7 +120,7 @@ def ensure_kernels(*, quiet: bool = False, warm: bool = True) -> None:
     a second. ``quiet`` (``--json``) still compiles, silently. With ``warm`` False only
     the notice is printed and the kernels compile when first used.
     """
-    from navlab.apps.doctor import kernel_cache
+    from navlab.apps.warm import kernel_cache
 
     cache = kernel_cache()
     if cache.warm:
@@ -193,7 +193,6 @@ def positive(option: str) -> Callable[[float | None], float | None]:
             raise typer.BadParameter(f"must be a positive number, got {value:g}")
         return value
 
-    check.__name__ = f"check_{option.strip('-').replace('-', '_')}"
     return check
 
 

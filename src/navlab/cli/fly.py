@@ -64,11 +64,12 @@ def fly(
         missions = [spec.offset(s[0] - starts[0][0], s[1] - starts[0][1], 0.0) for s in starts]
         ensure_kernels()
         limit = min(seconds, spec.max_duration_s)
+        expected = spec.expected_duration_s()
         where = "virtual drones (simulator, real time)" if sim else "real drones"
         say(
             "fly",
             f"{len(missions)} {where} from {config}, mission {spec.name!r}: about "
-            f"{spec.expected_duration_s():.0f} s, landing after {limit:.0f} s at the latest; "
+            f"{expected:.0f} s, landing after {limit:.0f} s at the latest; "
             "Ctrl-C lands",
         )
         with progress("flying", enabled=True, clock="") as tick:
@@ -86,7 +87,7 @@ def fly(
                 seed=seed,
                 max_seconds=limit,
                 stop=stop,
-                progress=lambda t: tick(t, spec.expected_duration_s()),
+                progress=lambda t: tick(t, expected),
                 on_event=on_event,
             )
 
