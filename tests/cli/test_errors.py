@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 
 import pytest
 
@@ -47,3 +48,14 @@ def test_durations_must_be_positive(navlab_main: Callable[..., Ran], args: tuple
     assert ran.code == 2
     assert ran.err.startswith("error: ")
     assert "must be a positive number" in ran.err
+
+
+def test_sim_serve_ready_file_that_is_a_directory(
+    navlab_main: Callable[..., Ran], tmp_path: Path
+) -> None:
+    """`sim serve --ready-file DIR` is bad input, named, before anything is served."""
+    ran = navlab_main("sim", "serve", "--base-port", "0", "--ready-file", str(tmp_path))
+    assert ran.code == 2
+    assert ran.err.startswith("error: --ready-file")
+    assert "is a directory" in ran.err
+    assert "Traceback" not in ran.err

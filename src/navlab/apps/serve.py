@@ -43,14 +43,19 @@ def serve_simulated_drones(
     Raises
     ------
     InputError
-        ``n`` out of range or a port cannot be bound.
+        ``n`` out of range, a port cannot be bound, or ``ready_file`` cannot be written.
     """
     if not 1 <= n <= 100:
         raise InputError(f"--drones must be within 1..100, got {n}")
     if not 0 <= base_port <= 65535 - n:
         raise InputError(f"--base-port must be within 0..{65535 - n}, got {base_port}")
     if ready_file is not None:
-        ready_file.unlink(missing_ok=True)  # a stale file must not announce this server
+        if ready_file.is_dir():
+            raise InputError(f"--ready-file {ready_file}: is a directory; name a file to write")
+        try:
+            ready_file.unlink(missing_ok=True)  # a stale file must not announce this server
+        except OSError as err:
+            raise InputError(f"--ready-file {ready_file}: cannot replace it: {err}") from err
     starts = tuple((float(x), float(y), float(z)) for x, y, z in grid_positions(n))
     world = World(WorldSpec(drone_starts_m=starts), params, seed=seed)
 
@@ -65,7 +70,10 @@ def serve_simulated_drones(
                 {"index": i, "address": f"tcp://{host}:{port}"}
                 for i, port in enumerate(server.ports)
             ]
-            write_atomic(ready_file, json.dumps({"pid": os.getpid(), "drones": drones}))
+            try:
+                write_atomic(ready_file, json.dumps({"pid": os.getpid(), "drones": drones}))
+            except OSError as err:
+                raise InputError(f"--ready-file {ready_file}: cannot write it: {err}") from err
         try:
             if on_ready is not None:
                 on_ready(server)
