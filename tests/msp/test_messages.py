@@ -113,8 +113,13 @@ def wire(cls: type[Message], variant: FirmwareVariant) -> st.SearchStrategy[byte
         return None
     if cls in EMPTY:
         return st.just(b"")
-    if cls in (ApiVersion, FcVersion):
+    if cls is ApiVersion:
         return packed("<3B", u8, u8, u8)
+    if cls is FcVersion:  # three bytes, or (Betaflight 2025.12 on) + the version as text
+        text = ascii_bytes(min_size=1, max_size=16).map(lambda b: bytes((len(b),)) + b)
+        return st.tuples(packed("<3B", u8, u8, u8), st.one_of(st.just(b""), text)).map(
+            b"".join
+        )
     if cls is FcVariant:
         return ascii_bytes(max_size=8)
     if cls is BoardInfo:
@@ -168,8 +173,10 @@ def values(cls: type[Message], variant: FirmwareVariant) -> st.SearchStrategy[An
         return None
     if cls in EMPTY:
         return st.just(cls())
-    if cls in (ApiVersion, FcVersion):
+    if cls is ApiVersion:
         return st.builds(cls, u8, u8, u8)
+    if cls is FcVersion:
+        return st.builds(cls, u8, u8, u8, st.none() | ascii_text(min_size=1, max_size=16))
     if cls is FcVariant:
         return st.builds(FcVariant, ascii_text(max_size=8))
     if cls is BoardInfo:
@@ -432,6 +439,10 @@ def test_board_info_layouts() -> None:
 def test_fc_version_and_variant_helpers() -> None:
     """FcVersion prints as x.y.z; FcVariant names its firmware family."""
     assert str(FcVersion(4, 5, 1)) == "4.5.1"
+    # Betaflight 2025.12's msp.c: year - 2000, month, patch, then sbufWritePString(version).
+    betaflight = FcVersion.from_payload(bytes((25, 12, 2, 9)) + b"2025.12.2", V.BETAFLIGHT)
+    assert betaflight == FcVersion(25, 12, 2, "2025.12.2")
+    assert str(betaflight) == "2025.12.2"
     assert FcVariant("MAGIS V2").variant is V.MAGIS_V2
     assert FcVariant("INAV").variant is V.INAV
     assert FcVariant("XXXX").variant is V.UNKNOWN
@@ -541,8 +552,7 @@ def test_request_and_command_frames() -> None:
 # -- errors ----------------------------------------------------------------------------
 DECODE_ERRORS: Final = [
     (ApiVersion, b"\x00", V.MAGIS, "MSP_API_VERSION payload must be at least 3 bytes, got 1"),
-    (FcVersion, b"\x01\x02", V.MAGIS, "MSP_FC_VERSION payload must be 3 bytes, got 2"),
-    (FcVersion, b"\x01\x02\x03\x04", V.INAV, "MSP_FC_VERSION payload must be 3 bytes, got 4"),
+    (FcVersion, b"\x01\x02", V.MAGIS, "MSP_FC_VERSION payload must be at least 3 bytes, got 2"),
     (BoardInfo, b"\x05\x00", V.MAGIS, "MSP_BOARD_INFO payload must be at least 4 bytes, got 2"),
     (BoardInfo, b"\x05\x00AB", V.MAGIS, "MSP_BOARD_INFO payload must be at least 9 bytes, got 4"),
     (

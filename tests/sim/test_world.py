@@ -69,17 +69,31 @@ def test_deadband_holds_altitude() -> None:
 
 
 def test_link_loss_lands_and_disarms() -> None:
-    """Stopping the RC stream mid-air: failsafe landing, then disarmed on the floor."""
+    """A silent RC stream mid-air, as Magis handles it (FirmwareParams, ref. [2]).
+
+    Channels hold 0.5 + 0.6 s, then the RX-fail throttle 1200 in altitude hold descends
+    at 75 cm/s; the failsafe's LAND follows at 2.3 s; touchdown, then disarmed.
+    """
     world = World(params=QUIET)
     _take_off(world)
+    fw = world.params.firmware
+    assert fw.land_speed_m_s == pytest.approx(0.75)
+    assert fw.link_loss_land_s == pytest.approx(2.3)
+    z0 = world.fleet.pos[0, 2]
     assert world.readout(0).armed
-    world.step(0.4)
+    world.step(1.0)  # still the last sticks: holding
+    assert world.fleet.pos[0, 2] == pytest.approx(z0, abs=0.03)
     assert not world.readout(0).signal_loss
-    world.step(0.3)
+    world.step(1.2)  # RX-fail throttle from 1.1 s: descending at about 0.75 m/s
+    assert world.fleet.pos[0, 2] < z0 - 0.5
+    assert world.readout(0).command != PlutoCommand.LAND
+    world.step(0.2)
     r = world.readout(0)
     assert r.signal_loss
     assert r.command == PlutoCommand.LAND
-    world.step(6.0)
+    world.step(1.6)  # 4 s after the link went silent: on the floor
+    assert world.fleet.pos[0, 2] < 0.02
+    world.step(3.0)
     assert not world.readout(0).armed
     assert world.fleet.pos[0, 2] == pytest.approx(0.0, abs=1e-9)
 

@@ -48,10 +48,28 @@ class LinkConfig:
         Share of the firmware's ≈ 285 commands/s the stream may use.
     connect_timeout_s, identify_timeout_s : float
         Limits for the TCP connection and for the first MSP reply, s.
+    liveness_timeout_s : float
+        Requests unanswered for longer than this declare the connection dead, s (0.5:
+        a Pluto answers within ~10 ms and is asked ~90 times a second, so 0.5 s is
+        dozens of missed replies, and it is shorter than the firmware's own link-loss
+        failsafe of ≈ 0.7 s). The connection is then reset (never delivered later) and
+        reopened with backoff.
+    read_timeout_s : float
+        How long the reader waits for bytes before checking for shutdown, s.
+    write_timeout_s : float
+        How long a frame the socket did not take whole may wait to be completed before
+        the connection is declared dead, s. The writer never blocks on the socket.
+    send_buffer_bytes : int
+        Kernel send buffer of the socket, bytes (small, so a stalled path cannot queue
+        seconds of stale sticks; Linux doubles it and keeps a floor of about 4.6 kB).
+    user_timeout_s : float
+        ``TCP_USER_TIMEOUT`` (Linux): the kernel aborts the connection when sent data
+        stays unacknowledged this long, s (0: the system default, about 15 minutes).
     reconnect : bool
         Reconnect when the connection drops.
     backoff_initial_s, backoff_max_s : float
-        Reconnection backoff, doubling from initial to max, s.
+        Reconnection backoff, doubling from initial to max, s (≤ 1 s so a link is back
+        within about a second of the path returning).
     land_timeout_s : float
         How long :meth:`DroneLink.close` waits for the drone to land and disarm, s.
     disarm_hold_s : float
@@ -64,6 +82,8 @@ class LinkConfig:
         Decoders to use if the firmware does not identify itself.
     oneshot_per_cycle : int
         Queued commands and queries sent per RC frame.
+    max_queued : int
+        Queued commands and queries kept at most; older ones are dropped with a log line.
     stream_rc : bool
         Stream RC frames (False: a read-only monitor that never commands the drone,
         for looking at a drone someone else flies).
@@ -75,15 +95,21 @@ class LinkConfig:
     budget_fraction: float = 0.6
     connect_timeout_s: float = 2.0
     identify_timeout_s: float = 2.0
+    liveness_timeout_s: float = 0.5
+    read_timeout_s: float = 0.05
+    write_timeout_s: float = 0.5
+    send_buffer_bytes: int = 4096
+    user_timeout_s: float = 1.0
     reconnect: bool = True
     backoff_initial_s: float = 0.1
-    backoff_max_s: float = 2.0
+    backoff_max_s: float = 1.0
     land_timeout_s: float = 8.0
     disarm_hold_s: float = 0.3
     alt_hold: bool = True
     heading: HeadingMode = HeadingMode.FREE
     assume_variant: FirmwareVariant = FirmwareVariant.MAGIS
     oneshot_per_cycle: int = 1
+    max_queued: int = 8
     stream_rc: bool = True
 
     def __post_init__(self) -> None:
@@ -99,3 +125,16 @@ class LinkConfig:
             )
         if self.telemetry_per_cycle and not self.telemetry:
             raise ValueError("telemetry schedule is empty but telemetry_per_cycle > 0")
+        for name in ("liveness_timeout_s", "read_timeout_s", "write_timeout_s"):
+            value = getattr(self, name)
+            if not 0.0 < value < 60.0:
+                raise ValueError(f"{name} must be within 0..60 s, got {value}")
+        if self.liveness_timeout_s < 3.0 / self.rate_hz:
+            raise ValueError(
+                f"liveness_timeout_s={self.liveness_timeout_s} s is shorter than three writer "
+                f"ticks ({3.0 / self.rate_hz:.3f} s at {self.rate_hz} Hz)"
+            )
+        if self.max_queued < 1:
+            raise ValueError(f"max_queued must be >= 1, got {self.max_queued}")
+        if self.user_timeout_s < 0.0 or self.send_buffer_bytes < 0:
+            raise ValueError("user_timeout_s and send_buffer_bytes must be >= 0")

@@ -9,11 +9,27 @@ firmware's ceiling of one MSP command per 3.5 ms loop (≈ 285/s) is never
 approached. Control code only replaces the latest command; it never blocks on
 the network.
 
-Safety: the stream starts with a disarmed frame and never stops while the link
-is open; if the connection drops, the writer reconnects with exponential
-backoff and resumes. :meth:`DroneLink.close` (and leaving a ``with`` block,
-also by an exception) sends neutral sticks, lands, waits for the drone to
-disarm, streams disarm frames and only then closes the socket.
+Safety:
+
+* No stick command is sent before the flight controller has answered
+  MSP_FC_VARIANT, so a peer that does not speak MSP never receives RC.
+* The stream starts with a disarmed frame and never stops while the link is open.
+* **Liveness**: Wi-Fi fails by going silent, not by resetting. When requests stay
+  unanswered beyond ``liveness_timeout_s`` (0.5 s) the connection is declared dead
+  and reset (``SO_LINGER`` 0), so the RC frames queued in it are discarded instead
+  of reaching the drone in a burst when the path returns. The writer reconnects with
+  backoff, identifies the firmware again and resumes from a safe command (armed
+  neutral in altitude hold, or disarmed); queued one-shots (take-off, land) are
+  dropped with a log line, never replayed; a landing decided before the loss is
+  decided again.
+* The writer never blocks on the socket and never tears a frame (the unsent rest of
+  a batch is completed first, and a batch not started yet carries the newest
+  sticks). On an internal error it streams the last good command and reports the
+  fault (:attr:`LinkHealth.fault`); if the error persists for a second it streams
+  neutral sticks in altitude hold and, on a Pluto, the land command.
+* :meth:`DroneLink.close` (and leaving a ``with`` block, also by an exception)
+  sends neutral sticks, lands, waits for the drone to disarm, streams disarm frames
+  and only then closes the socket.
 
 Every link owns its own parser, buffers and state; any number of links can run
 in one process.
@@ -28,6 +44,7 @@ import logging
 import threading
 import time
 from collections.abc import Callable
+from functools import partial
 from types import TracebackType
 from typing import Self
 
@@ -35,7 +52,14 @@ from navlab.msp._link_config import FC_COMMANDS_PER_S as FC_COMMANDS_PER_S  # no
 from navlab.msp._link_config import LinkConfig
 from navlab.msp.errors import LinkError, LinkUnreachableError
 from navlab.msp.ids import MspId, PlutoCommand
-from navlab.msp.messages import ApiVersion, FcVariant, Message, RawMessage, SetCommand
+from navlab.msp.messages import (
+    ApiVersion,
+    Message,
+    RawMessage,
+    SetCommand,
+    command_frame,
+    rc_frame,
+)
 from navlab.msp.rc import RcCommand
 from navlab.msp.session import MspSession
 from navlab.msp.telemetry import LinkHealth, Telemetry
@@ -50,8 +74,17 @@ TransportFactory = Callable[[DroneAddress, float], Transport]
 """Opens a transport to an address within a timeout (s); raises LinkUnreachableError."""
 
 
-def _tcp_factory(address: DroneAddress, timeout_s: float) -> Transport:
-    return TcpTransport.connect(address, timeout_s)
+_FAULT_FALLBACK_S = 1.0
+"""A writer fault lasting this long switches from the last good command to neutral + land."""
+
+
+def _tcp_factory(address: DroneAddress, timeout_s: float, *, config: LinkConfig) -> Transport:
+    return TcpTransport.connect(
+        address,
+        timeout_s,
+        send_buffer_bytes=config.send_buffer_bytes,
+        user_timeout_s=config.user_timeout_s,
+    )
 
 
 class DroneLink:
@@ -88,14 +121,24 @@ class DroneLink:
     ) -> None:
         self.address = address if isinstance(address, DroneAddress) else parse_address(address)
         self.config = config or LinkConfig()
-        self._factory = transport_factory or _tcp_factory
+        self._factory = transport_factory or partial(_tcp_factory, config=self.config)
         self._clock = clock
         self._lock = threading.RLock()
         self._changed = threading.Condition(self._lock)
         self._stop = threading.Event()
         self._transport: Transport | None = None
-        self._session = MspSession(self.config, initial_rc, name=str(self.address))
+        self._session = MspSession(
+            self.config, initial_rc, name=str(self.address), rc_enabled=False
+        )
         self._reconnects = 0
+        self._dead = 0
+        self._fault: str | None = None
+        self._faults = 0
+        self._fault_since: float | None = None
+        self._good_rc = b""
+        neutral = RcCommand.armed_neutral(alt_hold=True, heading=self.config.heading)
+        self._fallback = rc_frame(neutral)
+        self._fallback_land = command_frame(SetCommand(PlutoCommand.LAND))
         self._opened = False
         self._closed = False
         self._writer: threading.Thread | None = None
@@ -118,6 +161,7 @@ class DroneLink:
         with self._lock:
             self._transport = transport
             self._opened = True
+            self._session.begin_identify()
         self._writer = threading.Thread(
             target=self._write_loop, name=f"msp-writer {self.address}", daemon=True
         )
@@ -182,17 +226,23 @@ class DroneLink:
     # -- identity -------------------------------------------------------------------
     def _identify(self) -> None:
         timeout = self.config.identify_timeout_s
-        reply = self._request(MspId.FC_VARIANT, timeout)
-        if reply is None and self._session.last_rx_s is None:
-            raise LinkUnreachableError(
-                f"{self.address} accepted the connection but sent no MSP reply within "
-                f"{timeout:g} s: is it a flight controller speaking MSP v1?"
-            )
-        if isinstance(reply, FcVariant):
-            self.fc_variant = reply.identifier
-            if reply.variant is not FirmwareVariant.UNKNOWN:
-                with self._lock:
-                    self._session.set_variant(reply.variant)
+        deadline = self._clock() + timeout
+        with self._lock:
+            session = self._session
+            while not session.identified and not self._stop.is_set():
+                remaining = deadline - self._clock()
+                if remaining <= 0:
+                    break
+                self._changed.wait(min(remaining, 0.05))
+            if not session.identified:
+                if session.last_rx_s is None:
+                    raise LinkUnreachableError(
+                        f"{self.address} accepted the connection but sent no MSP reply within "
+                        f"{timeout:g} s: is it a flight controller speaking MSP v1? "
+                        "(no stick command was sent)"
+                    )
+                session.accept_unidentified()
+            self.fc_variant = session.fc_identifier
         api = self._request(MspId.API_VERSION, timeout)
         if isinstance(api, ApiVersion):
             self.api_version = api
@@ -271,6 +321,8 @@ class DroneLink:
 
     def arm(self, *, wait: bool = True, timeout_s: float = 2.0) -> bool:
         """Arm by switch: ARM box on with throttle low. Returns whether STATUS confirms it."""
+        with self._lock:
+            self._session.landing = False
         self.set_rc(RcCommand.arming(alt_hold=self.config.alt_hold, heading=self.config.heading))
         return not wait or self.wait_for(lambda t: t.armed is True, timeout_s)
 
@@ -299,6 +351,8 @@ class DroneLink:
                 f"{self.address} runs {self.variant.name}, which has no take-off command; "
                 "arm() and raise the throttle instead"
             )
+        with self._lock:
+            self._session.landing = False
         self.set_rc(RcCommand.armed_neutral(alt_hold=True, heading=self.config.heading))
         self.send(SetCommand(PlutoCommand.TAKE_OFF))
         return not wait or self.wait_for(lambda t: t.armed is True, timeout_s)
@@ -317,6 +371,8 @@ class DroneLink:
 
     def _start_landing(self) -> None:
         neutral = RcCommand.armed_neutral(alt_hold=True, heading=self.config.heading)
+        with self._lock:
+            self._session.landing = True
         if self.variant.is_pluto:
             self.set_rc(neutral)
             self.send(SetCommand(PlutoCommand.LAND))
@@ -347,9 +403,9 @@ class DroneLink:
     # -- state ----------------------------------------------------------------------
     @property
     def connected(self) -> bool:
-        """A transport is open."""
+        """A connection is open and its firmware has identified itself."""
         with self._lock:
-            return self._transport is not None
+            return self._transport is not None and self._session.identified
 
     @property
     def telemetry(self) -> Telemetry:
@@ -376,7 +432,7 @@ class DroneLink:
             s = self._session
             last = s.last_rx_s
             return LinkHealth(
-                connected=self._transport is not None,
+                connected=self._transport is not None and s.identified,
                 variant=s.variant,
                 last_reply_age_s=None if last is None else self._clock() - last,
                 frames_sent=s.frames_sent,
@@ -386,41 +442,112 @@ class DroneLink:
                 rtt_s=s.rtt_s,
                 reconnects=self._reconnects,
                 rc_rate_hz=self.config.rate_hz,
+                silence_s=s.silence_s(self._clock()),
+                dead_connections=self._dead,
+                dropped_commands=s.dropped_oneshots,
+                fault=self._fault,
+                faults=self._faults,
             )
 
     # -- threads --------------------------------------------------------------------
     def _write_loop(self) -> None:
-        period = 1.0 / self.config.rate_hz
+        cfg = self.config
+        period = 1.0 / cfg.rate_hz
         next_tick = self._clock()
-        backoff = self.config.backoff_initial_s
+        backoff = cfg.backoff_initial_s
+        pending = b""  # the unsent rest of the current batch
+        pending_since = 0.0
+        fresh = False  # nothing of ``pending`` sent yet: its RC frame may be replaced
+        rc_len = 0
         while not self._stop.is_set():
             transport = self._current()
             if transport is None:
-                if not self.config.reconnect:
+                pending = b""
+                if not cfg.reconnect:
                     self._stop.wait(period)
                     continue
                 if self._try_reconnect():
-                    backoff = self.config.backoff_initial_s
+                    backoff = cfg.backoff_initial_s
                     next_tick = self._clock()
                 else:
                     self._stop.wait(backoff)
-                    backoff = min(2.0 * backoff, self.config.backoff_max_s)
+                    backoff = min(2.0 * backoff, cfg.backoff_max_s)
                 continue
+            now = self._clock()
             try:
                 with self._lock:
-                    data = self._session.batch(self._clock())
-                transport.send(data)
+                    up_before = self._session.identifications > 0
+                    silent = self._session.silence_s(now)
+                if up_before and silent > cfg.liveness_timeout_s:
+                    self._lost(transport, f"no reply for {silent:.2f} s", dead=True)
+                    continue
+                if pending and fresh and rc_len:
+                    with self._lock:
+                        newest = self._session.rc_bytes()
+                    if len(newest) == rc_len:
+                        pending = newest + pending[rc_len:]
+                if not pending:
+                    pending, rc_len = self._next_batch(now)
+                    pending_since, fresh = now, True
+                sent = transport.send(pending)
+                if sent:
+                    pending = pending[sent:]
+                    fresh = False
+                if pending and now - pending_since > cfg.write_timeout_s:
+                    self._lost(
+                        transport,
+                        f"the connection took no data for {now - pending_since:.2f} s",
+                        dead=True,
+                    )
+                    continue
             except OSError as err:
-                self._lost(transport, err)
+                self._lost(transport, str(err) or type(err).__name__)
                 continue
-            except Exception:  # a bug must never stop the stream
-                _log.exception("link %s: failed to build an RC batch", self.address)
             next_tick += period
             delay = next_tick - self._clock()
             if delay < -period:  # fell behind (suspended?): do not burst to catch up
                 next_tick = self._clock()
                 delay = 0.0
             self._stop.wait(max(delay, 0.0))
+
+    def _next_batch(self, now: float) -> tuple[bytes, int]:
+        """The bytes of this tick and the length of the RC frame they start with (0: none).
+
+        An internal error streams the last good command instead (and reports the
+        fault); after ``_FAULT_FALLBACK_S`` of errors, neutral sticks in altitude hold
+        and (Pluto) the land command, both encoded when the link was made.
+        """
+        try:
+            with self._lock:
+                data = self._session.batch(now)
+                rc = self._session.rc_bytes() if self.config.stream_rc else b""
+                identified = self._session.identifications
+        except Exception as err:  # a bug must never stop the stream: report it, keep streaming
+            return self._faulty_batch(now, err)
+        if self._fault_since is not None:
+            _log.warning("link %s: writer recovered from %s", self.address, self._fault)
+            self._fault_since = None
+        if rc and data.startswith(rc):
+            self._good_rc = rc
+            return data, len(rc)
+        if not identified:
+            self._good_rc = b""
+        return data, 0
+
+    def _faulty_batch(self, now: float, err: Exception) -> tuple[bytes, int]:
+        text = f"{type(err).__name__}: {err}"
+        self._faults += 1
+        if self._fault_since is None:
+            self._fault_since = now
+        if text != self._fault:
+            _log.error("link %s: writer failed to build a batch", self.address, exc_info=err)
+            self._fault = text
+        if not self._good_rc:
+            return b"", 0
+        if now - self._fault_since > _FAULT_FALLBACK_S:
+            land = self._fallback_land if self.variant.is_pluto and self._faults % 45 == 1 else b""
+            return self._fallback + land, len(self._fallback)
+        return self._good_rc, len(self._good_rc)
 
     def _try_reconnect(self) -> bool:
         try:
@@ -434,26 +561,32 @@ class DroneLink:
                 return False
             self._transport = transport
             self._reconnects += 1
+            self._session.connection_opened()
             self._changed.notify_all()
-        _log.info("link %s: reconnected", self.address)
+        _log.info("link %s: reconnected; identifying the firmware before any stick", self.address)
         return True
 
     def _current(self) -> Transport | None:
         with self._lock:
             return self._transport
 
-    def _lost(self, transport: Transport, err: BaseException) -> None:
+    def _lost(self, transport: Transport, why: str, *, dead: bool = False) -> None:
+        """Drop ``transport``: reset it (nothing queued in it is delivered later)."""
         with self._lock:
             if self._transport is not transport:
                 return
             self._transport = None
+            if dead:
+                self._dead += 1
             self._session.connection_lost(self._clock())
             self._changed.notify_all()
-        transport.close()
+        transport.abort()
         if not self._stop.is_set():
-            _log.warning("link %s lost: %s", self.address, err)
+            state = "dead" if dead else "lost"
+            _log.warning("link %s %s (%s): reset, reconnecting", self.address, state, why)
 
     def _read_loop(self) -> None:
+        timeout = self.config.read_timeout_s
         while not self._stop.is_set():
             transport = self._current()
             if transport is None:
@@ -461,12 +594,16 @@ class DroneLink:
                     self._changed.wait(0.05)
                 continue
             try:
-                data = transport.recv(0.1)
+                data = transport.recv(timeout)
             except OSError as err:
-                self._lost(transport, err)
+                self._lost(transport, str(err) or type(err).__name__)
                 continue
             if not data:
                 continue
             with self._lock:
+                before = self._session.identifications
                 self._session.receive(data, self._clock())
+                back = self._session.identifications > before > 0
                 self._changed.notify_all()
+            if back:
+                _log.info("link %s: back (%s)", self.address, self.variant.name)

@@ -6,6 +6,21 @@ telemetry. It does no I/O and keeps no clock: callers pass ``now``. The threaded
 TCP :class:`~navlab.msp.link.DroneLink` wraps one under a lock; the lockstep
 runtime drives one in simulated time. Both therefore send the same bytes and read
 telemetry the same way.
+
+The session also keeps what the link needs to stay safe on a bad network:
+
+* **liveness**: :meth:`MspSession.silence_s` is how long requests have gone
+  unanswered (the age of the newest valid reply while requests are outstanding);
+* **identification gates the sticks**: after :meth:`MspSession.begin_identify` (a
+  new connection) no RC frame is sent until the flight controller has answered
+  MSP_FC_VARIANT, so a peer that does not speak MSP never gets a stick command, and
+  a reconnection starts from a safe command (:meth:`MspSession.connection_opened`);
+* **bounded one-shots**: at most ``LinkConfig.max_queued`` queued commands and
+  queries; older ones are dropped with a log line, and a lost connection drops them
+  all (a take-off queued before the loss is never replayed to a drone that may have
+  rebooted);
+* **parser bounds**: the parser refuses payloads longer than the identified
+  firmware sends (:attr:`FirmwareVariant.max_payload`).
 """
 
 from __future__ import annotations
@@ -18,15 +33,18 @@ from typing import TYPE_CHECKING
 
 from navlab.msp.errors import MspDecodeError
 from navlab.msp.framing import Frame, encode
+from navlab.msp.ids import MspId, PlutoCommand
 from navlab.msp.messages import (
     Altitude,
     Analog,
     Attitude,
     CommandState,
+    FcVariant,
     FlightStatus,
     Message,
     RawMessage,
     RcChannels,
+    SetCommand,
     Status,
     command_frame,
     decode,
@@ -59,21 +77,34 @@ class MspSession:
     """
 
     def __init__(
-        self, config: LinkConfig, initial_rc: RcCommand | None = None, *, name: str = "drone"
+        self,
+        config: LinkConfig,
+        initial_rc: RcCommand | None = None,
+        *,
+        name: str = "drone",
+        rc_enabled: bool = True,
     ) -> None:
         self.config = config
         self.name = name
         self.rc = initial_rc or RcCommand.disarmed(alt_hold=config.alt_hold, heading=config.heading)
         self.arm_requested = self.rc.arm_switch
+        self.landing = False
         self.variant = config.assume_variant
         self.telemetry = Telemetry()
-        self.parser = Parser()
+        self.parser = Parser(max_payload=self.variant.max_payload)
+        self.rc_enabled = rc_enabled
+        self.identified = rc_enabled
+        self.identifications = 0
+        self.fc_identifier: str | None = None
         self.frames_sent = 0
         self.frames_received = 0
         self.error_replies = 0
         self.acks = 0
+        self.dropped_oneshots = 0
         self.last_rx_s: float | None = None
-        self._oneshots: deque[tuple[bytes, int | None]] = deque()
+        self._identifying = False
+        self._unanswered_since: float | None = None
+        self._oneshots: deque[tuple[bytes, int | None, str]] = deque()
         self._schedule_pos = 0
         self._replies: dict[int, tuple[int, Message | RawMessage | None]] = {}
         self._outstanding: dict[int, float] = {}
@@ -88,13 +119,96 @@ class MspSession:
 
     def queue_message(self, message: Message) -> None:
         """Send ``message`` once, in the next free slot."""
-        self._oneshots.append((command_frame(message, self.variant), None))
+        self._queue(command_frame(message, self.variant), None, _describe(message))
 
     def queue_request(self, cmd: int) -> int:
         """Ask once for message ``cmd``; returns the reply sequence number to wait past."""
         seq = self._replies.get(cmd, (0, None))[0]
-        self._oneshots.append((encode(cmd), cmd))
+        self._queue(encode(cmd), cmd, f"request {_name(cmd)}")
         return seq
+
+    def _queue(self, frame: bytes, cmd: int | None, what: str) -> None:
+        if len(self._oneshots) >= self.config.max_queued:
+            _, _, oldest = self._oneshots.popleft()
+            self.dropped_oneshots += 1
+            _log.warning(
+                "link %s: %d one-shot commands already queued: dropped the oldest (%s)",
+                self.name,
+                self.config.max_queued,
+                oldest,
+            )
+        self._oneshots.append((frame, cmd, what))
+
+    def drop_queued(self, why: str) -> int:
+        """Forget every queued command and query (logged with ``why``); returns how many."""
+        dropped = [what for _, _, what in self._oneshots]
+        self._oneshots.clear()
+        if dropped:
+            self.dropped_oneshots += len(dropped)
+            _log.warning(
+                "link %s: dropped %d queued %s (%s) %s",
+                self.name,
+                len(dropped),
+                "command" if len(dropped) == 1 else "commands",
+                ", ".join(dropped),
+                why,
+            )
+        return len(dropped)
+
+    def begin_identify(self) -> None:
+        """Hold the sticks until the flight controller answers MSP_FC_VARIANT.
+
+        Until then a batch carries requests only (no RC frame). The reply sets the
+        variant (and the parser's payload bound) and enables the RC stream.
+        """
+        self.rc_enabled = False
+        self.identified = False
+        self._identifying = True
+        self._queue(encode(MspId.FC_VARIANT), int(MspId.FC_VARIANT), "request FC_VARIANT")
+
+    def accept_unidentified(self) -> None:
+        """The peer speaks MSP but will not say which firmware: stream as ``assume_variant``."""
+        self._identified(self.variant)
+
+    def _identified(self, variant: FirmwareVariant) -> None:
+        self._identifying = False
+        self.identified = True
+        self.identifications += 1
+        self.set_variant(variant)
+        self.rc_enabled = self.config.stream_rc
+        if self.identifications > 1 and self.landing and self.variant.is_pluto:
+            # Landing was decided before the connection dropped: decide it again, fresh.
+            self._queue(command_frame(SetCommand(PlutoCommand.LAND), self.variant), None, "land")
+
+    def connection_opened(self) -> None:
+        """A new connection: resume from a safe command and identify the firmware again.
+
+        The streamed command becomes neutral sticks in altitude hold (armed) if the
+        drone may be armed, else disarmed; nothing queued on the old connection is sent.
+        """
+        self.parser.reset()
+        self._unanswered_since = None
+        self._outstanding.clear()
+        self.drop_queued("on reconnecting: never replayed to a drone that may have rebooted")
+        heading = self.config.heading
+        self.rc = (
+            RcCommand.armed_neutral(alt_hold=True, heading=heading)
+            if self.arm_requested
+            else RcCommand.disarmed(alt_hold=self.config.alt_hold, heading=heading)
+        )
+        self.begin_identify()
+
+    def silence_s(self, now: float) -> float:
+        """How long requests have gone unanswered, s (0 when nothing is outstanding).
+
+        The clock starts at the first request sent after the newest valid reply.
+        """
+        since = self._unanswered_since
+        return 0.0 if since is None else max(now - since, 0.0)
+
+    def rc_bytes(self) -> bytes:
+        """The RC frame of the current command (what a batch starts with), or b"" if held."""
+        return rc_frame(self.rc) if self.rc_enabled else b""
 
     def reply_after(self, cmd: int, seq: int) -> tuple[bool, Message | RawMessage | None]:
         """Whether a reply to ``cmd`` newer than ``seq`` arrived, and its value (None: error)."""
@@ -106,12 +220,14 @@ class MspSession:
     def batch(self, now: float) -> bytes:
         """The bytes of one writer tick: RC frame, ≤ ``oneshot_per_cycle`` queued, telemetry."""
         cfg = self.config
-        parts = [rc_frame(self.rc)] if cfg.stream_rc else []
+        parts = [rc_frame(self.rc)] if cfg.stream_rc and self.rc_enabled else []
+        requests = 0
         for _ in range(min(cfg.oneshot_per_cycle, len(self._oneshots))):
-            frame, cmd = self._oneshots.popleft()
+            frame, cmd, _ = self._oneshots.popleft()
             parts.append(frame)
             if cmd is not None:
                 self._outstanding.setdefault(cmd, now)
+                requests += 1
         for _ in range(cfg.telemetry_per_cycle):
             cmd = int(cfg.telemetry[self._schedule_pos % len(cfg.telemetry)])
             self._schedule_pos += 1
@@ -119,6 +235,9 @@ class MspSession:
             if sent is None or now - sent > 1.0:
                 self._outstanding[cmd] = now
             parts.append(encode(cmd))
+            requests += 1
+        if requests and self._unanswered_since is None:
+            self._unanswered_since = now
         self.frames_sent += len(parts)
         return b"".join(parts)
 
@@ -135,10 +254,13 @@ class MspSession:
         return len(frames)
 
     def connection_lost(self, now: float) -> None:
-        """The transport closed: drop partial frames and forget outstanding requests."""
+        """The transport closed: drop partial frames, outstanding requests and queued one-shots."""
         for frame in self.parser.flush():
             self._handle(frame, now)
         self._outstanding.clear()
+        self._unanswered_since = None
+        self.identified = False
+        self.drop_queued("with the lost connection")
 
     @property
     def rtt_s(self) -> float | None:
@@ -155,6 +277,7 @@ class MspSession:
             return  # an echo of a request: not from the flight controller
         self.frames_received += 1
         self.last_rx_s = now
+        self._unanswered_since = None
         sent = self._outstanding.pop(frame.cmd, None)
         if sent is not None:
             self._rtts.append(now - sent)
@@ -162,6 +285,8 @@ class MspSession:
         if frame.direction == "!":
             self.error_replies += 1
             self._replies[frame.cmd] = (count, None)
+            if self._identifying and frame.cmd == MspId.FC_VARIANT:
+                self._identified(self.variant)  # speaks MSP, will not say which firmware
             return
         if not frame.payload and frame.cmd >= 200:
             self.acks += 1
@@ -173,11 +298,32 @@ class MspSession:
             _log.debug("link %s: %s", self.name, err)
             return
         self._replies[frame.cmd] = (count, message)
+        if self._identifying and isinstance(message, FcVariant):
+            self.fc_identifier = message.identifier
+            known = message.variant
+            self._identified(self.variant if known is FirmwareVariant.UNKNOWN else known)
         self.telemetry = _updated(self.telemetry, message, now)
 
     def set_variant(self, variant: FirmwareVariant) -> None:
-        """Decode replies as ``variant`` from now on."""
+        """Decode replies as ``variant`` from now on, and bound the parser to its payloads."""
         self.variant = variant
+        self.parser.max_payload = variant.max_payload
+
+
+def _name(cmd: int) -> str:
+    try:
+        return MspId(cmd).name
+    except ValueError:
+        return str(cmd)
+
+
+def _describe(message: Message) -> str:
+    if isinstance(message, SetCommand):
+        try:
+            return PlutoCommand(message.command).name.lower().replace("_", "-")
+        except ValueError:
+            return f"SET_COMMAND {message.command}"
+    return type(message).__name__
 
 
 def _updated(tel: Telemetry, message: Message | RawMessage, now: float) -> Telemetry:

@@ -71,6 +71,7 @@ class LinkHealth:
     Attributes
     ----------
     connected : bool
+        A connection is open and the firmware on it has identified itself.
     variant : FirmwareVariant
         Firmware identified at connection.
     last_reply_age_s : float or None
@@ -87,6 +88,18 @@ class LinkHealth:
         Successful reconnections after a lost connection.
     rc_rate_hz : float
         Configured RC stream rate, Hz.
+    silence_s : float
+        How long requests have gone unanswered, s (beyond ``liveness_timeout_s`` the
+        connection is declared dead).
+    dead_connections : int
+        Connections reset because they went silent or stopped taking data.
+    dropped_commands : int
+        Queued one-shot commands and queries dropped (overflow, lost connection).
+    fault : str or None
+        The latest internal error of the writer (it then streamed the last good
+        command), None if there was none.
+    faults : int
+        Writer ticks that failed internally.
     """
 
     connected: bool
@@ -99,3 +112,8 @@ class LinkHealth:
     rtt_s: float | None
     reconnects: int
     rc_rate_hz: float
+    silence_s: float = 0.0
+    dead_connections: int = 0
+    dropped_commands: int = 0
+    fault: str | None = None
+    faults: int = 0

@@ -1,7 +1,13 @@
 """Byte transports under a :class:`~navlab.msp.link.DroneLink`, chosen by URI scheme.
 
 ``tcp://host:port`` (or just ``host[:port]``; port 23 by default, as a Pluto's
-ESP8266 bridge listens) opens a TCP socket with ``TCP_NODELAY``. Betaflight and
+ESP8266 bridge listens) opens a non-blocking TCP socket with ``TCP_NODELAY``, a small
+send buffer and ``TCP_USER_TIMEOUT``. Reading and writing never share a timeout:
+:meth:`Transport.recv` waits for readability with its own timeout, and
+:meth:`Transport.send` takes what the socket accepts now and never blocks, so the
+caller keeps the rest of a frame and completes it first (frames are never torn).
+:meth:`Transport.abort` resets the connection (``SO_LINGER`` 0): bytes still queued in
+the kernel are discarded instead of being delivered when a stalled path returns. Betaflight and
 INAV software-in-the-loop builds listen on TCP 5761. Transports are plain objects
 behind the :class:`Transport` protocol, so tests and other runtimes can inject
 their own (cflib's ``crtp`` drivers are the model).
@@ -10,7 +16,9 @@ their own (cflib's ``crtp`` drivers are the model).
 from __future__ import annotations
 
 import contextlib
+import select
 import socket
+import struct
 from dataclasses import dataclass
 from typing import Final, Protocol
 from urllib.parse import urlsplit
@@ -25,8 +33,11 @@ DEFAULT_PORT: Final = 23
 class Transport(Protocol):
     """A connected byte stream to one drone."""
 
-    def send(self, data: bytes) -> None:
-        """Send all of ``data``; raises :class:`OSError` if the connection is gone."""
+    def send(self, data: bytes) -> int:
+        """Send what the connection takes now, without blocking; returns the byte count.
+
+        Raises :class:`OSError` if the connection is gone.
+        """
         ...
 
     def recv(self, timeout_s: float) -> bytes:
@@ -34,7 +45,11 @@ class Transport(Protocol):
         ...
 
     def close(self) -> None:
-        """Close the connection (idempotent)."""
+        """Close the connection, delivering what is queued (idempotent)."""
+        ...
+
+    def abort(self) -> None:
+        """Reset the connection, discarding what is queued (idempotent)."""
         ...
 
 
@@ -96,8 +111,22 @@ class TcpTransport:
         self.address = address
 
     @classmethod
-    def connect(cls, address: DroneAddress, timeout_s: float) -> TcpTransport:
+    def connect(
+        cls,
+        address: DroneAddress,
+        timeout_s: float,
+        *,
+        send_buffer_bytes: int = 0,
+        user_timeout_s: float = 0.0,
+    ) -> TcpTransport:
         """Connect within ``timeout_s`` seconds.
+
+        Parameters
+        ----------
+        send_buffer_bytes : int
+            ``SO_SNDBUF`` in bytes (0: the system default).
+        user_timeout_s : float
+            ``TCP_USER_TIMEOUT`` in s where the platform has it (0: the system default).
 
         Raises
         ------
@@ -120,26 +149,47 @@ class TcpTransport:
             ) from err
         sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         sock.setsockopt(socket.SOL_SOCKET, socket.SO_KEEPALIVE, 1)
-        sock.settimeout(None)
+        if send_buffer_bytes > 0:
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, send_buffer_bytes)
+        user_timeout = getattr(socket, "TCP_USER_TIMEOUT", None)
+        if user_timeout is not None and user_timeout_s > 0.0:
+            sock.setsockopt(socket.IPPROTO_TCP, user_timeout, round(user_timeout_s * 1e3))
+        sock.setblocking(False)
         return cls(sock, address)
 
-    def send(self, data: bytes) -> None:
-        """Send all of ``data``."""
-        self._sock.sendall(data)
+    def send(self, data: bytes) -> int:
+        """Send what the socket takes now (0 when its buffer is full); never blocks."""
+        if not data:
+            return 0
+        try:
+            return self._sock.send(data)
+        except (BlockingIOError, InterruptedError):
+            return 0
 
     def recv(self, timeout_s: float) -> bytes:
         """Receive what arrives within ``timeout_s``; raises ConnectionError on EOF."""
-        self._sock.settimeout(timeout_s)
+        try:
+            readable, _, _ = select.select([self._sock], [], [], max(timeout_s, 0.0))
+        except ValueError as err:  # closed by another thread meanwhile
+            raise ConnectionAbortedError(f"connection to {self.address} was closed") from err
+        if not readable:
+            return b""
         try:
             data = self._sock.recv(65536)
-        except TimeoutError:
+        except (BlockingIOError, InterruptedError):
             return b""
         if not data:
             raise ConnectionResetError(f"drone at {self.address} closed the connection")
         return data
 
     def close(self) -> None:
-        """Close the socket."""
+        """Close the socket; queued bytes are still delivered."""
         with contextlib.suppress(OSError):
             self._sock.shutdown(socket.SHUT_RDWR)
+        self._sock.close()
+
+    def abort(self) -> None:
+        """Reset the connection (RST): queued bytes are discarded, never delivered."""
+        with contextlib.suppress(OSError):
+            self._sock.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))
         self._sock.close()

@@ -17,6 +17,11 @@ Betaflight ``msp.c`` @115ff2c):
   cycle time; the box-flag bits follow each firmware's own box list.
 * MSP_BOARD_INFO: Magis prefixes the board name with its u16 length.
 * Ids 123, 124, 217, 218 and 255 exist only on Pluto firmware.
+* Largest reply payload (:attr:`FirmwareVariant.max_payload`): Magis and MagisV2 never
+  send more than 64 bytes (``INBUF_SIZE 64``; their longest reply, MSP_BOXNAMES, fits)
+  and do not speak MSP v2; Betaflight's reply buffer is ``MSP_PORT_OUTBUF_SIZE_MIN`` 320
+  (its 307-byte MSP_BOXNAMES page is the longest we could ask for). A header announcing
+  more is garbage and is dropped at once instead of waiting for its bytes.
 """
 
 from __future__ import annotations
@@ -53,6 +58,15 @@ class FirmwareVariant(Enum):
     def is_pluto(self) -> bool:
         """Pluto firmware: take-off/land commands, flight status, Magis payloads."""
         return self in (FirmwareVariant.MAGIS, FirmwareVariant.MAGIS_V2)
+
+    @property
+    def max_payload(self) -> int:
+        """Largest reply payload this firmware sends, bytes (64 for Pluto, 320 otherwise)."""
+        if self.is_pluto:
+            return 64
+        if self is FirmwareVariant.UNKNOWN:
+            return 254
+        return 320
 
     @property
     def rc_order(self) -> tuple[str, ...]:

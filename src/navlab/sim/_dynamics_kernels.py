@@ -93,8 +93,11 @@ N_IX = 12
     P_TURB_XY,
     P_TURB_Z,
     P_TURB_TAU,
-) = range(58)
-N_P = 58
+    P_RX_HOLD,
+    P_RX_FAIL_PERIOD,
+    P_RXFAIL_THR,
+) = range(61)
+N_P = 61
 
 N_NOISE = 10  # acc walk r, p, gyro walk, mag walk, alt noise, alt bias walk, vz noise, turb x, y, z
 
@@ -162,13 +165,20 @@ def _firmware(
     i: int, t: float, fx: np.ndarray, ix: np.ndarray, rc: np.ndarray, p: np.ndarray
 ) -> tuple[float, float, float, float, int, float]:
     """One firmware pass for drone i: returns roll, pitch, yaw-rate, climb, alt_mode, throttle."""
-    alive = t <= fx[i, RC_DEADLINE]
+    late = t - fx[i, RC_DEADLINE]  # > 0: the RX signal is lost (no SET_RAW_RC)
+    alive = late <= 0.0
+    if late > p[P_RX_HOLD]:  # channels held this long, then the RX-fail values (AUX held)
+        rc[i, RC_ROLL] = 1500
+        rc[i, RC_PITCH] = 1500
+        rc[i, RC_YAW] = 1500
+        rc[i, RC_THROTTLE] = int(p[P_RXFAIL_THR])
     aux4 = rc[i, RC_AUX4]
     box = aux4 >= p[P_ARM_MIN] and aux4 <= p[P_ARM_MAX]
     thr = rc[i, RC_THROTTLE]
     low = thr < p[P_MINCHECK]
 
-    if not alive and ix[i, ARMED] == 1 and ix[i, SIGNAL_LOSS] == 0:
+    failed = late > p[P_RX_HOLD] + p[P_RX_FAIL_PERIOD]
+    if failed and ix[i, ARMED] == 1 and ix[i, SIGNAL_LOSS] == 0:
         ix[i, SIGNAL_LOSS] = 1
         if ix[i, COMMAND] != CMD_LAND:
             ix[i, COMMAND] = CMD_LAND

@@ -12,15 +12,30 @@ the firmware does with the RC channels and commands it receives:
   deadband, clamped to −1.0…+1.2 m/s; inside it a P loop (0.78 s⁻¹) on the
   latched altitude, computed from the drone's *own* altitude estimate;
 * manual throttle: rc 1100..2000 → motor fraction 0..1;
-* MSP_SET_COMMAND take-off (arms if the box is on, climbs 1.2 m) and land
-  (descends, disarms once stopped after 2 s, or after 30 s);
-* link-loss failsafe: 0.5 s without SET_RAW_RC while armed → land.
+* MSP_SET_COMMAND take-off (arms if the box is on, climbs 1.2 m) and land (throttle
+  ``landThrottle`` 1200 in altitude hold: (1200 − 1500)/4 = −75 cm/s; disarms once
+  the estimated descent stops after 2 s, or after 30 s);
+* link loss, as Magis's receiver and failsafe do it: 0.5 s after the last SET_RAW_RC
+  the RX signal is lost; the channels keep their last values 0.6 s more, then read
+  the RX-fail values (roll, pitch, yaw 1500, throttle 1200, AUX switches held, so a
+  drone in altitude hold starts down at 75 cm/s); 1.2 s later (200 ms + the
+  ``failsafe_delay`` of 10 tenths) the failsafe issues LAND. A silent link therefore
+  starts the descent 1.1 s after the last frame and lands from 2.3 s.
 
 References
 ----------
 .. [1] DronaAviation/Magis and MagisV2: ``mw.cpp``, ``io/rc_curves.cpp``,
    ``io/rc_controls.cpp``, ``flight/altitudehold.cpp``, ``command/command.cpp``,
    ``rx/rx.cpp`` (facts collected in ``shared/reference/pluto_and_msp.md`` §5).
+.. [2] Link loss and landing, DronaAviation/Magis: ``rx/rx.cpp`` @3faa693 (signal
+   deadline ``DELAY_5_HZ + 300000`` µs, L362; ``MAX_INVALID_PULS_TIME`` 600 ms, L85;
+   RX-fail throttle 1200 in AUTO mode, L440), ``flight/failsafe.h`` @29fbe52
+   (``PERIOD_RXDATA_FAILURE`` 200 ms), ``flight/failsafe.cpp`` @f523b3c
+   (``rxDataFailurePeriod = 200 + failsafe_delay·100``, L126; armed and not receiving
+   → LAND, L259–266), ``config/config.cpp`` @04eeb0a (``failsafe_delay`` 10, L591),
+   ``command/command.cpp`` @98ae78a (``landThrottle`` 1200, L90; ``land()`` L143–192),
+   ``flight/altitudehold.cpp`` @72c90fb (``setVelocity = (rc − 1500)/4``, L209).
+   MagisV2 differs: no +300 ms on the signal deadline and ``landThrottle`` 1300.
 """
 
 from __future__ import annotations
@@ -67,12 +82,22 @@ class FirmwareParams:
         Clamp of the hold loop's climb command, m/s.
     takeoff_height_m : float
         Climb of the take-off command above the arming altitude, m (120 cm).
-    land_speed_m_s : float
-        Descent rate during the land command, m/s (unverified).
+    land_throttle_us : int
+        ``landThrottle`` written into the throttle channel while landing (1200, Magis
+        ``command.cpp``); in altitude hold a descent of (1500 − 1200)/4 = 75 cm/s
+        (:attr:`land_speed_m_s`).
     land_min_s, land_max_s : float
         Land disarms after ``land_min_s`` once the descent stops, or at ``land_max_s``.
     rx_timeout_s : float
-        Time without SET_RAW_RC after which the receiver is lost (200 + 300 ms).
+        Time without SET_RAW_RC after which the RX signal is lost, s (200 + 300 ms).
+    rx_hold_s : float
+        How long the channels keep their last values after that, s
+        (``MAX_INVALID_PULS_TIME`` 600 ms); then the RX-fail values apply.
+    rx_fail_period_s : float
+        Invalid data for this long after that makes the failsafe land, s
+        (``PERIOD_RXDATA_FAILURE`` 200 ms + ``failsafe_delay`` 10 × 100 ms).
+    rxfail_throttle_us : int
+        Throttle the receiver reports for a failed link (1200, AUTO mode).
     mincheck_us : int
         Throttle below this counts as low (1100).
     arm_min_us, arm_max_us : int
@@ -97,10 +122,13 @@ class FirmwareParams:
     alt_hold_gain: float = 100.0 / 128.0
     alt_hold_max_m_s: float = 3.0
     takeoff_height_m: float = 1.2
-    land_speed_m_s: float = 0.4
+    land_throttle_us: int = 1200
     land_min_s: float = 2.0
     land_max_s: float = 30.0
     rx_timeout_s: float = 0.5
+    rx_hold_s: float = 0.6
+    rx_fail_period_s: float = 1.2
+    rxfail_throttle_us: int = 1200
     mincheck_us: int = 1100
     arm_min_us: int = 1300
     arm_max_us: int = 2100
@@ -110,6 +138,17 @@ class FirmwareParams:
     dev_max_us: int = 1550
     mag_max_us: int = 1300
     headfree_max_us: int = 1700
+
+    @property
+    def land_speed_m_s(self) -> float:
+        """Descent rate of the land command in altitude hold, m/s (0.75 at 1200)."""
+        climb = (self.land_throttle_us - 1500) * self.climb_per_us
+        return -min(max(climb, self.climb_min_m_s), self.climb_max_m_s)
+
+    @property
+    def link_loss_land_s(self) -> float:
+        """Time from the last SET_RAW_RC frame to the failsafe's LAND, s (2.3)."""
+        return self.rx_timeout_s + self.rx_hold_s + self.rx_fail_period_s
 
 
 def pitch_roll_lookup(rc_rate: int, rc_expo: int) -> IntArray:

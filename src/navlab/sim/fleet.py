@@ -40,6 +40,8 @@ def _param_vector(params: SimParams) -> NDArray[np.float64]:
         K.P_ALT_HOLD_GAIN: fw.alt_hold_gain, K.P_ALT_HOLD_MAX: fw.alt_hold_max_m_s,
         K.P_TAKEOFF_H: fw.takeoff_height_m, K.P_LAND_SPEED: fw.land_speed_m_s,
         K.P_LAND_MIN: fw.land_min_s, K.P_LAND_MAX: fw.land_max_s, K.P_RX_TIMEOUT: fw.rx_timeout_s,
+        K.P_RX_HOLD: fw.rx_hold_s, K.P_RX_FAIL_PERIOD: fw.rx_fail_period_s,
+        K.P_RXFAIL_THR: fw.rxfail_throttle_us,
         K.P_MINCHECK: fw.mincheck_us, K.P_ARM_MIN: fw.arm_min_us, K.P_ARM_MAX: fw.arm_max_us,
         K.P_BARO_MIN: fw.baro_min_us, K.P_BARO_MAX: fw.baro_max_us, K.P_MAG_MAX: fw.mag_max_us,
         K.P_HEADFREE_MAX: fw.headfree_max_us,

@@ -63,25 +63,42 @@ class FcVariant(Message):
 
 @dataclass(frozen=True, slots=True)
 class FcVersion(Message):
-    """MSP_FC_VERSION: firmware version major.minor.patch."""
+    """MSP_FC_VERSION: firmware version major.minor.patch, and its text where sent.
+
+    Magis and Betaflight up to 4.5 send three bytes. Betaflight's calendar versions
+    (2025.12 on) send the year since 2000, the month, the patch level and then the
+    version string as a length-prefixed text (``sbufWritePString``): ``25 12 2`` +
+    ``"2025.12.2"``. Trailing bytes another firmware may add are ignored.
+    """
 
     ID: ClassVar[MspId] = MspId.FC_VERSION
     major: int
     minor: int
     patch: int
+    text: str | None = None
 
     @classmethod
     def from_payload(cls, payload: bytes, variant: FirmwareVariant = V.MAGIS) -> Self:
-        _need(payload, 3, "FC_VERSION")
-        return cls(payload[0], payload[1], payload[2])
+        _need(payload, 3, "FC_VERSION", at_least=True)
+        text = None
+        if len(payload) > 3:
+            length = payload[3]
+            raw = payload[4 : 4 + length]
+            if length and len(raw) == length:
+                text = raw.decode("ascii", errors="replace")
+        return cls(payload[0], payload[1], payload[2], text)
 
     def to_payload(self, variant: FirmwareVariant = V.MAGIS) -> bytes:
-        return bytes(
+        head = bytes(
             (_u(self.major, 8, "major"), _u(self.minor, 8, "minor"), _u(self.patch, 8, "patch"))
         )
+        if self.text is None:
+            return head
+        body = _ascii(self.text, "text")
+        return head + bytes((_u(len(body), 8, "text length"),)) + body
 
     def __str__(self) -> str:
-        return f"{self.major}.{self.minor}.{self.patch}"
+        return self.text or f"{self.major}.{self.minor}.{self.patch}"
 
 
 @dataclass(frozen=True, slots=True)
