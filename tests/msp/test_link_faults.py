@@ -1,0 +1,260 @@
+"""DroneLink through a hostile network: the fault proxy between the link and virtual Plutos.
+
+Wi-Fi fails by going silent, not by resetting. Each test puts
+:class:`tests.faults.proxy.FaultProxy` between a :class:`DroneLink` and a
+:class:`PlutoServer` and checks what reaches the drone (the proxy records every frame
+it delivers) and what the link reports.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import itertools
+import logging
+import socket
+import struct
+import threading
+import time
+from collections.abc import Callable, Iterator
+
+import pytest
+
+from navlab.msp import DroneLink, LinkConfig, LinkUnreachableError, RcCommand
+from navlab.msp.session import MspSession
+from navlab.sim import Fleet, PlutoServer
+from tests.faults.proxy import FaultProxy
+
+FAST = LinkConfig(land_timeout_s=3.0, disarm_hold_s=0.1)
+
+
+def _sticks(payload: bytes) -> tuple[int, ...]:
+    return struct.unpack("<8H", payload)
+
+
+def _until(predicate: Callable[[], bool], timeout_s: float, step_s: float = 0.005) -> float | None:
+    """Seconds until ``predicate()`` held (None: it did not within ``timeout_s``)."""
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout_s:
+        if predicate():
+            return time.monotonic() - t0
+        time.sleep(step_s)
+    return None
+
+
+@pytest.fixture
+def proxied() -> Iterator[tuple[Fleet, PlutoServer, FaultProxy]]:
+    """One virtual Pluto in real time behind a fault proxy."""
+    fleet = Fleet([(0.0, 0.0, 0.0)])
+    with (
+        PlutoServer(fleet, base_port=0) as server,
+        FaultProxy(("127.0.0.1", server.ports[0]), seed=1) as proxy,
+    ):
+        yield fleet, server, proxy
+
+
+def test_silent_path_is_noticed_and_nothing_stale_arrives_later(
+    proxied: tuple[Fleet, PlutoServer, FaultProxy],
+) -> None:
+    """A 3 s stall: dead within 1 s, no stale RC burst after it, back within 2 s, fresh sticks.
+
+    The old connection's RC frames held by the stalled path are discarded because the
+    link resets it (SO_LINGER 0); with a graceful close they would all arrive at once.
+    """
+    _, _, proxy = proxied
+    old = RcCommand.armed_neutral().with_sticks(roll=1400)
+    with DroneLink(proxy.address, FAST, initial_rc=RcCommand.disarmed()) as link:
+        link.set_rc(old)
+        assert _until(lambda: len(proxy.rc_frames()) > 20, 2.0) is not None
+        stalled_at = time.monotonic()
+        proxy.stall()
+        noticed = _until(lambda: not link.health.connected, 3.0)
+        assert noticed is not None
+        assert noticed <= 1.0
+        time.sleep(max(3.0 - (time.monotonic() - stalled_at), 0.0))
+        back_at = time.monotonic()
+        proxy.resume()
+        reconnected = _until(lambda: link.health.connected, 3.0)
+        assert reconnected is not None
+        assert reconnected <= 2.0
+        fresh = RcCommand.armed_neutral().with_sticks(pitch=1580)
+        link.set_rc(fresh)
+        time.sleep(0.5)
+        health = link.health
+    assert health.dead_connections >= 1
+    stale = proxy.rc_frames(conn=0, after_s=back_at)
+    assert len(stale) <= 1
+    newer = [d for d in proxy.rc_frames(after_s=back_at) if d.conn > 0]
+    assert newer, "no RC frame on the new connection"
+    allowed = {fresh.channels, RcCommand.armed_neutral().channels}
+    seen = {_sticks(d.payload) for d in newer}
+    assert old.channels not in seen
+    assert seen <= allowed | {RcCommand.disarmed().channels}
+
+
+def test_graceful_close_would_deliver_the_burst(
+    proxied: tuple[Fleet, PlutoServer, FaultProxy],
+) -> None:
+    """Control for the test above: the same stall with a graceful close delivers stale RC.
+
+    This is what the link did before it reset dead connections (202 frames after 3 s).
+    """
+    _, _, proxy = proxied
+    sock = socket.create_connection(("127.0.0.1", proxy.port))
+    frame = b"$M<\x10\xc8" + bytes(16)
+    frame += bytes((0x10 ^ 0xC8,))
+    for _ in range(5):
+        sock.sendall(frame)
+    assert _until(lambda: len(proxy.rc_frames()) >= 5, 1.0) is not None
+    proxy.stall()
+    for _ in range(90):
+        sock.sendall(frame)
+        time.sleep(0.01)
+    sock.settimeout(0.2)
+    with contextlib.suppress(TimeoutError):
+        while sock.recv(4096):  # read the acks: closing with unread data would reset
+            pass
+    sock.close()  # graceful: TCP still delivers what it holds
+    resumed = time.monotonic()
+    proxy.resume()
+    assert _until(lambda: len(proxy.rc_frames(after_s=resumed)) >= 90, 2.0) is not None
+
+
+def test_bogus_large_header_costs_under_a_tenth_of_a_second(
+    proxied: tuple[Fleet, PlutoServer, FaultProxy],
+) -> None:
+    """A v2 header announcing 4000 bytes (a Pluto never sends over 64) is dropped at once."""
+    _, _, proxy = proxied
+    with DroneLink(proxy.address, FAST) as link:
+        assert link.wait_for(lambda t: t.attitude is not None, 2.0)
+        times: list[float] = []
+        done = threading.Event()
+
+        def sample() -> None:
+            last = None
+            while not done.is_set():
+                att = link.telemetry.attitude
+                if att is not None and att.t_s != last:
+                    last = att.t_s
+                    times.append(att.t_s)
+                time.sleep(0.002)
+
+        watcher = threading.Thread(target=sample)
+        watcher.start()
+        time.sleep(0.5)
+        proxy.inject(b"$X>\x00\x6c\x00" + struct.pack("<H", 4000))
+        time.sleep(0.5)
+        proxy.inject(b"$M>\x3c\x6c")  # a v1 header within the bound: resync on its checksum
+        time.sleep(0.5)
+        done.set()
+        watcher.join()
+        oversize = link.health.bad_frames
+    gaps = [b - a for a, b in itertools.pairwise(times)]
+    assert max(gaps) <= 0.1
+    assert oversize >= 1
+
+
+def test_reset_connection_reconnects_and_drops_queued_commands(
+    proxied: tuple[Fleet, PlutoServer, FaultProxy], caplog: pytest.LogCaptureFixture
+) -> None:
+    """A reset (RST) reconnects within a second; one-shots queued meanwhile are dropped, logged."""
+    _, _, proxy = proxied
+    with DroneLink(proxy.address, FAST) as link:
+        proxy.stall()
+        assert _until(lambda: not link.health.connected, 2.0) is not None
+        with caplog.at_level(logging.WARNING, logger="navlab.msp"):
+            link.takeoff()  # queued while the link is down
+            proxy.resume()
+            proxy.reset()
+            assert _until(lambda: link.health.connected, 3.0) is not None
+        time.sleep(0.2)
+        health = link.health
+    assert health.dropped_commands >= 1
+    assert any("dropped 1 queued command (take-off)" in r.getMessage() for r in caplog.records)
+    takeoffs = [d for d in proxy.delivered if d.cmd == 217 and d.payload[:1] == b"\x01"]
+    assert not takeoffs
+
+
+def test_one_shot_queue_is_bounded(caplog: pytest.LogCaptureFixture) -> None:
+    """More queued one-shots than ``max_queued``: the oldest go, with a warning."""
+    session = MspSession(LinkConfig(max_queued=3, telemetry_per_cycle=0))
+    with caplog.at_level(logging.WARNING, logger="navlab.msp"):
+        for cmd in (101, 102, 105, 108, 109):
+            session.queue_request(cmd)
+    assert session.dropped_oneshots == 2
+    sent = [session.batch(float(t)) for t in range(5)]
+    requests = b"".join(sent)
+    assert b"$M<\x00\x65" not in requests  # 101 was dropped
+    assert "dropped the oldest (request STATUS)" in caplog.text
+
+
+def test_writer_fault_keeps_streaming_the_last_good_command(
+    proxied: tuple[Fleet, PlutoServer, FaultProxy],
+    monkeypatch: pytest.MonkeyPatch,
+    caplog: pytest.LogCaptureFixture,
+) -> None:
+    """A batch that raises: the last good command is streamed, one traceback, fault reported."""
+    _, _, proxy = proxied
+    good = RcCommand.disarmed().with_sticks(roll=1450)
+    with DroneLink(proxy.address, FAST) as link:
+        link.set_rc(good)
+        time.sleep(0.3)
+
+        def broken(now: float) -> bytes:
+            raise RuntimeError("bug in the batch")
+
+        with caplog.at_level(logging.ERROR, logger="navlab.msp"):
+            monkeypatch.setattr(link._session, "batch", broken)
+            start = time.monotonic()
+            time.sleep(0.5)
+            health = link.health
+            monkeypatch.undo()
+        frames = proxy.rc_frames(after_s=start + 0.05)
+    assert health.fault == "RuntimeError: bug in the batch"
+    assert health.faults >= 15
+    assert len([r for r in caplog.records if r.exc_info]) == 1
+    assert len(frames) >= 15  # about 45 Hz throughout
+    assert {_sticks(d.payload) for d in frames[: len(frames) // 2]} == {good.channels}
+
+
+@pytest.fixture
+def recording_server() -> Iterator[tuple[int, bytearray]]:
+    """A loopback peer that accepts, records what it receives and never answers."""
+    listener = socket.socket()
+    listener.bind(("127.0.0.1", 0))
+    listener.listen(4)
+    listener.settimeout(0.05)
+    got = bytearray()
+    stop = threading.Event()
+
+    def serve() -> None:
+        conns: list[socket.socket] = []
+        while not stop.is_set():
+            try:
+                conn, _ = listener.accept()
+                conn.settimeout(0.02)
+                conns.append(conn)
+            except TimeoutError:
+                pass
+            for c in conns:
+                with contextlib.suppress(TimeoutError, OSError):
+                    got.extend(c.recv(4096))
+        for c in conns:
+            c.close()
+
+    thread = threading.Thread(target=serve, daemon=True)
+    thread.start()
+    yield listener.getsockname()[1], got
+    stop.set()
+    thread.join()
+    listener.close()
+
+
+def test_non_msp_peer_never_gets_a_stick_command(recording_server: tuple[int, bytearray]) -> None:
+    """Take-off against a peer that does not answer MSP: an error, and no SET_RAW_RC sent."""
+    port, got = recording_server
+    link = DroneLink(f"127.0.0.1:{port}", LinkConfig(identify_timeout_s=0.5))
+    with pytest.raises(LinkUnreachableError, match="no stick command was sent"):
+        link.open()
+    time.sleep(0.1)
+    assert got, "the link sent nothing at all"
+    assert b"$M<\x10\xc8" not in got
