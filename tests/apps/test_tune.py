@@ -18,7 +18,7 @@ from __future__ import annotations
 import pytest
 
 from navlab.apps.flight_demo import paper_arena
-from navlab.apps.tune import TuneResult, run_relay, run_sweep, run_tune
+from navlab.apps.tune import TuneResult, design_rules, run_relay, run_sweep, run_tune
 from navlab.config import ArenaConfig
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(120)]
@@ -138,3 +138,18 @@ def test_iterative_tuner_converges_in_flight_z() -> None:
     assert 0.0 <= g.ki <= 2.0
     assert 0.0 <= g.kd <= 1.0
     assert flight.hold_rms_m <= 1.2 * z.default.hold_rms_m
+
+
+def test_rules_that_cannot_be_designed_are_reported_with_why(z_tune: TuneResult) -> None:
+    """A model rule without a model, or bad ultimate values: skipped with the reason, not lost."""
+    base = paper_arena().controller_config().z
+    gains, skipped = design_rules(["pd", "h2", "simc"], None, 1.0, 2.0, base)
+    assert set(gains) == {"pd"}
+    assert skipped == {
+        "h2": "no plant model: the fit to the relay record failed",
+        "simc": "no plant model: the fit to the relay record failed",
+    }
+    gains, skipped = design_rules(["classic_pid"], None, -1.0, 2.0, base)
+    assert not gains
+    assert "ku > 0" in skipped["classic_pid"]
+    assert z_tune.to_json()["axes"]["z"]["skipped"] == {}

@@ -8,7 +8,7 @@ import threading
 from collections.abc import Callable
 from pathlib import Path
 
-from navlab.errors import InputError
+from navlab.errors import InputError, NavlabError
 from navlab.files import write_atomic
 from navlab.sim import PlutoServer, SimParams
 from navlab.sim.fleet import grid_positions
@@ -86,13 +86,20 @@ def serve_simulated_drones(
 def _watch(
     world: World, server: PlutoServer, stop: threading.Event, say: Callable[[str], None] | None
 ) -> None:
-    """Report each drone's state changes (armed, airborne, landed, disarmed) until ``stop``."""
-    if say is None:
-        stop.wait()
-        return
+    """Report each drone's state changes (armed, airborne, landed, disarmed) until ``stop``.
+
+    Raises
+    ------
+    NavlabError
+        A server thread stopped (its reason is in the message and the log).
+    """
     armed = [False] * world.n
     airborne = [False] * world.n
     while not stop.wait(0.1):
+        if not server.running:
+            raise NavlabError(f"the virtual Pluto server stopped: {server.stopped_why}")
+        if say is None:
+            continue
         with server.lock:
             readouts = [world.readout(i) for i in range(world.n)]
         for i, r in enumerate(readouts):

@@ -14,6 +14,7 @@ through :func:`~navlab.runtime.realtime.fly_realtime` (drone 0 only).
 
 from __future__ import annotations
 
+import logging
 import math
 import threading
 from collections.abc import Callable, Sequence
@@ -68,6 +69,7 @@ __all__ = [
     "TuneResult",
     "default_iterative",
     "default_relay",
+    "design_rules",
     "output_unit",
     "run_relay",
     "run_sweep",
@@ -75,6 +77,8 @@ __all__ = [
     "save_gains",
     "tune_figures",
 ]
+
+_log = logging.getLogger(__name__)
 
 FloatArray = NDArray[np.float64]
 
@@ -124,6 +128,8 @@ class AxisTune:
     iterative : IterativeResult or None
     ultimate : RelayRun or None
         The relay run with the ultimate point the rules used.
+    skipped : dict of str to str
+        Rules asked for but not flown, with the reason (no model, a design that failed).
     """
 
     axis: str
@@ -135,6 +141,7 @@ class AxisTune:
     best: str
     iterative: IterativeResult | None = None
     ultimate: RelayRun | None = None
+    skipped: dict[str, str] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
         """The ``axes.AXIS`` object of ``navlab tune --json``.
@@ -168,6 +175,7 @@ class AxisTune:
                 "horizon_s": _r(self.model.horizon_s, 4),
             }
         out["rules"] = {name: f.to_json() for name, f in self.rules.items()}
+        out["skipped"] = dict(self.skipped)
         out["default"] = self.default.to_json()
         out["best"] = self.best
         if self.iterative is not None:
@@ -236,6 +244,43 @@ def _best(rules: dict[str, RuleFlight]) -> str:
     return min(pool, key=lambda f: f.metrics.iae if f.metrics else math.inf).name
 
 
+def design_rules(
+    rules: Sequence[str], model: PlantModel | None, ku: float, tu_s: float, base: PidGains
+) -> tuple[dict[str, PidGains], dict[str, str]]:
+    """Gains for each rule, and the rules that cannot be designed with the reason why.
+
+    Parameters
+    ----------
+    rules : sequence of str
+        :class:`TuningRule` values and the model-based designs (``MODEL_RULES``).
+    model : PlantModel or None
+        The plant fitted to the relay record (None: the fit failed).
+    ku, tu_s : float
+        The ultimate gain and period, s.
+    base : PidGains
+        The loop's current gains (limits and filters are kept).
+
+    Returns
+    -------
+    gains : dict of str to PidGains
+    skipped : dict of str to str
+        Rule → why it was not designed (never silently dropped).
+    """
+    gains: dict[str, PidGains] = {}
+    skipped: dict[str, str] = {}
+    for r in rules:
+        try:
+            if r in _MODEL_DESIGNS:
+                if model is None:
+                    raise ValueError("no plant model: the fit to the relay record failed")
+                gains[r] = _MODEL_DESIGNS[r](model, base)
+            else:
+                gains[r] = rule_gains(r, ku, tu_s, base)
+        except ValueError as err:
+            skipped[r] = str(err)
+    return gains, skipped
+
+
 def run_tune(
     arena: ArenaConfig,
     *,
@@ -250,6 +295,7 @@ def run_tune(
     iterative: dict[str, IterativeConfig] | None = None,
     stop: threading.Event | None = None,
     progress: Callable[[float, float, str], None] | None = None,
+    on_skip: Callable[[str, str, str], None] | None = None,
 ) -> TuneResult:
     """Tune the arena's drone 0, axis by axis; measure every rule against the defaults.
 
@@ -277,6 +323,10 @@ def run_tune(
     progress : callable, optional
         Called with (seconds flown, seconds expected, what is flying: "x: relay
         experiment", "x: step with the h2 gains", ...).
+    on_skip : callable, optional
+        Called with (axis, rule, reason) for each rule that cannot be flown (its design
+        failed, or it needs a model the fit did not give); also logged and listed in
+        :attr:`AxisTune.skipped`.
 
     Raises
     ------
@@ -328,26 +378,19 @@ def run_tune(
             exp = _relay_flight(flyer, config, axis, settings)
             run, (t, e, u, y) = _analyse_relay(exp)
             model = run.model
-            flights = {}
-            for r in chosen:
-                if r in _MODEL_DESIGNS:
-                    if model is None:
-                        continue
-                    try:
-                        gains = _MODEL_DESIGNS[r](model, base)
-                    except ValueError:
-                        continue
-                else:
-                    gains = rule_gains(r, run.ku, run.tu_s, base)
-                flights[r] = _step_flight(flyer, config, axis, r, gains)
+            designed, skipped = design_rules(chosen, model, run.ku, run.tu_s, base)
+            for r, why in skipped.items():
+                _log.warning("tune %s: rule %s not flown: %s", axis, r, why)
+                if on_skip is not None:
+                    on_skip(axis, r, why)
+            flights = {r: _step_flight(flyer, config, axis, r, g) for r, g in designed.items()}
             if not flights:
-                raise TuneError(
-                    f"relay on {axis}: no rule to fly (the model-based rules need a model, "
-                    "and the fit to the relay record failed)"
-                )
+                reasons = "; ".join(f"{r}: {why}" for r, why in skipped.items())
+                raise TuneError(f"relay on {axis}: no rule could be flown ({reasons})")
             results[axis] = AxisTune(
-                axis, run.relay, model, (t, e, u, y), flights, default, _best(flights), None, run
-            )
+                axis, run.relay, model, (t, e, u, y), flights, default, _best(flights), None, run,
+                skipped,
+            )  # fmt: skip
         if out is not None:
             for name, fig in tune_figures(results[axis], config, sim=sim).items():
                 figures.append(save_figure(fig, Path(out) / name))

@@ -92,6 +92,7 @@ def tune(
             result = run_tune(
                 arena, axes=axes, method=method.value, rules=rules, sim=sim, seed=seed, out=out,
                 base_dir=None if config is None else config.parent, stop=stop, progress=tick,
+                on_skip=lambda ax, r, why: say("tune", f"{ax}: rule {r} not flown: {why}"),
             )  # fmt: skip
         if save is not None:
             save_gains(save, result.best_gains())
@@ -119,4 +120,6 @@ def tune(
             table.add_row(
                 rname, f"{r['kp']:.4g}", f"{r['ki']:.4g}", f"{r['kd']:.4g}", hold, over, settle
             )
+        for rname, why in a.get("skipped", {}).items():
+            table.add_row(rname, "-", "-", "-", f"not flown: {why}", "", "")
         err_console.print(table)

@@ -92,6 +92,8 @@ class PlutoServer:
         self._peers: dict[socket.socket, str] = {}
         self._threads: list[threading.Thread] = []
         self.ports: list[int] = []
+        self.stopped_why: str | None = None
+        """Why the first server thread ended (None while all run)."""
 
     def start(self) -> Self:
         """Bind every port and start serving.
@@ -169,14 +171,33 @@ class PlutoServer:
         """Open client connections."""
         return len(self._clients)
 
+    @property
+    def running(self) -> bool:
+        """Every server thread is alive (False once one stopped, see :attr:`stopped_why`)."""
+        return bool(self._threads) and all(t.is_alive() for t in self._threads)
+
     def _net_loop(self) -> None:
+        why = "stopped"
+        try:
+            self._net_forever()
+        except Exception as err:  # logged with its traceback: a server must say why it stops
+            why = f"failed: {type(err).__name__}: {err}"
+            _log.exception("virtual Pluto network thread failed")
+        finally:
+            self.stopped_why = self.stopped_why or f"network thread {why}"
+            level = logging.INFO if self._stop.is_set() else logging.ERROR
+            _log.log(level, "virtual Pluto server: network thread %s", why)
+
+    def _net_forever(self) -> None:
         selector = self._selector
         assert selector is not None
         while not self._stop.is_set():
             try:
                 events = selector.select(timeout=0.05)
-            except (OSError, ValueError):
-                return
+            except (OSError, ValueError) as err:
+                if self._stop.is_set():
+                    return
+                raise RuntimeError(f"select failed: {err}") from err
             for key, _ in events:
                 sock = key.fileobj
                 assert isinstance(sock, socket.socket)
@@ -224,15 +245,39 @@ class PlutoServer:
         if not data:
             self._drop(conn)
             return
-        with self.lock:
-            reply = pluto.handle(data)
+        try:
+            with self.lock:
+                reply = pluto.handle(data)
+        except Exception:  # one client's bad bytes must not stop the others
+            _log.exception(
+                "drone %d: failed to handle bytes from %s: dropping it",
+                pluto.index,
+                self._peers.get(conn, "?"),
+            )
+            self._drop(conn)
+            return
         if reply:
             try:
                 conn.sendall(reply)
-            except OSError:
+            except OSError as err:
+                _log.info(
+                    "drone %d: client %s dropped: %s", pluto.index, self._peers.get(conn, "?"), err
+                )
                 self._drop(conn)
 
     def _sim_loop(self) -> None:
+        why = "stopped"
+        try:
+            self._sim_forever()
+        except Exception as err:
+            why = f"failed: {type(err).__name__}: {err}"
+            _log.exception("virtual Pluto simulation thread failed")
+        finally:
+            self.stopped_why = self.stopped_why or f"simulation thread {why}"
+            level = logging.INFO if self._stop.is_set() else logging.ERROR
+            _log.log(level, "virtual Pluto server: simulation thread %s", why)
+
+    def _sim_forever(self) -> None:
         t0 = time.monotonic() - self.backend.time_s
         while not self._stop.wait(0.002):
             target = time.monotonic() - t0
