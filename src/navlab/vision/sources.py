@@ -6,12 +6,23 @@ a string, as ``navlab detect SOURCE`` does: a camera index (``0``) or device
 (``/dev/video0``), a video file, an image file, a folder of images, or a glob. The
 simulator's camera implements the same :class:`FrameSource` protocol in
 :mod:`navlab.sim`.
+
+A camera can hang: ``cv2.VideoCapture.read()`` has no timeout, and a blocked C call
+also blocks Ctrl-C. :class:`FrameGrabber` reads any source in its own thread and
+hands out the newest frame with a timeout, so a real-time loop keeps running (and
+can land the drones) while the camera is stalled. :class:`CameraSource` checks what
+the driver accepted of the requested settings (:attr:`CameraSource.delivered`,
+:attr:`CameraSource.warnings`) and stamps frames at capture: the driver's buffer
+timestamp where it is on the monotonic clock (V4L2), else the moment ``grab()``
+returned, before decoding.
 """
 
 from __future__ import annotations
 
 import glob
+import logging
 import math
+import threading
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -24,11 +35,14 @@ from numpy.typing import NDArray
 
 from navlab.errors import InputError
 
+_log = logging.getLogger(__name__)
+
 __all__ = [
     "IMAGE_SUFFIXES",
     "VIDEO_SUFFIXES",
     "CameraSource",
     "Frame",
+    "FrameGrabber",
     "FrameSource",
     "ImageFilesSource",
     "VideoFileSource",
@@ -149,22 +163,64 @@ class CameraSource(_Iterable):
         if not self._cap.isOpened():
             self._cap.release()
             raise InputError(f"cannot open camera {device!r}: no such device, or it is busy")
+        self.warnings: list[str] = []
         if mjpg:
-            self._cap.set(cv2.CAP_PROP_FOURCC, cv2.VideoWriter.fourcc(*"MJPG"))
+            self._apply(cv2.CAP_PROP_FOURCC, cv2.VideoWriter.fourcc(*"MJPG"), "MJPG")
         if width:
-            self._cap.set(cv2.CAP_PROP_FRAME_WIDTH, width)
+            self._apply(cv2.CAP_PROP_FRAME_WIDTH, width, "width")
         if height:
-            self._cap.set(cv2.CAP_PROP_FRAME_HEIGHT, height)
+            self._apply(cv2.CAP_PROP_FRAME_HEIGHT, height, "height")
         if fps:
-            self._cap.set(cv2.CAP_PROP_FPS, fps)
+            self._apply(cv2.CAP_PROP_FPS, fps, "fps")
         if exposure is not None:
-            self._cap.set(cv2.CAP_PROP_AUTO_EXPOSURE, 1)  # V4L2: 1 = manual
-            self._cap.set(cv2.CAP_PROP_EXPOSURE, exposure)
-        reported = float(self._cap.get(cv2.CAP_PROP_FPS) or 0.0)
-        self.fps = fps or (reported if reported > 0 else 30.0)
+            self._apply(cv2.CAP_PROP_AUTO_EXPOSURE, 1, "manual exposure")  # V4L2: 1 = manual
+            self._apply(cv2.CAP_PROP_EXPOSURE, exposure, "exposure")
+        self.delivered = self._read_back()
+        for name, want in (("width", width), ("height", height), ("fps", fps)):
+            got = self.delivered[name]
+            if want and got and abs(float(got) - float(want)) > 0.01 * float(want):
+                self.warnings.append(f"asked for {name} {want:g}, the camera delivers {got:g}")
+        if mjpg and self.delivered["fourcc"] not in ("MJPG", ""):
+            self.warnings.append(f"asked for MJPG, the camera delivers {self.delivered['fourcc']}")
+        for warning in self.warnings:
+            _log.warning("camera %s: %s", device, warning)
+        reported = float(self.delivered["fps"] or 0.0)
+        self.fps = reported if reported > 0 else (fps or 30.0)
         self._seq = 0
         self._dropped = 0
         self._last_t: float | None = None
+        self.timestamps = "grab"
+        """Where frame times come from: ``"driver"`` (buffer timestamps) or ``"grab"``."""
+
+    def _apply(self, prop: int, value: float, name: str) -> None:
+        if not self._cap.set(prop, value):
+            self.warnings.append(f"the driver refused {name} ({value:g})")
+
+    def _read_back(self) -> dict[str, Any]:
+        def get(prop: int) -> float:
+            value = float(self._cap.get(prop) or 0.0)
+            return value if math.isfinite(value) else 0.0
+
+        code = int(get(cv2.CAP_PROP_FOURCC))
+        fourcc = "".join(chr((code >> (8 * k)) & 0xFF) for k in range(4)).strip("\x00 ")
+        return {
+            "width": int(get(cv2.CAP_PROP_FRAME_WIDTH)),
+            "height": int(get(cv2.CAP_PROP_FRAME_HEIGHT)),
+            "fps": get(cv2.CAP_PROP_FPS),
+            "fourcc": fourcc,
+            "exposure": get(cv2.CAP_PROP_EXPOSURE),
+            "auto_exposure": get(cv2.CAP_PROP_AUTO_EXPOSURE),
+        }
+
+    def describe(self) -> str:
+        """What the camera actually delivers, in one line (and any refused setting)."""
+        d = self.delivered
+        text = (
+            f"{self.device}: {d['width']}×{d['height']} at {d['fps']:g} fps, "
+            f"{d['fourcc'] or 'unknown format'}, exposure {d['exposure']:g} "
+            f"(auto {d['auto_exposure']:g}), timestamps from {self.timestamps}"
+        )
+        return text + "".join(f"; {w}" for w in self.warnings)
 
     @property
     def dropped(self) -> int:
@@ -172,9 +228,22 @@ class CameraSource(_Iterable):
         return self._dropped
 
     def read(self) -> Frame | None:
-        """Grab the next frame (None if the camera stopped delivering)."""
-        ok, image = self._cap.read()
-        t = time.monotonic()
+        """Grab the next frame (None if the camera stopped delivering); blocks, no timeout.
+
+        Use a :class:`FrameGrabber` where a hung camera must not block the caller.
+        """
+        if not self._cap.grab():
+            return None
+        t_grab = time.monotonic()
+        driver = float(self._cap.get(cv2.CAP_PROP_POS_MSEC) or 0.0) / 1e3
+        # V4L2 buffers carry CLOCK_MONOTONIC capture times; trust them only when they are.
+        if 0.0 < t_grab - driver < 1.0:
+            t = driver
+            self.timestamps = "driver"
+        else:
+            t = t_grab
+            self.timestamps = "grab"
+        ok, image = self._cap.retrieve()
         if not ok or image is None:
             return None
         if self._last_t is not None:
@@ -307,6 +376,93 @@ class ImageFilesSource(_Iterable):
 
     def close(self) -> None:
         """Nothing to release."""
+
+
+class FrameGrabber:
+    """Reads a source in its own thread; :meth:`get` hands out the newest frame, with a timeout.
+
+    Frames the consumer did not take before a newer one arrived are dropped (counted
+    in :attr:`dropped`): a real-time loop wants the newest image, not a backlog. A
+    source that hangs (a camera whose driver stopped) blocks only the grabber thread.
+
+    Parameters
+    ----------
+    source : FrameSource
+    name : str
+        For the thread and log lines.
+    """
+
+    def __init__(self, source: FrameSource, *, name: str = "camera") -> None:
+        self.source = source
+        self.name = name
+        self._cond = threading.Condition()
+        self._frame: Frame | None = None
+        self._ended = False
+        self._error: BaseException | None = None
+        self._skipped = 0
+        self._stop = threading.Event()
+        self.last_frame_at: float | None = None
+        """``time.monotonic()`` when the newest frame arrived (None before the first)."""
+        self._thread = threading.Thread(target=self._run, name=f"grab {name}", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        try:
+            while not self._stop.is_set():
+                frame = self.source.read()
+                with self._cond:
+                    if frame is None:
+                        self._ended = True
+                        self._cond.notify_all()
+                        return
+                    if self._frame is not None:
+                        self._skipped += 1
+                    self._frame = frame
+                    self.last_frame_at = time.monotonic()
+                    self._cond.notify_all()
+        except BaseException as err:  # reported to the consumer by get()
+            _log.error("frame source %s failed: %s", self.name, err)
+            with self._cond:
+                self._error = err
+                self._ended = True
+                self._cond.notify_all()
+
+    @property
+    def ended(self) -> bool:
+        """The source ended (or failed) and every frame was taken."""
+        with self._cond:
+            return self._ended and self._frame is None
+
+    @property
+    def dropped(self) -> int:
+        """Frames the source dropped plus frames replaced before they were taken."""
+        return self.source.dropped + self._skipped
+
+    def get(self, timeout_s: float) -> Frame | None:
+        """The newest frame not yet taken, waiting up to ``timeout_s`` (None: none came).
+
+        Raises
+        ------
+        Exception
+            What the source raised, once its frames are taken.
+        """
+        deadline = time.monotonic() + timeout_s
+        with self._cond:
+            while self._frame is None and not self._ended:
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    return None
+                self._cond.wait(remaining)
+            frame, self._frame = self._frame, None
+            if frame is None and self._error is not None:
+                raise self._error
+            return frame
+
+    def close(self) -> None:
+        """Stop grabbing and close the source (a thread stuck in a hung read is abandoned)."""
+        self._stop.set()
+        self.source.close()
+        self._thread.join(timeout=0.5)
 
 
 def open_source(spec: str, *, fps: float | None = None, **camera_options: Any) -> FrameSource:
