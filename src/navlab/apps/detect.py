@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -11,11 +12,11 @@ import cv2
 import numpy as np
 
 from navlab.config import marker_sizes
-from navlab.errors import InputError
+from navlab.errors import InputError, NavlabError
 from navlab.files import write_atomic
 from navlab.vision.calibration import read_camera_info
 from navlab.vision.localize import MarkerLocalizer
-from navlab.vision.sources import Frame, open_source
+from navlab.vision.sources import CameraSource, Frame, FrameGrabber, FrameSource, open_source
 from navlab.vision.whycon import MarkerDetection, WhyconConfig, WhyconDetector
 
 __all__ = ["DetectResult", "annotate", "run_detect"]
@@ -27,10 +28,19 @@ class DetectResult:
 
     frames: tuple[dict[str, Any], ...]
     dropped: int
+    camera: dict[str, Any] | None = None
 
     def to_json(self) -> dict[str, Any]:
-        """``{"frames": [{"seq", "t", "markers": [...]}], "dropped"}``."""
-        return {"frames": list(self.frames), "dropped": self.dropped}
+        """``{"frames": [{"seq", "t", "markers": [...]}], "dropped"}``, and ``"camera"``.
+
+        ``camera`` (live cameras only) is what the camera actually delivers: ``width``,
+        ``height``, ``fps``, ``fourcc``, ``exposure``, ``auto_exposure`` and the
+        ``warnings`` about settings it refused.
+        """
+        out: dict[str, Any] = {"frames": list(self.frames), "dropped": self.dropped}
+        if self.camera is not None:
+            out["camera"] = self.camera
+        return out
 
 
 def annotate(
@@ -59,6 +69,8 @@ def run_detect(
     identity_bits: int = 0,
     max_frames: int | None = None,
     annotate_path: Path | None = None,
+    stall_timeout_s: float = 2.0,
+    on_camera: Callable[[str], None] | None = None,
 ) -> DetectResult:
     """Detect markers in every frame of ``source``.
 
@@ -80,12 +92,19 @@ def run_detect(
         Stop after this many frames (at least 1).
     annotate_path : Path, optional
         Write the last frame here with its detections drawn.
+    stall_timeout_s : float
+        A camera that delivers no frame for this long is an error, s.
+    on_camera : callable, optional
+        Called once with what a camera actually delivers (resolution, rate, format,
+        exposure, refused settings), before the first frame.
 
     Raises
     ------
     InputError
         Unreadable source or calibration, a bad marker size, bit count or frame count
         (the message names the option).
+    NavlabError
+        A camera stopped delivering frames.
     """
     marker = marker_sizes(outer_m, inner_m)
     if identity_bits != 0 and not 2 <= identity_bits <= 16:
@@ -101,8 +120,15 @@ def run_detect(
     )
     frames: list[dict[str, Any]] = []
     last: tuple[Frame, tuple[MarkerDetection, ...]] | None = None
-    with contextlib.closing(open_source(source)) as src:
-        for frame in src:
+    camera_info: dict[str, Any] | None = None
+    with contextlib.closing(open_source(source)) as opened:
+        src: FrameSource | FrameGrabber = opened
+        if isinstance(opened, CameraSource):
+            camera_info = {**opened.delivered, "warnings": list(opened.warnings)}
+            if on_camera is not None:
+                on_camera(opened.describe())
+            src = FrameGrabber(opened, name=str(opened.device))
+        for frame in _frames(src, stall_timeout_s):
             if localizer is not None and (frame.image.shape[1], frame.image.shape[0]) != (
                 localizer.camera.width,
                 localizer.camera.height,
@@ -140,4 +166,24 @@ def run_detect(
         if not ok:
             raise InputError(f"--annotate {annotate_path}: cannot write that image format")
         write_atomic(annotate_path, data.tobytes())
-    return DetectResult(tuple(frames), dropped)
+    return DetectResult(tuple(frames), dropped, camera_info)
+
+
+def _frames(src: FrameSource | FrameGrabber, stall_timeout_s: float) -> Iterator[Frame]:
+    """Every frame of a file source; the newest frames of a grabbed camera, with a watchdog."""
+    if not isinstance(src, FrameGrabber):
+        yield from src
+        return
+    try:
+        while True:
+            frame = src.get(stall_timeout_s)
+            if frame is None:
+                if src.ended:
+                    return
+                raise NavlabError(
+                    f"camera {src.name} delivered no frame for {stall_timeout_s:g} s: "
+                    "is it unplugged, or used by another program?"
+                )
+            yield frame
+    finally:
+        src.close()

@@ -15,6 +15,7 @@ from navlab.cli._common import (
     ensure_kernels,
     err_console,
     run,
+    say,
     size_option,
 )
 
@@ -59,6 +60,7 @@ def detect(
             identity_bits=bits,
             max_frames=frames,
             annotate_path=annotate,
+            on_camera=lambda text: say("camera", text, quiet=as_json),
         )
 
     result = run(go)
