@@ -155,6 +155,9 @@ _PHASES = {
     "land": "landing",
     "abort": "landing (stopped)",
     "done": "landed",
+    "camera_stalled": "camera stalled: holding, then landing",
+    "link_lost": "link lost: the drone's failsafe lands it",
+    "emergency": "EMERGENCY STOP: motors cut",
 }
 
 

@@ -18,8 +18,8 @@ from navlab.cli._common import (
     progress,
     run,
     say,
-    stop_on_signals,
 )
+from navlab.cli._interrupts import flight_interrupts
 
 if TYPE_CHECKING:
     from navlab.missions import MissionEvent
@@ -44,55 +44,87 @@ def fly(
         ),
     ] = 300.0,
     seed: Annotated[int, typer.Option("--seed", help="Simulator seed (--sim).")] = 0,
+    camera_stall: Annotated[
+        float | None,
+        typer.Option(
+            "--sim-camera-stall",
+            help="With --sim: the simulated camera hangs after this many seconds (rehearse "
+            "a camera that stops delivering frames).",
+            callback=positive("--sim-camera-stall"),
+        ),
+    ] = None,
     as_json: JsonFlag = False,
 ) -> None:
     """Fly a mission in real time: real drones from the arena file, or with --sim the virtual ones.
 
-    Events (armed, airborne, waypoints, landing, link lost/back) are printed as they
-    happen. Ctrl-C lands every drone and disarms it.
+    Events (armed, airborne, waypoints, landing, link lost/back, camera stalled) are
+    printed as they happen. Ctrl-C lands every drone and disarms it; a second Ctrl-C,
+    the e key or SIGUSR1 cuts every motor at once (emergency stop). An interrupted
+    flight exits with code 130.
     """
-    from navlab.config import load_arena
-    from navlab.missions import MissionSpec, load_mission
+    from navlab.errors import InputError
     from navlab.runtime.realtime import fly_realtime
 
-    stop = stop_on_signals("landing every drone, then disarming")
+    if camera_stall is not None and not sim:
+        run(lambda: _refuse(InputError("--sim-camera-stall: only with --sim")))
+    with flight_interrupts("landing every drone, then disarming") as irq:
 
-    def go() -> Any:
-        arena = load_arena(config)
-        spec = MissionSpec.hover() if mission is None else load_mission(mission)
-        starts = [d.start_m for d in arena.drones]
-        missions = [spec.offset(s[0] - starts[0][0], s[1] - starts[0][1], 0.0) for s in starts]
-        ensure_kernels()
-        limit = min(seconds, spec.max_duration_s)
-        expected = spec.expected_duration_s()
-        where = "virtual drones (simulator, real time)" if sim else "real drones"
-        say(
-            "fly",
-            f"{len(missions)} {where} from {config}, mission {spec.name!r}: about "
-            f"{expected:.0f} s, landing after {limit:.0f} s at the latest; "
-            "Ctrl-C lands",
-        )
-        with progress("flying", enabled=True, clock="") as tick:
+        def go() -> Any:
+            arena, missions, limit, expected = _plan(config, mission, seconds, sim)
+            with progress("flying", enabled=True, clock="") as tick:
 
-            def on_event(i: int, e: MissionEvent) -> None:
-                if err_console.is_terminal:  # the bar shows the phase; a log has the lines
-                    tick(e.t_s, 0.0, event_phase(e))
-                err_console.print(event_line(i, e), highlight=False)
+                def on_event(i: int, e: MissionEvent) -> None:
+                    if err_console.is_terminal:  # the bar shows the phase; a log has the lines
+                        tick(e.t_s, 0.0, event_phase(e))
+                    err_console.print(event_line(i, e), highlight=False)
 
-            return fly_realtime(
-                arena,
-                missions,
-                sim=sim,
-                base_dir=config.parent,
-                seed=seed,
-                max_seconds=limit,
-                stop=stop,
-                progress=lambda t: tick(t, expected),
-                on_event=on_event,
-            )
+                return fly_realtime(
+                    arena,
+                    missions,
+                    sim=sim,
+                    base_dir=config.parent,
+                    seed=seed,
+                    max_seconds=limit,
+                    stop=irq.stop,
+                    emergency=irq.emergency,
+                    progress=lambda t: tick(t, expected),
+                    on_event=on_event,
+                    sim_camera_stall_s=camera_stall,
+                )
 
-    result = run(go)
-    summary = result.to_json()
+        result = run(go)
+    _report(result.to_json(), as_json=as_json)
+
+
+def _refuse(err: Exception) -> None:
+    raise err
+
+
+def _plan(
+    config: Path, mission: Path | None, seconds: float, sim: bool
+) -> tuple[Any, list[Any], float, float]:
+    """The arena, one mission per drone, the time limit and the expected duration (s)."""
+    from navlab.config import load_arena
+    from navlab.missions import MissionSpec, load_mission
+
+    arena = load_arena(config)
+    spec = MissionSpec.hover() if mission is None else load_mission(mission)
+    starts = [d.start_m for d in arena.drones]
+    missions = [spec.offset(s[0] - starts[0][0], s[1] - starts[0][1], 0.0) for s in starts]
+    ensure_kernels()
+    limit = min(seconds, spec.max_duration_s)
+    expected = spec.expected_duration_s()
+    where = "virtual drones (simulator, real time)" if sim else "real drones"
+    say(
+        "fly",
+        f"{len(missions)} {where} from {config}, mission {spec.name!r}: about "
+        f"{expected:.0f} s, landing after {limit:.0f} s at the latest; Ctrl-C lands, "
+        "Ctrl-C again or e cuts the motors",
+    )
+    return arena, missions, limit, expected
+
+
+def _report(summary: dict[str, Any], *, as_json: bool) -> None:
     if as_json:
         emit(summary)
     else:
@@ -109,5 +141,22 @@ def fly(
             f"({summary['dropped']} dropped); hold RMS "
             f"{'-' if hold is None else f'{100 * hold:.1f} cm'}; {landed}",
         )
+    if summary["emergency"] or summary["interrupted"]:
+        if not as_json:
+            why = "emergency stop: motors cut" if summary["emergency"] else "interrupted"
+            say("fly", f"{why} (exit code 130)")
+        raise typer.Exit(130)
     if not all(summary["landed"]) or any(summary["link_lost"]):
+        raise typer.Exit(1)
+    cut_short = [
+        (i, why)
+        for i, (ok, why) in enumerate(
+            zip(summary["completed"], summary["land_reason"], strict=True)
+        )
+        if not ok and why != "time"
+    ]
+    if cut_short:  # a safety landing: the flight did not do what it was asked
+        if not as_json:
+            for i, why in cut_short:
+                say("fly", f"drone {i}: mission cut short ({why or 'not flown'})")
         raise typer.Exit(1)

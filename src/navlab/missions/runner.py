@@ -106,6 +106,14 @@ class EventKind(StrEnum):
     """The drone's MSP link dropped (real-time runs)."""
     LINK_BACK = "link_back"
     """The drone's MSP link reconnected (real-time runs)."""
+    LINK_FAULT = "link_fault"
+    """The link's writer failed internally and streamed its last good command (real time)."""
+    CAMERA_STALLED = "camera_stalled"
+    """No frame from the camera for longer than its timeout (real-time runs)."""
+    CAMERA_BACK = "camera_back"
+    """Frames arrive again after a stall (real-time runs)."""
+    EMERGENCY = "emergency"
+    """Emergency stop: the motors were cut (disarm) wherever the drone was."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -190,6 +198,7 @@ class MissionRunner:
         self._hold_from_s: float | None = None
         self._lost_at_s = 0.0
         self._complete = False
+        self._plan_done = False
         self._land_reason: str | None = None
         self._events: list[MissionEvent] = []
         self._new: list[MissionEvent] = []
@@ -203,6 +212,11 @@ class MissionRunner:
     def phase(self) -> Phase:
         """The current phase."""
         return self._phase
+
+    @property
+    def completed(self) -> bool:
+        """Every waypoint was reached and held (not cut short by safety, a stop or time)."""
+        return self._plan_done
 
     @property
     def done(self) -> bool:
@@ -371,9 +385,11 @@ class MissionRunner:
                 self._goto(t_s, self._index + 1)
                 self._check_reached(t_s, position)
             elif self._spec.land_at_end:
+                self._plan_done = True
                 self._begin_land(t_s, "mission complete")
                 return None
             else:
+                self._plan_done = True
                 self._complete = True
                 self._hold_from_s = None
                 self._event(t_s, EventKind.COMPLETE, f"holding at waypoint {self._index}")

@@ -126,6 +126,7 @@ class DroneLink:
         self._lock = threading.RLock()
         self._changed = threading.Condition(self._lock)
         self._stop = threading.Event()
+        self._emergency = threading.Event()
         self._transport: Transport | None = None
         self._session = MspSession(
             self.config, initial_rc, name=str(self.address), rc_enabled=False
@@ -204,12 +205,35 @@ class DroneLink:
             self._shutdown()
             return
         try:
-            if land and self.connected and self._maybe_armed():
+            if land and not self._emergency.is_set() and self.connected and self._maybe_armed():
                 self._land_and_wait(self.config.land_timeout_s)
             self.set_rc(self._disarmed())
             self._stop.wait(self.config.disarm_hold_s)
         finally:
             self._shutdown()
+
+    def emergency_stop(self) -> None:
+        """Cut the motors now: disarm frames from the next writer tick, nothing queued sent.
+
+        Safe to call from any thread (a signal handler, a key reader). A landing in
+        progress is abandoned (:meth:`wait_for` returns at once) and :meth:`close` no
+        longer lands; the drone falls from where it is.
+        """
+        if not self.config.stream_rc or self._emergency.is_set():
+            return
+        with self._lock:
+            session = self._session
+            session.landing = False
+            session.drop_queued("by the emergency stop")
+            session.set_rc(self._disarmed())
+            self._emergency.set()
+            self._changed.notify_all()
+        _log.warning("link %s: EMERGENCY STOP: motors cut (disarm)", self.address)
+
+    @property
+    def emergency(self) -> bool:
+        """:meth:`emergency_stop` was called."""
+        return self._emergency.is_set()
 
     def _shutdown(self) -> None:
         self._closed = True
@@ -277,6 +301,8 @@ class DroneLink:
         with self._lock:
             base = self._session.rc if rc is None else rc
             new = base.with_sticks(roll=roll, pitch=pitch, throttle=throttle, yaw=yaw)
+            if self._emergency.is_set() and new.arm_switch:
+                return self._session.rc  # after an emergency stop nothing re-arms the drone
             self._session.set_rc(new)
             return new
 
@@ -285,9 +311,11 @@ class DroneLink:
             raise LinkError(f"link to {self.address} is a read-only monitor (stream_rc=False)")
 
     def send(self, message: Message) -> None:
-        """Queue one message (sent once, in the next free writer slot)."""
+        """Queue one message (sent once, in the next free writer slot; none after an emergency)."""
         self._require_stream()
         with self._lock:
+            if self._emergency.is_set() and isinstance(message, SetCommand):
+                return
             self._session.queue_message(message)
 
     def query(self, cmd: MspId | int, timeout_s: float = 1.0) -> Message | RawMessage:
@@ -421,7 +449,7 @@ class DroneLink:
                 if predicate(self._session.telemetry):
                     return True
                 remaining = deadline - self._clock()
-                if remaining <= 0 or self._stop.is_set():
+                if remaining <= 0 or self._stop.is_set() or self._emergency.is_set():
                     return False
                 self._changed.wait(min(remaining, 0.05))
 

@@ -45,7 +45,7 @@ from navlab.runtime._drone_command import CommandLink, DroneCommand, DroneContro
 from navlab.runtime._flight_config import FlightConfig
 from navlab.vision.localize import MarkerLocalizer, MarkerObservation
 from navlab.vision.sources import Frame
-from navlab.vision.whycon import WhyconConfig, WhyconDetector
+from navlab.vision.whycon import MarkerDetection, WhyconConfig, WhyconDetector
 
 __all__ = [
     "COMPUTE_STAGES",
@@ -217,14 +217,37 @@ class Pipeline:
         now_s : float, optional
             Current time on that clock for link-health checks (default ``frame.t_s``).
         """
-        cfg = self.config
-        now = frame.t_s if now_s is None else now_s
         t0 = time.perf_counter()
         detections = self.detector.detect(frame.image)
+        return self._step(frame.t_s, frame.seq, detections, telemetry, now_s=now_s, t0=t0)
+
+    def coast(
+        self, t_s: float, telemetry: Sequence[Telemetry | None], *, now_s: float | None = None
+    ) -> FrameResult:
+        """Run the loop without a frame (the camera is late or stalled).
+
+        Estimators predict, missions and their safety rules run (a drone whose marker
+        is not seen holds, then lands), commands are produced as after a frame without
+        detections. ``seq`` of the result is -1.
+        """
+        return self._step(t_s, -1, (), telemetry, now_s=now_s, t0=time.perf_counter())
+
+    def _step(
+        self,
+        t_s: float,
+        seq: int,
+        detections: tuple[MarkerDetection, ...],
+        telemetry: Sequence[Telemetry | None],
+        *,
+        now_s: float | None,
+        t0: float,
+    ) -> FrameResult:
+        cfg = self.config
+        now = t_s if now_s is None else now_s
         observations = self.localizer.locate_all(detections)
         t1 = time.perf_counter()
 
-        predicted = np.array([e.predicted(frame.t_s).position_m for e in self.estimators])
+        predicted = np.array([e.predicted(t_s).position_m for e in self.estimators])
         sigma = np.array([float(np.max(e.state().position_sigma_m)) for e in self.estimators])
         if observations:
             observed = np.array([o.position_world_m for o in observations])
@@ -244,17 +267,17 @@ class Pipeline:
                 if sample.t_s > self._last_alt_t[i]:
                     self._last_alt_t[i] = sample.t_s
                     if self._airborne(i):
-                        est.update_altitude(frame.t_s, sample.value.altitude_m)
+                        est.update_altitude(t_s, sample.value.altitude_m)
             k = chosen[i]
             if k is not None:
                 obs = observations[k]
-                est.update_camera(self._measurement(frame.t_s, obs))
+                est.update_camera(self._measurement(t_s, obs))
                 observed_m.append(obs.position_world_m)
             else:
-                est.predict(frame.t_s)
+                est.predict(t_s)
                 observed_m.append(None)
             states.append(est.state())
-            control_states.append(est.predicted(frame.t_s + cfg.act_delay_s))
+            control_states.append(est.predicted(t_s + cfg.act_delay_s))
         t3 = time.perf_counter()
 
         drones: list[DroneFrame] = []
@@ -262,7 +285,7 @@ class Pipeline:
         for i, mission in enumerate(self.missions):
             tel = telemetry[i] if i < len(telemetry) else None
             command, out = self._command(
-                i, frame.t_s, now=now, state=states[i], control_state=control_states[i], tel=tel
+                i, t_s, now=now, state=states[i], control_state=control_states[i], tel=tel
             )
             commands.append(command)
             drones.append(
@@ -287,7 +310,7 @@ class Pipeline:
             "control": t4 - t3,
             "encode": t5 - t4,
         }
-        return FrameResult(frame.seq, frame.t_s, tuple(drones), len(detections), timing)
+        return FrameResult(seq, t_s, tuple(drones), len(detections), timing)
 
     # -- internals ---------------------------------------------------------------------
     def _measurement(self, t_s: float, obs: MarkerObservation) -> CameraMeasurement:

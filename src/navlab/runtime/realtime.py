@@ -8,15 +8,29 @@ serve``'s :class:`~navlab.sim.server.PlutoServer` (in-process, 127.0.0.1 ports),
 source and the address of each link differ between the two.
 
 Every link is closed with the safe sequence (neutral, land, disarm) however the run
-ends: mission done, Ctrl-C, an exception.
+ends: mission done, Ctrl-C, an exception. What happens when things go wrong:
+
+* **a camera that hangs**: frames are grabbed in their own thread
+  (:class:`~navlab.vision.sources.FrameGrabber`); while none arrives the loop keeps
+  running every ``tick_s`` without one (:meth:`Pipeline.coast`): the drones hold,
+  then land by the safety rules (marker lost), and ``stop`` is still honoured, so
+  Ctrl-C lands them within a bounded time. A stall beyond ``camera_timeout_s`` is
+  reported (``camera_stalled``, ``camera_back``);
+* **a link that dies**: each :class:`DroneLink` notices silence, resets and reconnects
+  (``link_lost``, ``link_back``); meanwhile the drone's telemetry ages and its mission's
+  safety lands it if the outage outlasts the telemetry timeout;
+* **an internal link fault** is reported (``link_fault``) and lands that drone;
+* **emergency stop** (``emergency`` set: a second Ctrl-C, the ``e`` key, SIGUSR1): every
+  link cuts its motors at once (disarm), even while the run is landing or closing.
 """
 
 from __future__ import annotations
 
 import contextlib
+import math
 import threading
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Any
@@ -27,7 +41,7 @@ from numpy.typing import NDArray
 from navlab.config import ArenaConfig
 from navlab.control.response import rms
 from navlab.errors import InputError
-from navlab.missions import EventKind, MissionEvent, MissionSpec
+from navlab.missions import Action, EventKind, MissionEvent, MissionSpec
 from navlab.msp import DroneLink, LinkConfig, Telemetry
 from navlab.runtime.flight import flight_config, flight_link_config
 from navlab.runtime.flight_metrics import hold_mask
@@ -39,84 +53,15 @@ from navlab.runtime.pipeline import (
     Pipeline,
     deliver,
 )
+from navlab.runtime.sim_camera import SimulatedCamera
 from navlab.sim.render import Renderer
 from navlab.sim.server import PlutoServer
 from navlab.sim.world import World
-from navlab.vision.sources import Frame, FrameSource, open_source
+from navlab.vision.sources import Frame, FrameGrabber, FrameSource, open_source
 
-__all__ = ["RealtimeResult", "SimulatedCamera", "fly_realtime"]
+__all__ = ["LAND_GRACE_S", "RealtimeResult", "SimulatedCamera", "fly_realtime"]
 
 FloatArray = NDArray[np.float64]
-
-
-class SimulatedCamera:
-    """A frame source that renders a real-time simulated world at the camera's rate.
-
-    Frames are stamped with ``time.monotonic()`` at the instant the scene is taken (the
-    clock the TCP links stamp telemetry with), and carry the world's truth for
-    evaluation (:attr:`last_truth`).
-
-    Parameters
-    ----------
-    world : World
-        Advanced in real time by a :class:`PlutoServer`.
-    lock : threading.Lock
-        The server's lock around the world.
-    renderer : Renderer
-    seed : int
-        Camera noise seed.
-    """
-
-    def __init__(
-        self, world: World, lock: threading.Lock, renderer: Renderer, *, seed: int = 0
-    ) -> None:
-        self.world = world
-        self.lock = lock
-        self.renderer = renderer
-        self.period_s = 1.0 / renderer.camera.fps
-        self._rng = np.random.default_rng(seed)
-        self._seq = 0
-        self._next = time.monotonic()
-        self._dropped = 0
-        self.last_truth: FloatArray = np.zeros((world.n, 3))
-        self.last_sim_time_s = 0.0
-
-    @property
-    def dropped(self) -> int:
-        """Frame periods skipped because the loop fell behind."""
-        return self._dropped
-
-    def read(self) -> Frame | None:
-        """Wait for the next frame period, then take the scene and render it."""
-        now = time.monotonic()
-        if now < self._next:
-            time.sleep(self._next - now)
-        else:
-            late = int((now - self._next) / self.period_s)
-            self._dropped += late
-            self._seq += late
-            self._next += late * self.period_s
-        self._next += self.period_s
-        with self.lock:
-            t = time.monotonic()
-            scene = self.world.scene()
-            self.last_truth = self.world.marker_positions().copy()
-            self.last_sim_time_s = self.world.time_s
-        image = self.renderer.render(scene, self._rng).image
-        frame = Frame(image, self._seq, t, "simulated camera")
-        self._seq += 1
-        return frame
-
-    def close(self) -> None:
-        """Nothing to release."""
-
-    def __iter__(self) -> Iterator[Frame]:
-        """Frames forever."""
-        while True:
-            frame = self.read()
-            if frame is None:
-                return
-            yield frame
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -144,6 +89,18 @@ class RealtimeResult:
         Each link ended disconnected or without telemetry.
     landed : tuple of bool
         Each drone reported disarmed at the end.
+    interrupted : bool
+        The run was stopped (Ctrl-C, SIGTERM) before its missions ended.
+    emergency : bool
+        The motors were cut by an emergency stop.
+    camera_stalls : int
+        Times the camera delivered no frame for longer than its timeout.
+    completed : tuple of bool
+        Each drone's mission ran to its end (not cut short by a safety landing, a
+        stop or the time limit).
+    land_reason : tuple of str or None
+        Why each drone landed ("mission complete", "time", "stopped", or the safety
+        reason: "marker lost for 2.5 s", "link lost", ...), None if it did not.
     """
 
     seconds: float
@@ -158,6 +115,11 @@ class RealtimeResult:
     events: tuple[tuple[int, MissionEvent], ...]
     link_lost: tuple[bool, ...]
     landed: tuple[bool, ...]
+    interrupted: bool = False
+    emergency: bool = False
+    camera_stalls: int = 0
+    completed: tuple[bool, ...] = ()
+    land_reason: tuple[str | None, ...] = ()
 
     def hold_rms_m(self, drone: int = 0, settle_s: float = 3.0) -> tuple[float, float]:
         """RMS hold error (horizontal, vertical), m.
@@ -198,6 +160,11 @@ class RealtimeResult:
             ],
             "link_lost": list(self.link_lost),
             "landed": list(self.landed),
+            "interrupted": self.interrupted,
+            "emergency": self.emergency,
+            "camera_stalls": self.camera_stalls,
+            "completed": list(self.completed),
+            "land_reason": list(self.land_reason),
         }
 
 
@@ -224,14 +191,20 @@ def fly_realtime(
     seed: int = 0,
     max_seconds: float = 300.0,
     stop: threading.Event | None = None,
+    emergency: threading.Event | None = None,
     progress: Callable[[float], None] | None = None,
     link_config: LinkConfig | None = None,
     controllers: Sequence[DroneController] | None = None,
     on_event: Callable[[int, MissionEvent], None] | None = None,
+    camera_timeout_s: float = 0.5,
+    sim_camera_stall_s: float | None = None,
+    source: FrameSource | None = None,
 ) -> RealtimeResult:
     """Fly ``missions`` (one per drone) in real time, then land every drone.
 
-    The flight ends when the missions do, when ``stop`` is set, or after ``max_seconds``.
+    The flight ends when the missions do, when ``stop`` is set (every drone lands; the
+    run ends at most ``LAND_GRACE_S`` later), after ``max_seconds``, or at once when
+    ``emergency`` is set (every drone disarms where it is).
 
     Parameters
     ----------
@@ -248,6 +221,8 @@ def fly_realtime(
         Wall-clock limit, s.
     stop : threading.Event, optional
         Set it (e.g. on Ctrl-C) to land and end.
+    emergency : threading.Event, optional
+        Set it (a second Ctrl-C, the ``e`` key, SIGUSR1) to cut every drone's motors.
     progress : callable, optional
         Called with the elapsed wall-clock time after each frame.
     link_config : LinkConfig, optional
@@ -255,7 +230,16 @@ def fly_realtime(
         Replace the position controllers (one per drone), e.g. with a relay experiment.
     on_event : callable, optional
         Called with (drone index, event) as each event happens: the missions' own, and
-        ``armed``, ``disarmed``, ``link_lost``, ``link_back`` seen on the links.
+        ``armed``, ``disarmed``, ``link_lost``, ``link_back``, ``link_fault``,
+        ``camera_stalled``, ``camera_back``, ``emergency`` seen by the runtime.
+    camera_timeout_s : float
+        No frame for this long is reported as a camera stall, s (the safety rules act
+        on the missing marker by themselves: hold after 0.2 s, land after 2.5 s).
+    sim_camera_stall_s : float, optional
+        ``sim`` only: the simulated camera hangs this long after the start, s (to
+        rehearse a camera that stops delivering frames).
+    source : FrameSource, optional
+        Frames from here instead of the arena's camera (or the simulated one).
 
     Raises
     ------
@@ -263,8 +247,24 @@ def fly_realtime(
         A drone without an address, no camera source, an unreachable drone.
     """
     stop = stop or threading.Event()
+    emergency = emergency or threading.Event()
     link_config = link_config or flight_link_config()
+    done = threading.Event()
+    links: list[DroneLink] = []
+
+    def cut_motors_on_emergency() -> None:
+        while not done.is_set():
+            if emergency.wait(0.02):
+                for link in list(links):
+                    link.emergency_stop()
+                return
+
+    guard = threading.Thread(target=cut_motors_on_emergency, name="emergency stop", daemon=True)
+    guard.start()
     with contextlib.ExitStack() as stack:
+        stack.callback(guard.join, 1.0)
+        stack.callback(done.set)
+        camera: FrameSource | SimulatedCamera
         if sim:
             params = arena.sim_params()
             render = arena.render_options()
@@ -278,8 +278,12 @@ def fly_realtime(
                 exposure_s=render.exposure_s,
                 base_dir=base_dir,
             )
-            source: FrameSource | SimulatedCamera = SimulatedCamera(
-                world, server.lock, Renderer(cfg.camera, render), seed=seed
+            camera = SimulatedCamera(
+                world,
+                server.lock,
+                Renderer(cfg.camera, render),
+                seed=seed,
+                stall_after_s=sim_camera_stall_s,
             )
         else:
             missing = [i for i, d in enumerate(arena.drones) if d.address is None]
@@ -288,132 +292,208 @@ def fly_realtime(
                     f"drones.{missing[0]}.address: needed to fly real drones (or use --sim)"
                 )
             addresses = [str(d.address) for d in arena.drones]
-            source = _hardware_source(arena)
+            camera = _hardware_source(arena) if source is None else source
             cam = arena.cameras[0]
             cfg = flight_config(
                 arena, link=link_config, base_dir=base_dir, exposure_s=cam.exposure or 0.008
             )
-        stack.callback(source.close)
-        links: list[DroneLink] = []
+        if source is not None:
+            camera = source
+        grabber = FrameGrabber(camera, name="simulated camera" if sim else "camera")
+        stack.callback(grabber.close)
         for addr in addresses:
             link = DroneLink(addr, link_config)
             link.open()
             links.append(link)
             stack.callback(link.close)
-        return _loop(
+        return _Loop(
             cfg,
             missions=missions,
-            source=source,
+            grabber=grabber,
             links=links,
             stop=stop,
+            emergency=emergency,
             max_seconds=max_seconds,
             progress=progress,
-            sim=sim,
             controllers=controllers,
             on_event=on_event,
-        )
+            camera_timeout_s=camera_timeout_s,
+        ).run()
     raise AssertionError("unreachable")  # pragma: no cover
 
 
-def _loop(
-    cfg: FlightConfig,
-    *,
-    missions: Sequence[MissionSpec],
-    source: FrameSource | SimulatedCamera,
-    links: list[DroneLink],
-    stop: threading.Event,
-    max_seconds: float,
-    progress: Callable[[float], None] | None,
-    sim: bool,
-    controllers: Sequence[DroneController] | None,
-    on_event: Callable[[int, MissionEvent], None] | None,
-) -> RealtimeResult:
-    pipeline = Pipeline(cfg, missions, controllers=controllers)
-    t0 = time.monotonic()
-    times: list[float] = []
-    est: list[FloatArray] = []
-    sps: list[FloatArray] = []
-    truth: list[FloatArray] = []
-    phases: list[list[str]] = []
-    compute: list[list[float]] = []
-    events: list[tuple[int, MissionEvent]] = []
-    nan3 = np.full(3, np.nan)
-    frames = 0
-    aborted = False
+LAND_GRACE_S = 15.0
+"""After a stop, the run ends when every mission has landed or this long later, s."""
 
-    def send(i: int, command: DroneCommand) -> None:
-        deliver(links[i], command)
 
-    connected = [True] * len(links)
-    armed: list[bool | None] = [None] * len(links)
+class _Loop:
+    """One real-time run: frames (or their absence) → pipeline → links, with the watchdogs."""
 
-    def note(i: int, event: MissionEvent) -> None:
-        events.append((i, event))
-        if on_event is not None:
-            on_event(i, event)
+    def __init__(
+        self,
+        cfg: FlightConfig,
+        *,
+        missions: Sequence[MissionSpec],
+        grabber: FrameGrabber,
+        links: list[DroneLink],
+        stop: threading.Event,
+        emergency: threading.Event,
+        max_seconds: float,
+        progress: Callable[[float], None] | None,
+        controllers: Sequence[DroneController] | None,
+        on_event: Callable[[int, MissionEvent], None] | None,
+        camera_timeout_s: float,
+    ) -> None:
+        self.cfg = cfg
+        self.pipeline = Pipeline(cfg, missions, controllers=controllers)
+        self.grabber = grabber
+        self.links = links
+        self.stop = stop
+        self.emergency = emergency
+        self.max_seconds = max_seconds
+        self.progress = progress
+        self.on_event = on_event
+        self.camera_timeout_s = camera_timeout_s
+        self.events: list[tuple[int, MissionEvent]] = []
+        self._connected = [True] * len(links)
+        self._armed: list[bool | None] = [None] * len(links)
+        self._faults = [0] * len(links)
 
-    def watch_links(t_s: float) -> None:
-        """Events for the links' state changes: connection and the armed flag."""
-        for i, link in enumerate(links):
-            up = link.health.connected
-            if up != connected[i]:
-                connected[i] = up
-                note(i, MissionEvent(t_s, EventKind.LINK_BACK if up else EventKind.LINK_LOST))
+    def note(self, i: int, event: MissionEvent) -> None:
+        self.events.append((i, event))
+        if self.on_event is not None:
+            self.on_event(i, event)
+
+    def watch_links(self, t_s: float) -> None:
+        """Events for the links' state changes: connection, faults and the armed flag."""
+        for i, link in enumerate(self.links):
+            health = link.health
+            if health.connected != self._connected[i]:
+                self._connected[i] = health.connected
+                kind = EventKind.LINK_BACK if health.connected else EventKind.LINK_LOST
+                self.note(i, MissionEvent(t_s, kind))
+            if health.faults > self._faults[i]:
+                if self._faults[i] == 0:
+                    self.note(i, MissionEvent(t_s, EventKind.LINK_FAULT, health.fault or ""))
+                self._faults[i] = health.faults
             now = link.telemetry.armed
-            if now is not None and now != armed[i]:
-                if now or armed[i] is not None:
-                    note(i, MissionEvent(t_s, EventKind.ARMED if now else EventKind.DISARMED))
-                armed[i] = now
+            if now is not None and now != self._armed[i]:
+                if now or self._armed[i] is not None:
+                    kind = EventKind.ARMED if now else EventKind.DISARMED
+                    self.note(i, MissionEvent(t_s, kind))
+                self._armed[i] = now
 
-    # Pipeline times are relative to the start (missions start at cfg.mission_start_s).
-    while True:
-        frame = source.read()
-        if frame is None:
-            break
-        elapsed = frame.t_s - t0
-        if (stop.is_set() or elapsed > max_seconds) and not aborted:
-            for i, c in enumerate(pipeline.abort(elapsed, "stopped" if stop.is_set() else "time")):
-                send(i, c)
-            aborted = True
-        local = Frame(frame.image, frame.seq, elapsed, frame.source)
-        telemetry = [_relative(link.telemetry, t0) for link in links]
-        result = pipeline.process(local, telemetry, now_s=time.monotonic() - t0)
-        for i, d in enumerate(result.drones):
-            send(i, d.command)
-            for e in d.events:
-                note(i, e)
-        watch_links(elapsed)
-        frames += 1
-        times.append(elapsed)
-        est.append(np.array([d.state.position_m for d in result.drones]))
-        sps.append(
-            np.array([nan3 if d.setpoint_m is None else d.setpoint_m for d in result.drones])
+    def _cut_motors(self, t0: float) -> None:
+        """Emergency stop: disarm every link now; report until each says it is disarmed."""
+        for i, link in enumerate(self.links):
+            link.emergency_stop()
+            self.note(i, MissionEvent(time.monotonic() - t0, EventKind.EMERGENCY, "motors cut"))
+        deadline = time.monotonic() + 1.0
+        while time.monotonic() < deadline:
+            self.watch_links(time.monotonic() - t0)
+            if all(link.telemetry.armed is not True for link in self.links):
+                break
+            time.sleep(0.01)
+
+    def run(self) -> RealtimeResult:
+        cfg, pipeline, links = self.cfg, self.pipeline, self.links
+        t0 = time.monotonic()
+        tick_s = min(0.05, 2.0 / max(cfg.camera.fps, 1.0))
+        times: list[float] = []
+        est: list[FloatArray] = []
+        sps: list[FloatArray] = []
+        truth: list[FloatArray] = []
+        phases: list[list[str]] = []
+        compute: list[list[float]] = []
+        nan3 = np.full(3, np.nan)
+        frames = stalls = 0
+        aborted_at: float | None = None  # elapsed s
+        stalled = False
+        last_frame_t = t0
+        last_t = -math.inf
+        camera = self.grabber.source
+        faulty: set[int] = set()
+        while True:
+            frame = self.grabber.get(tick_s)
+            now = time.monotonic()
+            if frame is None and self.grabber.ended:
+                break
+            if self.emergency.is_set():
+                self._cut_motors(t0)
+                break
+            # The pipeline's clock: the frame's capture time, or now when coasting; never
+            # backwards (a frame captured before the last coasting tick is stamped with it).
+            t_s = (now if frame is None else frame.t_s) - t0
+            t_s = last_t = max(t_s, last_t)
+            elapsed = now - t0
+            if (self.stop.is_set() or elapsed > self.max_seconds) and aborted_at is None:
+                why = "stopped" if self.stop.is_set() else "time"
+                for i, c in enumerate(pipeline.abort(t_s, why)):
+                    deliver(links[i], c)
+                aborted_at = elapsed
+            for i, link in enumerate(links):
+                if link.health.faults and i not in faulty and aborted_at is None:
+                    faulty.add(i)  # the link cannot be trusted: land that drone
+                    deliver(link, DroneCommand(Action.LAND, pipeline.controllers[i].neutral()))
+            telemetry = [_relative(link.telemetry, t0) for link in links]
+            if frame is None:
+                if not stalled and now - last_frame_t > self.camera_timeout_s:
+                    stalled = True
+                    stalls += 1
+                    detail = f"no frame for {now - last_frame_t:.1f} s"
+                    for i in range(len(links)):
+                        self.note(i, MissionEvent(t_s, EventKind.CAMERA_STALLED, detail))
+                result = pipeline.coast(t_s, telemetry, now_s=elapsed)
+            else:
+                if stalled:
+                    stalled = False
+                    for i in range(len(links)):
+                        self.note(i, MissionEvent(t_s, EventKind.CAMERA_BACK))
+                last_frame_t = now
+                local = Frame(frame.image, frame.seq, t_s, frame.source)
+                result = pipeline.process(local, telemetry, now_s=max(elapsed, t_s))
+                frames += 1
+            for i, d in enumerate(result.drones):
+                if i not in faulty or d.command.action == Action.LAND:
+                    deliver(links[i], d.command)
+                for e in d.events:
+                    self.note(i, e)
+            self.watch_links(t_s)
+            times.append(result.t_s)
+            est.append(np.array([d.state.position_m for d in result.drones]))
+            sps.append(
+                np.array([nan3 if d.setpoint_m is None else d.setpoint_m for d in result.drones])
+            )
+            if isinstance(camera, SimulatedCamera):
+                truth.append(camera.last_truth)
+            phases.append([str(d.phase) for d in result.drones])
+            compute.append([result.timing_s[s] for s in COMPUTE_STAGES])
+            if self.progress is not None:
+                self.progress(elapsed)
+            if pipeline.done or (aborted_at is not None and elapsed > aborted_at + LAND_GRACE_S):
+                break
+        n = cfg.n
+        health = [link.health for link in links]
+        tel = [link.telemetry for link in links]
+        return RealtimeResult(
+            seconds=time.monotonic() - t0,
+            frames=frames,
+            dropped=self.grabber.dropped,
+            t_s=np.asarray(times),
+            estimate_m=np.asarray(est).reshape(-1, n, 3),
+            setpoint_m=np.asarray(sps).reshape(-1, n, 3),
+            truth_m=np.asarray(truth).reshape(-1, n, 3) if truth else None,
+            phase=np.asarray(phases, dtype=object).reshape(-1, n),
+            compute_s=np.asarray(compute).reshape(-1, len(COMPUTE_STAGES)),
+            events=tuple(self.events),
+            link_lost=tuple(not h.connected for h in health),
+            landed=tuple(t.armed is False for t in tel),
+            interrupted=self.stop.is_set(),
+            emergency=self.emergency.is_set(),
+            camera_stalls=stalls,
+            completed=tuple(m.completed for m in pipeline.missions),
+            land_reason=tuple(m.land_reason for m in pipeline.missions),
         )
-        if isinstance(source, SimulatedCamera):
-            truth.append(source.last_truth)
-        phases.append([str(d.phase) for d in result.drones])
-        compute.append([result.timing_s[s] for s in COMPUTE_STAGES])
-        if progress is not None:
-            progress(elapsed)
-        if pipeline.done or (aborted and elapsed > max_seconds + 15.0):
-            break
-    n = cfg.n
-    health = [link.health for link in links]
-    telemetry = [link.telemetry for link in links]
-    return RealtimeResult(
-        seconds=time.monotonic() - t0,
-        frames=frames,
-        dropped=source.dropped,
-        t_s=np.asarray(times),
-        estimate_m=np.asarray(est).reshape(-1, n, 3),
-        setpoint_m=np.asarray(sps).reshape(-1, n, 3),
-        truth_m=np.asarray(truth).reshape(-1, n, 3) if sim else None,
-        phase=np.asarray(phases, dtype=object).reshape(-1, n),
-        compute_s=np.asarray(compute).reshape(-1, len(COMPUTE_STAGES)),
-        events=tuple(events),
-        link_lost=tuple(not h.connected for h in health),
-        landed=tuple(t.armed is False for t in telemetry),
-    )
 
 
 def _relative(telemetry: Telemetry, t0: float) -> Telemetry:
