@@ -156,3 +156,31 @@ def test_position_shape_is_checked() -> None:
     """A position that is not 3 numbers is a ValueError."""
     with pytest.raises(ValueError, match=r"shape \(3,\)"):
         SafetyMonitor(SafetyConfig()).check(0.0, since_camera_s=0.0, position_m=(1.0, 2.0))
+
+
+def test_slow_link_lands_after_its_debounce_and_blocks_take_off() -> None:
+    """One-way latency above the limit for 2 s (net) lands; dips do not reset the timer."""
+    mon = SafetyMonitor(SafetyConfig())
+    here = (0.0, 0.0, 1.0)
+    t = 0.0
+    for k in range(30):  # 1.5 s above, with every 4th reading a dip below the limit
+        latency = 0.05 if k % 4 == 3 else 0.16
+        assert mon.check(
+            t, since_camera_s=0.0, position_m=here, link_latency_s=latency
+        ).verdict in (Verdict.OK,)
+        t += 0.05
+    status = SafetyStatus(Verdict.OK)
+    while status.verdict is Verdict.OK and t < 10.0:
+        status = mon.check(t, since_camera_s=0.0, position_m=here, link_latency_s=0.16)
+        t += 0.05
+    assert status == SafetyStatus(Verdict.LAND, "command link too slow: 160 ms one way")
+    assert 2.0 < t < 3.2
+    pre = SafetyMonitor(SafetyConfig()).preflight(
+        since_camera_s=0.0, position_m=(0.0, 0.0, 0.0), link_latency_s=0.2
+    )
+    assert pre == SafetyStatus(Verdict.HOLD, "command link too slow: 200 ms one way")
+    quiet = SafetyMonitor(SafetyConfig())
+    for k in range(100):
+        assert quiet.check(0.05 * k, since_camera_s=0.0, position_m=here, link_latency_s=0.08) == (
+            SafetyStatus(Verdict.OK)
+        )

@@ -243,6 +243,7 @@ class MissionRunner:
         landed: bool,
         battery_v: float | None = None,
         link_ok: bool = True,
+        link_latency_s: float | None = None,
     ) -> MissionOutput:
         """Advance the mission to time ``t_s``.
 
@@ -262,6 +263,8 @@ class MissionRunner:
             Battery voltage, V, if a reading is available.
         link_ok : bool
             False when the command link to the drone is down.
+        link_latency_s : float or None
+            Measured one-way latency of the command link, s (None: not measured).
 
         Returns
         -------
@@ -276,6 +279,7 @@ class MissionRunner:
                 position_m=position,
                 battery_v=battery_v,
                 link_ok=link_ok,
+                link_latency_s=link_latency_s,
             )
             return self._wait(t_s, status)
         status = self._monitor.check(
@@ -284,6 +288,7 @@ class MissionRunner:
             position_m=position,
             battery_v=battery_v,
             link_ok=link_ok,
+            link_latency_s=link_latency_s,
         )
         if self._phase in (Phase.TAKEOFF, Phase.FLY, Phase.HOLD):
             if status.verdict is Verdict.LAND:

@@ -7,7 +7,8 @@ marker was last seen, estimated position, battery voltage, link state) into a
 - marker lost (no fix for more than ``lost_hold_s``) → ``HOLD``: neutral sticks with
   the firmware's altitude hold, until the marker comes back;
 - marker lost for more than ``lost_land_s``, position outside the arena box, battery
-  below ``battery_low_v`` for ``battery_debounce_s``, or the link down → ``LAND``.
+  below ``battery_low_v`` for ``battery_debounce_s``, the link down, or the link's
+  one-way latency above ``link_latency_max_s`` for ``link_latency_debounce_s`` → ``LAND``.
 
 ``LAND`` latches: once a drone lands for safety it keeps landing, whatever the next
 checks say. The monitor is single-threaded and keeps no clock of its own; the caller
@@ -50,6 +51,15 @@ class SafetyConfig:
     battery_debounce_s : float
         The voltage must stay low this long before it lands the drone, s, so a short
         sag under load (a climb) does not.
+    link_latency_max_s : float
+        One-way command-link latency (half the measured round trip) above which the
+        position loop cannot hold the drone, s. 0.1 s: the loop is tuned for about 60 ms
+        from capture to actuation; with 0–200 ms of Wi-Fi jitter (≈ 165 ms one way) the
+        simulated hold error grows from 2 cm to 11 cm RMS (tests/runtime). A take-off is
+        refused above it; in flight it lands the drone.
+    link_latency_debounce_s : float
+        The latency must be high this long (net of the time it was low again: an
+        up/down timer, so a bursty link does not reset it) before it lands the drone, s.
     """
 
     lost_hold_s: float = 0.2
@@ -58,6 +68,8 @@ class SafetyConfig:
     bounds_max_m: tuple[float, float, float] = (2.0, 1.6, 2.5)
     battery_low_v: float = 3.3
     battery_debounce_s: float = 1.0
+    link_latency_max_s: float = 0.1
+    link_latency_debounce_s: float = 2.0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.lost_hold_s) and self.lost_hold_s >= 0.0):
@@ -78,6 +90,10 @@ class SafetyConfig:
             raise ValueError(f"battery_low_v must be >= 0 V, got {self.battery_low_v}")
         if not (math.isfinite(self.battery_debounce_s) and self.battery_debounce_s >= 0.0):
             raise ValueError(f"battery_debounce_s must be >= 0 s, got {self.battery_debounce_s}")
+        for name in ("link_latency_max_s", "link_latency_debounce_s"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f"{name} must be > 0 s, got {value}")
         object.__setattr__(self, "bounds_min_m", lo)
         object.__setattr__(self, "bounds_max_m", hi)
 
@@ -122,6 +138,8 @@ class SafetyMonitor:
         self._config = config
         self._latched: SafetyStatus | None = None
         self._low_since_s: float | None = None
+        self._slow_s = 0.0
+        self._slow_t_s: float | None = None
         self._no_position_since_s: float | None = None
 
     @property
@@ -142,6 +160,7 @@ class SafetyMonitor:
         position_m: ArrayLike | None,
         battery_v: float | None = None,
         link_ok: bool = True,
+        link_latency_s: float | None = None,
     ) -> SafetyStatus:
         """The verdict for the drone's state at time ``t_s``.
 
@@ -161,6 +180,9 @@ class SafetyMonitor:
         link_ok : bool
             False when the command link is down (the firmware then lands by itself
             after ~0.5 s, so the mission lands too).
+        link_latency_s : float or None
+            Measured one-way latency of the command link, s; None when not measured
+            (the slow-link timer neither starts nor resets).
 
         Returns
         -------
@@ -171,6 +193,7 @@ class SafetyMonitor:
         """
         position = _position(position_m)
         battery_reason = self._battery(t_s, battery_v)
+        slow_reason = self._slow(t_s, link_latency_s)
         if position is None:
             if self._no_position_since_s is None:
                 self._no_position_since_s = t_s
@@ -184,6 +207,8 @@ class SafetyMonitor:
         reason: str | None = None
         if not link_ok:
             reason = "command link lost"
+        elif slow_reason is not None:
+            reason = slow_reason
         elif (outside := self.outside(position)) is not None:
             reason = outside
         elif battery_reason is not None:
@@ -206,12 +231,13 @@ class SafetyMonitor:
         position_m: ArrayLike | None,
         battery_v: float | None = None,
         link_ok: bool = True,
+        link_latency_s: float | None = None,
     ) -> SafetyStatus:
         """Whether the drone may take off now; nothing latches.
 
         Parameters
         ----------
-        since_camera_s, position_m, battery_v, link_ok
+        since_camera_s, position_m, battery_v, link_ok, link_latency_s
             As in :meth:`check`.
 
         Returns
@@ -229,7 +255,24 @@ class SafetyMonitor:
             return SafetyStatus(Verdict.HOLD, "marker not seen")
         if not link_ok:
             return SafetyStatus(Verdict.HOLD, "command link down")
+        if link_latency_s is not None and link_latency_s > self._config.link_latency_max_s:
+            return SafetyStatus(
+                Verdict.HOLD, f"command link too slow: {1e3 * link_latency_s:.0f} ms one way"
+            )
         return _OK
+
+    def _slow(self, t_s: float, latency_s: float | None) -> str | None:
+        """An up/down timer: time above the latency limit counts up, time below down."""
+        cfg = self._config
+        last, self._slow_t_s = self._slow_t_s, t_s
+        if latency_s is None:
+            return None
+        dt = 0.0 if last is None else max(t_s - last, 0.0)
+        above = latency_s > cfg.link_latency_max_s
+        self._slow_s = max(self._slow_s + (dt if above else -dt), 0.0)
+        if self._slow_s < cfg.link_latency_debounce_s:
+            return None
+        return f"command link too slow: {1e3 * latency_s:.0f} ms one way"
 
     def outside(self, position_m: ArrayLike | None) -> str | None:
         """Why a position is outside the arena box ("outside the arena: x=2.31 m"), or None.

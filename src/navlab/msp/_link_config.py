@@ -13,11 +13,14 @@ from navlab.msp.ids import MspId
 from navlab.msp.rc import HeadingMode
 from navlab.msp.variants import FirmwareVariant
 
-__all__ = ["FC_COMMANDS_PER_S", "LinkConfig"]
+__all__ = ["FC_COMMANDS_PER_S", "PROBES_PER_S", "LinkConfig"]
 
 
 FC_COMMANDS_PER_S: Final = 1e6 / 3500.0
 """Firmware ceiling: one MSP command per 3.5 ms control loop."""
+
+PROBES_PER_S: Final = 20.0
+"""Round-trip probes a link sends at most, per second (counted in the budget)."""
 
 _DEFAULT_TELEMETRY: Final = (
     MspId.ATTITUDE,
@@ -115,7 +118,7 @@ class LinkConfig:
     def __post_init__(self) -> None:
         if not 5.0 <= self.rate_hz <= 100.0:
             raise ValueError(f"rate_hz must be within 5..100 Hz, got {self.rate_hz}")
-        per_s = self.rate_hz * (1 + self.telemetry_per_cycle)
+        per_s = self.rate_hz * (1 + self.telemetry_per_cycle) + PROBES_PER_S
         budget = self.budget_fraction * FC_COMMANDS_PER_S
         if per_s > budget:
             raise ValueError(

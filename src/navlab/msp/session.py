@@ -31,6 +31,7 @@ from collections import deque
 from dataclasses import replace
 from typing import TYPE_CHECKING
 
+from navlab.msp._link_config import PROBES_PER_S
 from navlab.msp.errors import MspDecodeError
 from navlab.msp.framing import Frame, encode
 from navlab.msp.ids import MspId, PlutoCommand
@@ -61,6 +62,18 @@ if TYPE_CHECKING:
 __all__ = ["MspSession"]
 
 _log = logging.getLogger(__name__)
+
+_PROBES = tuple(int(m) for m in (MspId.API_VERSION, MspId.FC_VARIANT, MspId.FC_VERSION))
+"""Round-trip probes: requests every firmware answers, of ids the telemetry never polls,
+each with at most one in flight, so its reply is unambiguous (MSP has no sequence
+numbers; matching pipelined telemetry replies to requests under- or overestimates the
+round trip on a slow or lossy link)."""
+
+_PROBE_EVERY_S = 1.0 / PROBES_PER_S
+"""At most one probe this often, s (20/s, counted in the link's command budget)."""
+
+_LOST_AFTER_S = 1.0
+"""A probe unanswered this long was lost: that id is probed again, s."""
 
 
 class MspSession:
@@ -107,8 +120,10 @@ class MspSession:
         self._oneshots: deque[tuple[bytes, int | None, str]] = deque()
         self._schedule_pos = 0
         self._replies: dict[int, tuple[int, Message | RawMessage | None]] = {}
-        self._outstanding: dict[int, float] = {}
-        self._rtts: deque[float] = deque(maxlen=64)
+        self._probe_sent: dict[int, float] = {}
+        self._probe_last = -float("inf")
+        self._probe_next = 0
+        self._rtts: deque[float] = deque(maxlen=10)  # about the last 0.5 s of probes
 
     # -- what to send ---------------------------------------------------------------
     def set_rc(self, rc: RcCommand) -> None:
@@ -188,7 +203,7 @@ class MspSession:
         """
         self.parser.reset()
         self._unanswered_since = None
-        self._outstanding.clear()
+        self._probe_sent.clear()
         self.drop_queued("on reconnecting: never replayed to a drone that may have rebooted")
         heading = self.config.heading
         self.rc = (
@@ -226,16 +241,20 @@ class MspSession:
             frame, cmd, _ = self._oneshots.popleft()
             parts.append(frame)
             if cmd is not None:
-                self._outstanding.setdefault(cmd, now)
                 requests += 1
         for _ in range(cfg.telemetry_per_cycle):
             cmd = int(cfg.telemetry[self._schedule_pos % len(cfg.telemetry)])
             self._schedule_pos += 1
-            sent = self._outstanding.get(cmd)
-            if sent is None or now - sent > 1.0:
-                self._outstanding[cmd] = now
             parts.append(encode(cmd))
             requests += 1
+        if self.identified and now - self._probe_last >= _PROBE_EVERY_S:
+            probe = _PROBES[self._probe_next % len(_PROBES)]
+            sent = self._probe_sent.get(probe)
+            if sent is None or now - sent > _LOST_AFTER_S:  # one in flight per id
+                parts.append(encode(probe))
+                self._probe_sent[probe] = self._probe_last = now
+                self._probe_next += 1
+                requests += 1
         if requests and self._unanswered_since is None:
             self._unanswered_since = now
         self.frames_sent += len(parts)
@@ -257,14 +276,14 @@ class MspSession:
         """The transport closed: drop partial frames, outstanding requests and queued one-shots."""
         for frame in self.parser.flush():
             self._handle(frame, now)
-        self._outstanding.clear()
+        self._probe_sent.clear()
         self._unanswered_since = None
         self.identified = False
         self.drop_queued("with the lost connection")
 
     @property
     def rtt_s(self) -> float | None:
-        """Median round trip of recent requests, s."""
+        """Median round trip of the last 10 probes (about 0.5 s of them), s."""
         return statistics.median(self._rtts) if self._rtts else None
 
     @property
@@ -278,9 +297,9 @@ class MspSession:
         self.frames_received += 1
         self.last_rx_s = now
         self._unanswered_since = None
-        sent = self._outstanding.pop(frame.cmd, None)
-        if sent is not None:
-            self._rtts.append(now - sent)
+        probe_sent = self._probe_sent.pop(frame.cmd, None)
+        if probe_sent is not None:
+            self._rtts.append(now - probe_sent)
         count = self._replies.get(frame.cmd, (0, None))[0] + 1
         if frame.direction == "!":
             self.error_replies += 1

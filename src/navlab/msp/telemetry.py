@@ -83,7 +83,7 @@ class LinkHealth:
     acks : int
         Empty replies acknowledging commands.
     rtt_s : float or None
-        Median round trip of recent telemetry requests, s.
+        Median round trip of the last 10 probes (identity requests, one in flight per id), s.
     reconnects : int
         Successful reconnections after a lost connection.
     rc_rate_hz : float

@@ -38,6 +38,10 @@ class FlightConfig:
     act_delay_s : float
         Latency compensation horizon: from the frame's capture to the moment its command
         acts on the drone (capture, compute, waiting for the RC writer, Wi-Fi), s.
+    link_latency_s : float
+        The one-way Wi-Fi latency included in ``act_delay_s``, s. A runtime that measures
+        a drone's link (half its round trip) replaces it with the measurement for that
+        drone (:meth:`Pipeline.set_link_latency`).
     center_sigma_px : float
         1σ error of a marker's image centre, px (sets the bearing noise).
     gate_m : float
@@ -60,6 +64,7 @@ class FlightConfig:
     estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
     safety: SafetyConfig = field(default_factory=SafetyConfig)
     act_delay_s: float = 0.06
+    link_latency_s: float = 0.0
     center_sigma_px: float = 0.05
     gate_m: float = 0.3
     telemetry_timeout_s: float = 1.0

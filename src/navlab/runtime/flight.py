@@ -222,6 +222,7 @@ def flight_config(
         estimator=arena.estimator_config(source),
         safety=arena.safety_config(source),
         act_delay_s=act,
+        link_latency_s=link_latency_s,
         heading=link.heading,
     )
 

@@ -14,6 +14,7 @@ links in ``_drone_command``, re-exported from this module.
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from collections.abc import Sequence
@@ -39,7 +40,7 @@ from navlab.missions import (
     MissionSpec,
     Phase,
 )
-from navlab.msp import RcCommand, Telemetry
+from navlab.msp import PlutoCommand, RcCommand, Telemetry
 from navlab.msp.messages import rc_frame
 from navlab.runtime._drone_command import CommandLink, DroneCommand, DroneController, deliver
 from navlab.runtime._flight_config import FlightConfig
@@ -59,6 +60,16 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
+
+_log = logging.getLogger(__name__)
+
+COMMAND_RETRY_S = 0.5
+"""A take-off or land command with no sign of it in telemetry this long after it was sent
+(take-off: not armed and nothing running; land: armed and no land running) was lost on
+the way (a lossy Wi-Fi bridge): it is sent again, s."""
+
+COMMAND_RETRIES = 10
+"""Resends of one take-off or land command at most."""
 
 #: Stages timed on every frame (wall clock), in pipeline order.
 COMPUTE_STAGES = ("detect", "identify", "estimate", "control", "encode")
@@ -172,6 +183,9 @@ class Pipeline:
         self._last_rc = [RcCommand.disarmed(heading=config.heading) for _ in missions]
         self._takeoff_sent_t = [math.inf] * config.n
         self._land_sent_t = [math.inf] * config.n
+        self._retries = [0] * config.n
+        self._act_delay_s = [config.act_delay_s] * config.n
+        self._link_latency_s: list[float | None] = [None] * config.n
         self._heading0: list[float | None] = [None] * config.n
         self._spot: list[FloatArray | None] = [None] * config.n
         self._controlling = [False] * config.n
@@ -181,6 +195,18 @@ class Pipeline:
     def done(self) -> bool:
         """Every drone's mission has finished."""
         return all(m.done for m in self.missions)
+
+    def set_link_latency(self, i: int, seconds: float) -> None:
+        """Drone ``i``'s measured one-way link latency, s: its prediction horizon follows it.
+
+        The horizon becomes ``act_delay_s`` with ``link_latency_s`` replaced by
+        ``seconds`` (clamped to 0..0.5 s), so a slow or jittery Wi-Fi is compensated
+        like any other delay of the loop.
+        """
+        cfg = self.config
+        self._link_latency_s[i] = seconds
+        measured = min(max(seconds, 0.0), 0.5)
+        self._act_delay_s[i] = min(max(cfg.act_delay_s - cfg.link_latency_s + measured, 0.0), 1.0)
 
     def abort(self, t_s: float, reason: str) -> list[DroneCommand]:
         """Land every flying drone now (Ctrl-C, a fault); returns the commands to send.
@@ -277,7 +303,7 @@ class Pipeline:
                 est.predict(t_s)
                 observed_m.append(None)
             states.append(est.state())
-            control_states.append(est.predicted(t_s + cfg.act_delay_s))
+            control_states.append(est.predicted(t_s + self._act_delay_s[i]))
         t3 = time.perf_counter()
 
         drones: list[DroneFrame] = []
@@ -371,15 +397,30 @@ class Pipeline:
         landed = False
         battery = None
         link_ok = True
+        resend: Action | None = None
         if tel is not None:
             cmd = tel.command
-            # A reply requested after the take-off command reached the drone (one round
-            # trip plus the writer's wait, well under 0.25 s) that shows no running command.
-            if cmd is not None and cmd.t_s > self._takeoff_sent_t[i] + 0.25:
-                takeoff_done = not cmd.value.running
             st = tel.status
-            if st is not None and st.t_s > self._land_sent_t[i] + 0.3:
+            # Replies requested after the take-off command reached the drone (one round
+            # trip plus the writer's wait, well under 0.25 s): no command running any more
+            # and the drone armed. Not armed and nothing running: the command was lost.
+            sent = self._takeoff_sent_t[i]
+            if cmd is not None and cmd.t_s > sent + 0.25 and not cmd.value.running:
+                if st is not None and st.t_s > sent + 0.25 and st.value.armed:
+                    takeoff_done = True
+                elif st is not None and st.t_s > sent + 0.25 and now - sent > COMMAND_RETRY_S:
+                    resend = Action.TAKEOFF
+            sent = self._land_sent_t[i]
+            if st is not None and st.t_s > sent + 0.3:
                 landed = not st.value.armed
+                landing = (
+                    cmd is not None
+                    and cmd.t_s > sent + 0.3
+                    and cmd.value.command == PlutoCommand.LAND
+                    and cmd.value.running
+                )
+                if st.value.armed and cmd is not None and cmd.t_s > sent + 0.3 and not landing:
+                    resend = Action.LAND if now - sent > COMMAND_RETRY_S else None
             battery = tel.battery_v
             last = max(
                 (s.t_s for s in (tel.status, tel.altitude, tel.attitude, tel.analog) if s),
@@ -396,9 +437,19 @@ class Pipeline:
             landed=landed,
             battery_v=battery,
             link_ok=link_ok,
+            link_latency_s=self._link_latency_s[i],
         )
         action = out.action
         phase = out.phase
+        expected = Phase.TAKEOFF if resend == Action.TAKEOFF else Phase.LAND
+        retry = resend is not None and phase is expected and action != resend
+        if retry and resend is not None and self._retries[i] < COMMAND_RETRIES:
+            self._retries[i] += 1
+            _log.warning(
+                "drone %d: no sign of the %s command after %.1f s: sending it again (%d/%d)",
+                i, resend.value, COMMAND_RETRY_S, self._retries[i], COMMAND_RETRIES,
+            )  # fmt: skip
+            action = resend
         if out.setpoint_m is not None and phase in (Phase.TAKEOFF, Phase.FLY):
             self._spot[i] = np.asarray(out.setpoint_m, dtype=np.float64)
         # While the firmware climbs or descends by itself (take-off, land command) the
@@ -436,6 +487,8 @@ class Pipeline:
             self._takeoff_sent_t[i] = now
         if action == Action.LAND:
             self._land_sent_t[i] = now
+        if action in (Action.TAKEOFF, Action.LAND) and resend is None:
+            self._retries[i] = 0
         self._last_action[i] = action
         self._last_rc[i] = rc
         return DroneCommand(action, rc), out

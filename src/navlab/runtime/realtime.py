@@ -459,6 +459,10 @@ class _Loop:
                 for e in d.events:
                     self.note(i, e)
             self.watch_links(t_s)
+            for i, link in enumerate(links):
+                rtt = link.health.rtt_s
+                if rtt is not None:
+                    pipeline.set_link_latency(i, 0.5 * rtt)
             times.append(result.t_s)
             est.append(np.array([d.state.position_m for d in result.drones]))
             sps.append(
