@@ -27,7 +27,7 @@ def test_camera_that_hangs_is_reported_not_waited_for(monkeypatch: pytest.Monkey
 def test_camera_settings_reach_the_json(monkeypatch: pytest.MonkeyPatch) -> None:
     """``--json`` carries what the camera delivers (``camera``) beside the frames."""
     monkeypatch.setattr(cv2, "VideoCapture", _FakeCapture)
-    out = run_detect("/dev/video9", max_frames=2).to_json()
+    out = run_detect("/dev/video9", max_frames=1).to_json()
     assert out["camera"]["fps"] == 30.0
     assert out["camera"]["fourcc"] == "YUYV"
-    assert len(out["frames"]) >= 1
+    assert len(out["frames"]) == 1

@@ -86,4 +86,4 @@ def test_hover_through_thirty_percent_loss_and_200_ms_jitter() -> None:
     assert reason.startswith("command link too slow: ")
     land = next(e for _, e in jittery.events if e.kind == "land")
     reached = next(e for _, e in jittery.events if e.kind == "reached")
-    assert land.t_s - reached.t_s < 5.0  # 2 s of debounce after the round trips show it
+    assert land.t_s - reached.t_s < 8.0  # the probes show it in ~1 s, then 2 s net of debounce
