@@ -232,6 +232,7 @@ class FaultProxy:
 
     # -- the loop ---------------------------------------------------------------------
     def _run(self) -> None:
+        was_stalled = False
         while not self._stop.is_set():
             now = time.monotonic()
             wait = 0.005
@@ -256,9 +257,19 @@ class FaultProxy:
                     if not conn.closed:
                         conn.down.out += data
             if not stalled:
+                if was_stalled:
+                    self._notice_resets()  # a reset sent during the stall discards its held bytes
                 self._release_held()
                 self._deliver_due(time.monotonic())
+            was_stalled = stalled
             self._flush()
+
+    def _notice_resets(self) -> None:
+        """Read every connection once, without waiting, so resets already sent are seen."""
+        for key, _ in self._sel.select(0):
+            if key.data is not None:
+                conn, direction = key.data
+                self._read(conn, direction)
 
     def _accept(self) -> None:
         try:

@@ -258,3 +258,61 @@ def test_non_msp_peer_never_gets_a_stick_command(recording_server: tuple[int, by
     time.sleep(0.1)
     assert got, "the link sent nothing at all"
     assert b"$M<\x10\xc8" not in got
+
+
+def test_emergency_stop_disarms_at_once_and_nothing_rearms(
+    proxied: tuple[Fleet, PlutoServer, FaultProxy],
+) -> None:
+    """emergency_stop() mid-air: disarm frames on the next tick, the land wait ends, no re-arm."""
+    fleet, server, proxy = proxied
+    with DroneLink(proxy.address, FAST) as link:
+        assert link.takeoff(wait=True)
+        assert link.wait_for(lambda t: (t.altitude_m or 0.0) > 0.5, 6.0)
+        t0 = time.monotonic()
+        link.emergency_stop()
+        assert link.wait_for(lambda t: t.armed is False, 1.0) is False  # returns at once
+        assert time.monotonic() - t0 < 0.1
+        link.set_rc(RcCommand.arming())  # ignored after an emergency stop
+        link.takeoff()
+        time.sleep(0.3)
+        frames = proxy.rc_frames(after_s=t0 + 0.05)
+        with server.lock:
+            assert not fleet.readout(0).armed
+        closing = time.monotonic()
+    assert time.monotonic() - closing < 1.0  # close() did not wait for a landing
+    assert frames
+    assert {_sticks(d.payload) for d in frames} == {RcCommand.disarmed().channels}
+
+
+def test_landing_decided_before_a_loss_is_decided_again_after_it(
+    proxied: tuple[Fleet, PlutoServer, FaultProxy],
+) -> None:
+    """Land, the path stalls, it returns: the new connection lands again (fresh, not replayed)."""
+    fleet, server, proxy = proxied
+    with DroneLink(proxy.address, FAST) as link:
+        assert link.takeoff(wait=True)
+        assert link.wait_for(lambda t: (t.altitude_m or 0.0) > 1.0, 6.0)
+        proxy.stall()
+        stalled_at = time.monotonic()
+        time.sleep(0.05)
+        link.land()
+        assert _until(lambda: not link.health.connected, 2.0) is not None
+        # the reset reaches the proxy (the model of the path) before the path returns
+        assert _until(lambda: proxy.resets_seen > 0, 0.5) is not None
+        proxy.resume()
+        assert _until(lambda: link.health.connected, 3.0) is not None
+        lands = [d for d in proxy.delivered if d.cmd == 217 and d.payload[:1] == b"\x02"]
+        assert (
+            _until(
+                lambda: any(
+                    d.conn > 0 for d in proxy.delivered if d.cmd == 217 and d.payload[:1] == b"\x02"
+                ),
+                2.0,
+            )
+            is not None
+        )
+        stale = [d for d in lands if d.conn == 0]
+        assert not stale, (stale, stalled_at)  # the queued one died with its connection
+        assert link.wait_for(lambda t: t.armed is False, 8.0)
+    with server.lock:
+        assert fleet.pos[0, 2] < 0.05

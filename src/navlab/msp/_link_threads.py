@@ -1,0 +1,214 @@
+"""The two threads of a :class:`~navlab.msp.link.DroneLink`: the writer and the reader.
+
+The writer ticks at the RC rate: it reconnects a lost connection (backoff), declares a
+silent one dead (liveness), completes the unsent rest of a batch before anything new
+(frames are never torn; an unstarted batch carries the newest sticks), and on an
+internal error streams the last good command. The reader parses what arrives. Both
+only touch the link's state under its lock; :class:`DroneLink` inherits them.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+from navlab.msp.errors import LinkUnreachableError
+from navlab.msp.session import MspSession
+from navlab.msp.transport import DroneAddress, Transport
+
+if TYPE_CHECKING:
+    from navlab.msp._link_config import LinkConfig
+
+__all__ = ["FAULT_FALLBACK_S", "LinkThreads"]
+
+_log = logging.getLogger("navlab.msp.link")
+
+FAULT_FALLBACK_S = 1.0
+"""A writer fault lasting this long switches from the last good command to neutral + land."""
+
+
+class LinkThreads:
+    """Writer and reader loops over the state a :class:`DroneLink` sets up."""
+
+    address: DroneAddress
+    config: LinkConfig
+    _factory: Callable[[DroneAddress, float], Transport]
+    _clock: Callable[[], float]
+    _lock: threading.RLock
+    _changed: threading.Condition
+    _stop: threading.Event
+    _transport: Transport | None
+    _session: MspSession
+    _reconnects: int
+    _dead: int
+    _fault: str | None
+    _faults: int
+    _fault_since: float | None
+    _good_rc: bytes
+    _fallback: bytes
+    _fallback_land: bytes
+
+    # -- threads --------------------------------------------------------------------
+    def _write_loop(self) -> None:
+        cfg = self.config
+        period = 1.0 / cfg.rate_hz
+        next_tick = self._clock()
+        backoff = cfg.backoff_initial_s
+        pending = b""  # the unsent rest of the current batch
+        pending_since = 0.0
+        fresh = False  # nothing of ``pending`` sent yet: its RC frame may be replaced
+        rc_len = 0
+        while not self._stop.is_set():
+            transport = self._current()
+            if transport is None:
+                pending = b""
+                if not cfg.reconnect:
+                    self._stop.wait(period)
+                    continue
+                if self._try_reconnect():
+                    backoff = cfg.backoff_initial_s
+                    next_tick = self._clock()
+                else:
+                    self._stop.wait(backoff)
+                    backoff = min(2.0 * backoff, cfg.backoff_max_s)
+                continue
+            now = self._clock()
+            try:
+                with self._lock:
+                    up_before = self._session.identifications > 0
+                    silent = self._session.silence_s(now)
+                if up_before and silent > cfg.liveness_timeout_s:
+                    self._lost(transport, f"no reply for {silent:.2f} s", dead=True)
+                    continue
+                if pending and fresh and rc_len:
+                    with self._lock:
+                        newest = self._session.rc_bytes()
+                    if len(newest) == rc_len:
+                        pending = newest + pending[rc_len:]
+                if not pending:
+                    pending, rc_len = self._next_batch(now)
+                    pending_since, fresh = now, True
+                sent = transport.send(pending)
+                if sent:
+                    pending = pending[sent:]
+                    fresh = False
+                if pending and now - pending_since > cfg.write_timeout_s:
+                    self._lost(
+                        transport,
+                        f"the connection took no data for {now - pending_since:.2f} s",
+                        dead=True,
+                    )
+                    continue
+            except OSError as err:
+                self._lost(transport, str(err) or type(err).__name__)
+                continue
+            next_tick += period
+            delay = next_tick - self._clock()
+            if delay < -period:  # fell behind (suspended?): do not burst to catch up
+                next_tick = self._clock()
+                delay = 0.0
+            self._stop.wait(max(delay, 0.0))
+
+    def _next_batch(self, now: float) -> tuple[bytes, int]:
+        """The bytes of this tick and the length of the RC frame they start with (0: none).
+
+        An internal error streams the last good command instead (and reports the
+        fault); after ``FAULT_FALLBACK_S`` of errors, neutral sticks in altitude hold
+        and (Pluto) the land command, both encoded when the link was made.
+        """
+        try:
+            with self._lock:
+                data = self._session.batch(now)
+                rc = self._session.rc_bytes() if self.config.stream_rc else b""
+                identified = self._session.identifications
+        except Exception as err:  # a bug must never stop the stream: report it, keep streaming
+            return self._faulty_batch(now, err)
+        if self._fault_since is not None:
+            _log.warning("link %s: writer recovered from %s", self.address, self._fault)
+            self._fault_since = None
+        if rc and data.startswith(rc):
+            self._good_rc = rc
+            return data, len(rc)
+        if not identified:
+            self._good_rc = b""
+        return data, 0
+
+    def _faulty_batch(self, now: float, err: Exception) -> tuple[bytes, int]:
+        text = f"{type(err).__name__}: {err}"
+        self._faults += 1
+        if self._fault_since is None:
+            self._fault_since = now
+        if text != self._fault:
+            _log.error("link %s: writer failed to build a batch", self.address, exc_info=err)
+            self._fault = text
+        if not self._good_rc:
+            return b"", 0
+        if now - self._fault_since > FAULT_FALLBACK_S:
+            land = (
+                self._fallback_land
+                if self._session.variant.is_pluto and self._faults % 45 == 1
+                else b""
+            )
+            return self._fallback + land, len(self._fallback)
+        return self._good_rc, len(self._good_rc)
+
+    def _try_reconnect(self) -> bool:
+        try:
+            transport = self._factory(self.address, self.config.connect_timeout_s)
+        except LinkUnreachableError as err:
+            _log.debug("reconnect to %s failed: %s", self.address, err)
+            return False
+        with self._lock:
+            if self._stop.is_set():
+                transport.close()
+                return False
+            self._transport = transport
+            self._reconnects += 1
+            self._session.connection_opened()
+            self._changed.notify_all()
+        _log.info("link %s: reconnected; identifying the firmware before any stick", self.address)
+        return True
+
+    def _current(self) -> Transport | None:
+        with self._lock:
+            return self._transport
+
+    def _lost(self, transport: Transport, why: str, *, dead: bool = False) -> None:
+        """Drop ``transport``: reset it (nothing queued in it is delivered later)."""
+        with self._lock:
+            if self._transport is not transport:
+                return
+            self._transport = None
+            if dead:
+                self._dead += 1
+            self._session.connection_lost(self._clock())
+            self._changed.notify_all()
+        transport.abort()
+        if not self._stop.is_set():
+            state = "dead" if dead else "lost"
+            _log.warning("link %s %s (%s): reset, reconnecting", self.address, state, why)
+
+    def _read_loop(self) -> None:
+        timeout = self.config.read_timeout_s
+        while not self._stop.is_set():
+            transport = self._current()
+            if transport is None:
+                with self._lock:
+                    self._changed.wait(0.05)
+                continue
+            try:
+                data = transport.recv(timeout)
+            except OSError as err:
+                self._lost(transport, str(err) or type(err).__name__)
+                continue
+            if not data:
+                continue
+            with self._lock:
+                before = self._session.identifications
+                self._session.receive(data, self._clock())
+                back = self._session.identifications > before > 0
+                self._changed.notify_all()
+            if back:
+                _log.info("link %s: back (%s)", self.address, self._session.variant.name)
