@@ -9,8 +9,11 @@ it delivers) and what the link reports.
 from __future__ import annotations
 
 import contextlib
+import functools
 import itertools
 import logging
+import operator
+import random
 import socket
 import struct
 import threading
@@ -20,9 +23,10 @@ from collections.abc import Callable, Iterator
 import pytest
 
 from navlab.msp import DroneLink, LinkConfig, LinkUnreachableError, RcCommand
+from navlab.msp.framing import encode
 from navlab.msp.session import MspSession
 from navlab.sim import Fleet, PlutoServer
-from tests.faults.proxy import FaultProxy
+from tests.faults.proxy import FaultProxy, split_frames
 
 FAST = LinkConfig(land_timeout_s=3.0, disarm_hold_s=0.1)
 
@@ -316,3 +320,88 @@ def test_landing_decided_before_a_loss_is_decided_again_after_it(
         assert link.wait_for(lambda t: t.armed is False, 8.0)
     with server.lock:
         assert fleet.pos[0, 2] < 0.05
+
+
+def test_parser_bound_follows_the_identified_firmware() -> None:
+    """64 bytes for Pluto (it never sends more), 320 for Betaflight (its reply buffer)."""
+    from navlab.msp import FirmwareVariant
+
+    session = MspSession(LinkConfig())
+    assert session.parser.max_payload == 64
+    session.set_variant(FirmwareVariant.BETAFLIGHT)
+    assert session.parser.max_payload == 320
+    session.set_variant(FirmwareVariant.MAGIS_V2)
+    assert session.parser.max_payload == 64
+
+
+def test_short_stalls_are_ridden_out() -> None:
+    """Stalls of 0.3 s (under the liveness timeout): the connection survives, frames whole."""
+    fleet = Fleet([(0.0, 0.0, 0.0)])
+    with (
+        PlutoServer(fleet, base_port=0) as server,
+        FaultProxy(("127.0.0.1", server.ports[0]), hold_bytes=64) as proxy,
+        DroneLink(proxy.address, FAST) as link,
+    ):
+        time.sleep(0.3)
+        for _ in range(3):
+            proxy.stall()
+            time.sleep(0.3)
+            proxy.resume()
+            time.sleep(0.3)
+        health = link.health
+    assert health.dead_connections == 0
+    assert health.connected
+    pieces = [d for d in proxy.delivered if d.conn == 0]
+    assert pieces
+    assert all(d.cmd is not None for d in pieces), [d for d in pieces if d.cmd is None][:3]
+
+
+class _StingyTransport:
+    """Takes a random share of each send (often nothing), answers FC_VARIANT; records bytes."""
+
+    def __init__(self, seed: int) -> None:
+        self.rng = random.Random(seed)
+        self.written = bytearray()
+        self.replies: list[bytes] = []
+        self.answered = False
+        self.lock = threading.Lock()
+
+    def send(self, data: bytes) -> int:
+        n = self.rng.choice([0, 0, 1, 5, len(data) // 2, len(data)])
+        with self.lock:
+            self.written += data[:n]
+            if b"$M<\x00\x02\x02" in self.written and not self.answered:
+                self.answered = True
+                self.replies.append(encode(2, b"MAGIS", direction=">"))
+        return n
+
+    def recv(self, timeout_s: float) -> bytes:
+        time.sleep(timeout_s / 5)
+        with self.lock:
+            out, self.replies = b"".join(self.replies), []
+        return out
+
+    def close(self) -> None:
+        pass
+
+    def abort(self) -> None:
+        pass
+
+
+def test_writer_completes_every_frame_it_starts() -> None:
+    """A socket that takes bytes in dribbles: the stream is still whole frames, in order."""
+    stingy = _StingyTransport(seed=7)
+    config = LinkConfig(disarm_hold_s=0.1, liveness_timeout_s=5.0, write_timeout_s=5.0)
+    link = DroneLink("127.0.0.1:1", config, transport_factory=lambda a, t: stingy)
+    with link:
+        for k in range(20):
+            link.set_rc(RcCommand.disarmed().with_sticks(roll=1400 + k))
+            time.sleep(0.02)
+    with stingy.lock:
+        pieces = split_frames(bytearray(stingy.written))
+    assert len(pieces) > 20
+    for piece in pieces:
+        assert piece.startswith(b"$M<"), piece[:8]
+        size = piece[3]
+        assert len(piece) == 6 + size
+        assert functools.reduce(operator.xor, piece[3:-1], 0) == piece[-1]

@@ -21,12 +21,69 @@ from navlab.msp.transport import DroneAddress, Transport
 if TYPE_CHECKING:
     from navlab.msp._link_config import LinkConfig
 
-__all__ = ["FAULT_FALLBACK_S", "LinkThreads"]
+__all__ = ["FAULT_FALLBACK_S", "LinkThreads", "RcJitter"]
 
 _log = logging.getLogger("navlab.msp.link")
 
 FAULT_FALLBACK_S = 1.0
 """A writer fault lasting this long switches from the last good command to neutral + land."""
+
+
+class RcJitter:
+    """How regular the RC stream is: |interval − period| of the frames sent, as histograms.
+
+    Fixed memory (0.25 ms bins up to 100 ms, then one overflow bin) whatever the run's
+    length; one histogram for the whole run and one per ``window_s`` (their 99th
+    percentiles are kept, at most ``max_windows``).
+    """
+
+    BIN_S = 0.00025
+    BINS = 400
+
+    def __init__(self, period_s: float, *, window_s: float = 60.0, max_windows: int = 1440):
+        self.period_s = period_s
+        self.window_s = window_s
+        self.max_windows = max_windows
+        self.total = [0] * (self.BINS + 1)
+        self._window = [0] * (self.BINS + 1)
+        self._window_start: float | None = None
+        self.window_p99_s: list[float] = []
+        self._last: float | None = None
+
+    def sent(self, t_s: float) -> None:
+        """An RC frame went out at ``t_s`` (s)."""
+        last, self._last = self._last, t_s
+        if self._window_start is None:
+            self._window_start = t_s
+        if last is None:
+            return
+        k = min(int(abs(t_s - last - self.period_s) / self.BIN_S), self.BINS)
+        self.total[k] += 1
+        self._window[k] += 1
+        if t_s - self._window_start >= self.window_s:
+            p99 = self.p99(self._window)
+            if p99 is not None and len(self.window_p99_s) < self.max_windows:
+                self.window_p99_s.append(p99)
+            self._window = [0] * (self.BINS + 1)
+            self._window_start = t_s
+
+    def gap(self) -> None:
+        """The stream paused on purpose (no connection): the next interval is not jitter."""
+        self._last = None
+
+    @classmethod
+    def p99(cls, counts: list[int]) -> float | None:
+        """99th percentile of a histogram, s (the upper edge of its bin; None if empty)."""
+        n = sum(counts)
+        if n == 0:
+            return None
+        need = 0.99 * n
+        seen = 0
+        for k, c in enumerate(counts):
+            seen += c
+            if seen >= need:
+                return (k + 1) * cls.BIN_S
+        return (cls.BINS + 1) * cls.BIN_S
 
 
 class LinkThreads:
@@ -49,6 +106,7 @@ class LinkThreads:
     _good_rc: bytes
     _fallback: bytes
     _fallback_land: bytes
+    _jitter: RcJitter
 
     # -- threads --------------------------------------------------------------------
     def _write_loop(self) -> None:
@@ -64,6 +122,7 @@ class LinkThreads:
             transport = self._current()
             if transport is None:
                 pending = b""
+                self._jitter.gap()
                 if not cfg.reconnect:
                     self._stop.wait(period)
                     continue
@@ -92,6 +151,8 @@ class LinkThreads:
                     pending_since, fresh = now, True
                 sent = transport.send(pending)
                 if sent:
+                    if fresh and rc_len:
+                        self._jitter.sent(now)
                     pending = pending[sent:]
                     fresh = False
                 if pending and now - pending_since > cfg.write_timeout_s:

@@ -50,7 +50,7 @@ from typing import Self
 
 from navlab.msp._link_config import FC_COMMANDS_PER_S as FC_COMMANDS_PER_S  # noqa: PLC0414 (re-export)
 from navlab.msp._link_config import LinkConfig
-from navlab.msp._link_threads import LinkThreads
+from navlab.msp._link_threads import LinkThreads, RcJitter
 from navlab.msp.errors import LinkError, LinkUnreachableError
 from navlab.msp.ids import MspId, PlutoCommand
 from navlab.msp.messages import (
@@ -137,6 +137,7 @@ class DroneLink(LinkThreads):
         neutral = RcCommand.armed_neutral(alt_hold=True, heading=self.config.heading)
         self._fallback = rc_frame(neutral)
         self._fallback_land = command_frame(SetCommand(PlutoCommand.LAND))
+        self._jitter = RcJitter(1.0 / self.config.rate_hz)
         self._opened = False
         self._closed = False
         self._writer: threading.Thread | None = None
@@ -472,4 +473,6 @@ class DroneLink(LinkThreads):
                 dropped_commands=s.dropped_oneshots,
                 fault=self._fault,
                 faults=self._faults,
+                rc_jitter_p99_s=RcJitter.p99(self._jitter.total),
+                rc_jitter_p99_per_window_s=tuple(self._jitter.window_p99_s),
             )

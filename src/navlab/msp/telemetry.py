@@ -100,6 +100,11 @@ class LinkHealth:
         command), None if there was none.
     faults : int
         Writer ticks that failed internally.
+    rc_jitter_p99_s : float or None
+        99th percentile of |interval − period| between the RC frames sent, s (the
+        firmware's view of the stream's regularity; 0.25 ms resolution).
+    rc_jitter_p99_per_window_s : tuple of float
+        The same per minute of streaming.
     """
 
     connected: bool
@@ -117,3 +122,5 @@ class LinkHealth:
     dropped_commands: int = 0
     fault: str | None = None
     faults: int = 0
+    rc_jitter_p99_s: float | None = None
+    rc_jitter_p99_per_window_s: tuple[float, ...] = ()

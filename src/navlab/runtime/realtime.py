@@ -31,7 +31,7 @@ import math
 import threading
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, fields, replace
+from dataclasses import fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -39,12 +39,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from navlab.config import ArenaConfig
-from navlab.control.response import rms
 from navlab.errors import InputError
 from navlab.missions import Action, EventKind, MissionEvent, MissionSpec
 from navlab.msp import DroneLink, LinkConfig, Telemetry
 from navlab.runtime.flight import flight_config, flight_link_config
-from navlab.runtime.flight_metrics import hold_mask
 from navlab.runtime.pipeline import (
     COMPUTE_STAGES,
     DroneCommand,
@@ -53,6 +51,7 @@ from navlab.runtime.pipeline import (
     Pipeline,
     deliver,
 )
+from navlab.runtime.realtime_record import RealtimeResult, Record
 from navlab.runtime.sim_camera import SimulatedCamera
 from navlab.sim.render import Renderer
 from navlab.sim.server import PlutoServer
@@ -62,110 +61,6 @@ from navlab.vision.sources import Frame, FrameGrabber, FrameSource, open_source
 __all__ = ["LAND_GRACE_S", "RealtimeResult", "SimulatedCamera", "fly_realtime"]
 
 FloatArray = NDArray[np.float64]
-
-
-@dataclass(frozen=True, slots=True, eq=False)
-class RealtimeResult:
-    """What a real-time flight recorded.
-
-    Attributes
-    ----------
-    seconds : float
-        Wall-clock duration, s.
-    frames : int
-    dropped : int
-        Frames the source dropped or the loop skipped.
-    t_s : ndarray of shape (F,)
-        Frame times since the start, s.
-    estimate_m, setpoint_m : ndarray of shape (F, N, 3)
-        Estimates and setpoints (NaN: none), m.
-    truth_m : ndarray of shape (F, N, 3) or None
-        The simulated truth (``--sim`` only), m.
-    phase : ndarray of shape (F, N), object
-    compute_s : ndarray of shape (F, 5)
-        Wall-clock time of each compute stage, s.
-    events : tuple of (drone, MissionEvent)
-    link_lost : tuple of bool
-        Each link ended disconnected or without telemetry.
-    landed : tuple of bool
-        Each drone reported disarmed at the end.
-    interrupted : bool
-        The run was stopped (Ctrl-C, SIGTERM) before its missions ended.
-    emergency : bool
-        The motors were cut by an emergency stop.
-    camera_stalls : int
-        Times the camera delivered no frame for longer than its timeout.
-    completed : tuple of bool
-        Each drone's mission ran to its end (not cut short by a safety landing, a
-        stop or the time limit).
-    land_reason : tuple of str or None
-        Why each drone landed ("mission complete", "time", "stopped", or the safety
-        reason: "marker lost for 2.5 s", "link lost", ...), None if it did not.
-    """
-
-    seconds: float
-    frames: int
-    dropped: int
-    t_s: FloatArray
-    estimate_m: FloatArray
-    setpoint_m: FloatArray
-    truth_m: FloatArray | None
-    phase: NDArray[np.object_]
-    compute_s: FloatArray
-    events: tuple[tuple[int, MissionEvent], ...]
-    link_lost: tuple[bool, ...]
-    landed: tuple[bool, ...]
-    interrupted: bool = False
-    emergency: bool = False
-    camera_stalls: int = 0
-    completed: tuple[bool, ...] = ()
-    land_reason: tuple[str | None, ...] = ()
-
-    def hold_rms_m(self, drone: int = 0, settle_s: float = 3.0) -> tuple[float, float]:
-        """RMS hold error (horizontal, vertical), m.
-
-        The truth (on hardware: the estimate) against setpoints held ``settle_s`` or longer
-        (:func:`~navlab.runtime.flight_metrics.hold_mask`); NaN without a hold.
-        """
-        pos = (self.truth_m if self.truth_m is not None else self.estimate_m)[:, drone]
-        sp = self.setpoint_m[:, drone]
-        held = hold_mask(self.t_s, sp, self.phase[:, drone] == "fly", settle_s)
-        if not held.any():
-            return float("nan"), float("nan")
-        err = pos[held] - sp[held]
-        return rms(np.hypot(err[:, 0], err[:, 1])), rms(err[:, 2])
-
-    def to_json(self) -> dict[str, Any]:
-        """JSON-ready summary."""
-        med = np.median(self.compute_s, axis=0) if len(self.compute_s) else np.zeros(5)
-        hold_xy, hold_z = self.hold_rms_m()
-        loc = None
-        if self.truth_m is not None:
-            airborne = np.isin(self.phase[:, 0], ("fly", "hold"))
-            err = np.linalg.norm(self.estimate_m[airborne, 0] - self.truth_m[airborne, 0], axis=1)
-            loc = round(float(err.mean()), 4) if err.size else None
-        return {
-            "seconds": round(self.seconds, 2),
-            "frames": self.frames,
-            "dropped": self.dropped,
-            "hold_rms_xy_m": None if not np.isfinite(hold_xy) else round(hold_xy, 4),
-            "hold_rms_z_m": None if not np.isfinite(hold_z) else round(hold_z, 4),
-            "loc_err_mean_m": loc,
-            "compute_ms": {
-                s: round(1e3 * float(v), 4) for s, v in zip(COMPUTE_STAGES, med, strict=True)
-            },
-            "events": [
-                {"drone": i, "t_s": round(e.t_s, 3), "kind": e.kind, "detail": e.detail}
-                for i, e in self.events
-            ],
-            "link_lost": list(self.link_lost),
-            "landed": list(self.landed),
-            "interrupted": self.interrupted,
-            "emergency": self.emergency,
-            "camera_stalls": self.camera_stalls,
-            "completed": list(self.completed),
-            "land_reason": list(self.land_reason),
-        }
 
 
 def _hardware_source(arena: ArenaConfig) -> FrameSource:
@@ -399,12 +294,7 @@ class _Loop:
         cfg, pipeline, links = self.cfg, self.pipeline, self.links
         t0 = time.monotonic()
         tick_s = min(0.05, 2.0 / max(cfg.camera.fps, 1.0))
-        times: list[float] = []
-        est: list[FloatArray] = []
-        sps: list[FloatArray] = []
-        truth: list[FloatArray] = []
-        phases: list[list[str]] = []
-        compute: list[list[float]] = []
+        rec = Record(cfg.n, len(COMPUTE_STAGES))
         nan3 = np.full(3, np.nan)
         frames = stalls = 0
         aborted_at: float | None = None  # elapsed s
@@ -463,32 +353,31 @@ class _Loop:
                 rtt = link.health.rtt_s
                 if rtt is not None:
                     pipeline.set_link_latency(i, 0.5 * rtt)
-            times.append(result.t_s)
-            est.append(np.array([d.state.position_m for d in result.drones]))
-            sps.append(
-                np.array([nan3 if d.setpoint_m is None else d.setpoint_m for d in result.drones])
+            rec.add(
+                result.t_s,
+                est=[d.state.position_m for d in result.drones],
+                sp=[nan3 if d.setpoint_m is None else d.setpoint_m for d in result.drones],
+                truth=camera.last_truth if isinstance(camera, SimulatedCamera) else None,
+                phases=[str(d.phase) for d in result.drones],
+                compute=[result.timing_s[s] for s in COMPUTE_STAGES],
             )
-            if isinstance(camera, SimulatedCamera):
-                truth.append(camera.last_truth)
-            phases.append([str(d.phase) for d in result.drones])
-            compute.append([result.timing_s[s] for s in COMPUTE_STAGES])
             if self.progress is not None:
                 self.progress(elapsed)
             if pipeline.done or (aborted_at is not None and elapsed > aborted_at + LAND_GRACE_S):
                 break
-        n = cfg.n
         health = [link.health for link in links]
         tel = [link.telemetry for link in links]
+        t_arr, est, sps, truth, phases, compute = rec.arrays()
         return RealtimeResult(
             seconds=time.monotonic() - t0,
             frames=frames,
             dropped=self.grabber.dropped,
-            t_s=np.asarray(times),
-            estimate_m=np.asarray(est).reshape(-1, n, 3),
-            setpoint_m=np.asarray(sps).reshape(-1, n, 3),
-            truth_m=np.asarray(truth).reshape(-1, n, 3) if truth else None,
-            phase=np.asarray(phases, dtype=object).reshape(-1, n),
-            compute_s=np.asarray(compute).reshape(-1, len(COMPUTE_STAGES)),
+            t_s=t_arr,
+            estimate_m=est,
+            setpoint_m=sps,
+            truth_m=truth,
+            phase=phases,
+            compute_s=compute,
             events=tuple(self.events),
             link_lost=tuple(not h.connected for h in health),
             landed=tuple(t.armed is False for t in tel),
@@ -496,6 +385,7 @@ class _Loop:
             emergency=self.emergency.is_set(),
             camera_stalls=stalls,
             completed=tuple(m.completed for m in pipeline.missions),
+            link_health=tuple(health),
             land_reason=tuple(m.land_reason for m in pipeline.missions),
         )
 
