@@ -111,22 +111,28 @@ def test_ctrl_c_during_a_camera_stall_lands_within_three_seconds() -> None:
     assert result["landed"] == [True]
 
 
-def test_second_ctrl_c_cuts_the_motors_at_once() -> None:
-    """Ctrl-C lands; a second Ctrl-C is the emergency stop: disarmed at once, exit 130."""
+def _emergency(first_ctrl_c: bool, sig: signal.Signals) -> tuple[float, int, dict[str, object]]:
+    """Fly, optionally Ctrl-C once (landing), then send ``sig``; seconds to disarmed, rc, JSON."""
     fly = _Fly("--json")
     try:
         fly.wait_for("reached", 30.0)
-        time.sleep(0.5)
-        fly.proc.send_signal(signal.SIGINT)
-        fly.wait_for("landing every drone", 2.0)
-        t_second = time.monotonic()
-        fly.proc.send_signal(signal.SIGINT)
+        if first_ctrl_c:
+            fly.proc.send_signal(signal.SIGINT)
+            fly.wait_for("landing every drone", 2.0)
+        t_sig = time.monotonic()
+        fly.proc.send_signal(sig)
         fly.wait_for("EMERGENCY STOP", 1.0)
         t_disarmed = fly.wait_for("disarmed", 3.0)
         rc, result = fly.finish()
     finally:
         fly.kill()
-    assert t_disarmed - t_second < 1.0
+    return t_disarmed - t_sig, rc, result
+
+
+def test_second_ctrl_c_cuts_the_motors_at_once() -> None:
+    """Ctrl-C lands; a second Ctrl-C is the emergency stop: disarmed at once, exit 130."""
+    seconds, rc, result = _emergency(True, signal.SIGINT)
+    assert seconds < 1.0
     assert rc == 130
     assert result["emergency"] is True
     kinds = [e["kind"] for e in result["events"]]  # type: ignore[attr-defined]
@@ -135,16 +141,7 @@ def test_second_ctrl_c_cuts_the_motors_at_once() -> None:
 
 def test_sigusr1_is_an_emergency_stop() -> None:
     """``kill -USR1 PID`` (the documented signal) cuts the motors without a Ctrl-C first."""
-    fly = _Fly("--json")
-    try:
-        fly.wait_for("reached", 30.0)
-        t_sig = time.monotonic()
-        fly.proc.send_signal(signal.SIGUSR1)
-        fly.wait_for("EMERGENCY STOP", 1.0)
-        t_disarmed = fly.wait_for("disarmed", 3.0)
-        rc, result = fly.finish()
-    finally:
-        fly.kill()
-    assert t_disarmed - t_sig < 1.0
+    seconds, rc, result = _emergency(False, signal.SIGUSR1)
+    assert seconds < 1.0
     assert rc == 130
     assert result["emergency"] is True

@@ -84,8 +84,8 @@ def test_ten_minutes_of_flight_do_not_leak(tmp_path: Path) -> None:
     base_rss = steady[0][1]
     growth_mb = (max(s[1] for s in steady) - base_rss) / 1024.0
     assert growth_mb <= 20.0, f"RSS grew {growth_mb:.1f} MB after the first minute"
-    threads = {s[2] for s in steady}
-    assert len(threads) == 1, f"thread count changed: {sorted(threads)}"
+    thread_counts = {s[2] for s in steady}
+    assert len(thread_counts) == 1, f"thread count changed: {sorted(thread_counts)}"
     link = result["links"][0]
     per_minute = link["rc_jitter_p99_per_minute_ms"]
     assert len(per_minute) >= 9
@@ -93,6 +93,6 @@ def test_ten_minutes_of_flight_do_not_leak(tmp_path: Path) -> None:
     assert link["dead_connections"] == 0
     print(
         f"soak: RSS {base_rss / 1024:.0f} MB at 1 min, growth {growth_mb:.1f} MB; "
-        f"threads {sorted(threads)}; RC jitter p99 per minute {per_minute} ms; "
+        f"threads {sorted(thread_counts)}; RC jitter p99 per minute {per_minute} ms; "
         f"{result['frames']} frames, {result['dropped']} dropped"
     )

@@ -17,6 +17,7 @@ import socket
 import threading
 import time
 from collections.abc import Callable, Sequence
+from functools import partial
 from types import TracebackType
 from typing import Protocol, Self
 
@@ -127,11 +128,11 @@ class PlutoServer:
             selector.close()
             raise
         self._selector = selector
-        self._threads = [threading.Thread(target=self._net_loop, name="pluto-net", daemon=True)]
+        net = partial(self._supervised, "network", self._net_forever)
+        self._threads = [threading.Thread(target=net, name="pluto-net", daemon=True)]
         if self.realtime:
-            self._threads.append(
-                threading.Thread(target=self._sim_loop, name="pluto-sim", daemon=True)
-            )
+            sim = partial(self._supervised, "simulation", self._sim_forever)
+            self._threads.append(threading.Thread(target=sim, name="pluto-sim", daemon=True))
         for thread in self._threads:
             thread.start()
         _log.info("serving %d virtual Plutos on %s ports %s", self.backend.n, self.host, self.ports)
@@ -176,17 +177,18 @@ class PlutoServer:
         """Every server thread is alive (False once one stopped, see :attr:`stopped_why`)."""
         return bool(self._threads) and all(t.is_alive() for t in self._threads)
 
-    def _net_loop(self) -> None:
+    def _supervised(self, name: str, body: Callable[[], None]) -> None:
+        """Run a server thread's ``body``; whatever ends it is logged and kept (``stopped_why``)."""
         why = "stopped"
         try:
-            self._net_forever()
+            body()
         except Exception as err:  # logged with its traceback: a server must say why it stops
             why = f"failed: {type(err).__name__}: {err}"
-            _log.exception("virtual Pluto network thread failed")
+            _log.exception("virtual Pluto %s thread failed", name)
         finally:
-            self.stopped_why = self.stopped_why or f"network thread {why}"
+            self.stopped_why = self.stopped_why or f"{name} thread {why}"
             level = logging.INFO if self._stop.is_set() else logging.ERROR
-            _log.log(level, "virtual Pluto server: network thread %s", why)
+            _log.log(level, "virtual Pluto server: %s thread %s", name, why)
 
     def _net_forever(self) -> None:
         selector = self._selector
@@ -264,18 +266,6 @@ class PlutoServer:
                     "drone %d: client %s dropped: %s", pluto.index, self._peers.get(conn, "?"), err
                 )
                 self._drop(conn)
-
-    def _sim_loop(self) -> None:
-        why = "stopped"
-        try:
-            self._sim_forever()
-        except Exception as err:
-            why = f"failed: {type(err).__name__}: {err}"
-            _log.exception("virtual Pluto simulation thread failed")
-        finally:
-            self.stopped_why = self.stopped_why or f"simulation thread {why}"
-            level = logging.INFO if self._stop.is_set() else logging.ERROR
-            _log.log(level, "virtual Pluto server: simulation thread %s", why)
 
     def _sim_forever(self) -> None:
         t0 = time.monotonic() - self.backend.time_s
