@@ -25,7 +25,7 @@ from navlab.files import read_yaml
 pytestmark = [pytest.mark.slow, pytest.mark.soak, pytest.mark.timeout(900)]
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
-HOVER_S = 570.0
+HOVER_S = 595.0
 
 
 def _status(pid: int) -> tuple[int, int]:
@@ -76,23 +76,24 @@ def test_ten_minutes_of_flight_do_not_leak(tmp_path: Path) -> None:
             proc.kill()
     assert proc.returncode == 0, stderr[-3000:]
     result = json.loads(stdout)
-    assert result["seconds"] > 590.0
-    assert result["landed"] == [True]
-    assert result["land_reason"] == ["mission complete"]
-    steady = [s for s in samples if s[0] >= 60.0 and s[0] <= result["seconds"] - 10.0]
-    assert len(steady) > 50
-    base_rss = steady[0][1]
-    growth_mb = (max(s[1] for s in steady) - base_rss) / 1024.0
-    assert growth_mb <= 20.0, f"RSS grew {growth_mb:.1f} MB after the first minute"
+    steady = [s for s in samples if 60.0 <= s[0] <= result["seconds"] - 10.0]
+    base_rss = steady[0][1] if steady else 0
+    growth_mb = (max(s[1] for s in steady) - base_rss) / 1024.0 if steady else float("nan")
     thread_counts = {s[2] for s in steady}
-    assert len(thread_counts) == 1, f"thread count changed: {sorted(thread_counts)}"
     link = result["links"][0]
     per_minute = link["rc_jitter_p99_per_minute_ms"]
+    print(
+        f"soak: {result['seconds']:.0f} s; RSS {base_rss / 1024:.0f} MB at 1 min, growth "
+        f"{growth_mb:.1f} MB; threads {sorted(thread_counts)}; RC jitter p99 per minute "
+        f"{per_minute} ms (whole run {link['rc_jitter_p99_ms']} ms); {result['frames']} frames, "
+        f"{result['dropped']} dropped; hold {result['hold_rms_xy_m']} m"
+    )
+    assert result["seconds"] > 600.0
+    assert result["landed"] == [True]
+    assert result["land_reason"] == ["mission complete"]
+    assert len(steady) > 50
+    assert growth_mb <= 20.0, f"RSS grew {growth_mb:.1f} MB after the first minute"
+    assert len(thread_counts) == 1, f"thread count changed: {sorted(thread_counts)}"
     assert len(per_minute) >= 9
     assert max(per_minute) <= 10.0, per_minute
     assert link["dead_connections"] == 0
-    print(
-        f"soak: RSS {base_rss / 1024:.0f} MB at 1 min, growth {growth_mb:.1f} MB; "
-        f"threads {sorted(thread_counts)}; RC jitter p99 per minute {per_minute} ms; "
-        f"{result['frames']} frames, {result['dropped']} dropped"
-    )

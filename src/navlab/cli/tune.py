@@ -107,7 +107,13 @@ def tune(
         summary["saved"] = str(save)
     if as_json:
         emit(summary)
-        return
+    else:
+        _print_tables(summary)
+    if stop.is_set():  # interrupted: whatever was measured is shown, the exit says so
+        raise typer.Exit(130)
+
+
+def _print_tables(summary: dict[str, Any]) -> None:
     for name, a in summary["axes"].items():
         title = f"{name}: Ku {a['ku']}, Tu {a['tu_s']} s" if a["ku"] is not None else name
         table = Table(title=f"tune {title} (best: {a['best']})")
