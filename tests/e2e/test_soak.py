@@ -88,7 +88,7 @@ def test_ten_minutes_of_flight_do_not_leak(tmp_path: Path) -> None:
         f"{per_minute} ms (whole run {link['rc_jitter_p99_ms']} ms); {result['frames']} frames, "
         f"{result['dropped']} dropped; hold {result['hold_rms_xy_m']} m"
     )
-    assert result["seconds"] > 600.0
+    assert result["seconds"] > 590.0  # take-off, 595 s of hover, landing
     assert result["landed"] == [True]
     assert result["land_reason"] == ["mission complete"]
     assert len(steady) > 50
