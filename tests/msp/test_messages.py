@@ -117,9 +117,7 @@ def wire(cls: type[Message], variant: FirmwareVariant) -> st.SearchStrategy[byte
         return packed("<3B", u8, u8, u8)
     if cls is FcVersion:  # three bytes, or (Betaflight 2025.12 on) + the version as text
         text = ascii_bytes(min_size=1, max_size=16).map(lambda b: bytes((len(b),)) + b)
-        return st.tuples(packed("<3B", u8, u8, u8), st.one_of(st.just(b""), text)).map(
-            b"".join
-        )
+        return st.tuples(packed("<3B", u8, u8, u8), st.one_of(st.just(b""), text)).map(b"".join)
     if cls is FcVariant:
         return ascii_bytes(max_size=8)
     if cls is BoardInfo:
