@@ -92,6 +92,7 @@ def tune(
             result = run_tune(
                 arena, axes=axes, method=method.value, rules=rules, sim=sim, seed=seed, out=out,
                 base_dir=None if config is None else config.parent, stop=stop, progress=tick,
+                on_skip=lambda ax, r, why: say("tune", f"{ax}: rule {r} not flown: {why}"),
             )  # fmt: skip
         if save is not None:
             save_gains(save, result.best_gains())
@@ -106,7 +107,13 @@ def tune(
         summary["saved"] = str(save)
     if as_json:
         emit(summary)
-        return
+    else:
+        _print_tables(summary)
+    if stop.is_set():  # interrupted: whatever was measured is shown, the exit says so
+        raise typer.Exit(130)
+
+
+def _print_tables(summary: dict[str, Any]) -> None:
     for name, a in summary["axes"].items():
         title = f"{name}: Ku {a['ku']}, Tu {a['tu_s']} s" if a["ku"] is not None else name
         table = Table(title=f"tune {title} (best: {a['best']})")
@@ -119,4 +126,6 @@ def tune(
             table.add_row(
                 rname, f"{r['kp']:.4g}", f"{r['ki']:.4g}", f"{r['kd']:.4g}", hold, over, settle
             )
+        for rname, why in a.get("skipped", {}).items():
+            table.add_row(rname, "-", "-", "-", f"not flown: {why}", "", "")
         err_console.print(table)

@@ -9,11 +9,27 @@ firmware's ceiling of one MSP command per 3.5 ms loop (≈ 285/s) is never
 approached. Control code only replaces the latest command; it never blocks on
 the network.
 
-Safety: the stream starts with a disarmed frame and never stops while the link
-is open; if the connection drops, the writer reconnects with exponential
-backoff and resumes. :meth:`DroneLink.close` (and leaving a ``with`` block,
-also by an exception) sends neutral sticks, lands, waits for the drone to
-disarm, streams disarm frames and only then closes the socket.
+Safety:
+
+* No stick command is sent before the flight controller has answered
+  MSP_FC_VARIANT, so a peer that does not speak MSP never receives RC.
+* The stream starts with a disarmed frame and never stops while the link is open.
+* **Liveness**: Wi-Fi fails by going silent, not by resetting. When requests stay
+  unanswered beyond ``liveness_timeout_s`` (0.5 s) the connection is declared dead
+  and reset (``SO_LINGER`` 0), so the RC frames queued in it are discarded instead
+  of reaching the drone in a burst when the path returns. The writer reconnects with
+  backoff, identifies the firmware again and resumes from a safe command (armed
+  neutral in altitude hold, or disarmed); queued one-shots (take-off, land) are
+  dropped with a log line, never replayed; a landing decided before the loss is
+  decided again.
+* The writer never blocks on the socket and never tears a frame (the unsent rest of
+  a batch is completed first, and a batch not started yet carries the newest
+  sticks). On an internal error it streams the last good command and reports the
+  fault (:attr:`LinkHealth.fault`); if the error persists for a second it streams
+  neutral sticks in altitude hold and, on a Pluto, the land command.
+* :meth:`DroneLink.close` (and leaving a ``with`` block, also by an exception)
+  sends neutral sticks, lands, waits for the drone to disarm, streams disarm frames
+  and only then closes the socket.
 
 Every link owns its own parser, buffers and state; any number of links can run
 in one process.
@@ -28,14 +44,23 @@ import logging
 import threading
 import time
 from collections.abc import Callable
+from functools import partial
 from types import TracebackType
 from typing import Self
 
 from navlab.msp._link_config import FC_COMMANDS_PER_S as FC_COMMANDS_PER_S  # noqa: PLC0414 (re-export)
 from navlab.msp._link_config import LinkConfig
+from navlab.msp._link_threads import LinkThreads, RcJitter
 from navlab.msp.errors import LinkError, LinkUnreachableError
 from navlab.msp.ids import MspId, PlutoCommand
-from navlab.msp.messages import ApiVersion, FcVariant, Message, RawMessage, SetCommand
+from navlab.msp.messages import (
+    ApiVersion,
+    Message,
+    RawMessage,
+    SetCommand,
+    command_frame,
+    rc_frame,
+)
 from navlab.msp.rc import RcCommand
 from navlab.msp.session import MspSession
 from navlab.msp.telemetry import LinkHealth, Telemetry
@@ -50,11 +75,16 @@ TransportFactory = Callable[[DroneAddress, float], Transport]
 """Opens a transport to an address within a timeout (s); raises LinkUnreachableError."""
 
 
-def _tcp_factory(address: DroneAddress, timeout_s: float) -> Transport:
-    return TcpTransport.connect(address, timeout_s)
+def _tcp_factory(address: DroneAddress, timeout_s: float, *, config: LinkConfig) -> Transport:
+    return TcpTransport.connect(
+        address,
+        timeout_s,
+        send_buffer_bytes=config.send_buffer_bytes,
+        user_timeout_s=config.user_timeout_s,
+    )
 
 
-class DroneLink:
+class DroneLink(LinkThreads):
     """A link to one drone: connect, stream RC, read telemetry, land safely on close.
 
     Parameters
@@ -88,14 +118,26 @@ class DroneLink:
     ) -> None:
         self.address = address if isinstance(address, DroneAddress) else parse_address(address)
         self.config = config or LinkConfig()
-        self._factory = transport_factory or _tcp_factory
+        self._factory = transport_factory or partial(_tcp_factory, config=self.config)
         self._clock = clock
         self._lock = threading.RLock()
         self._changed = threading.Condition(self._lock)
         self._stop = threading.Event()
+        self._emergency = threading.Event()
         self._transport: Transport | None = None
-        self._session = MspSession(self.config, initial_rc, name=str(self.address))
+        self._session = MspSession(
+            self.config, initial_rc, name=str(self.address), rc_enabled=False
+        )
         self._reconnects = 0
+        self._dead = 0
+        self._fault: str | None = None
+        self._faults = 0
+        self._fault_since: float | None = None
+        self._good_rc = b""
+        neutral = RcCommand.armed_neutral(alt_hold=True, heading=self.config.heading)
+        self._fallback = rc_frame(neutral)
+        self._fallback_land = command_frame(SetCommand(PlutoCommand.LAND))
+        self._jitter = RcJitter(1.0 / self.config.rate_hz)
         self._opened = False
         self._closed = False
         self._writer: threading.Thread | None = None
@@ -118,6 +160,7 @@ class DroneLink:
         with self._lock:
             self._transport = transport
             self._opened = True
+            self._session.begin_identify()
         self._writer = threading.Thread(
             target=self._write_loop, name=f"msp-writer {self.address}", daemon=True
         )
@@ -160,12 +203,35 @@ class DroneLink:
             self._shutdown()
             return
         try:
-            if land and self.connected and self._maybe_armed():
+            if land and not self._emergency.is_set() and self.connected and self._maybe_armed():
                 self._land_and_wait(self.config.land_timeout_s)
             self.set_rc(self._disarmed())
             self._stop.wait(self.config.disarm_hold_s)
         finally:
             self._shutdown()
+
+    def emergency_stop(self) -> None:
+        """Cut the motors now: disarm frames from the next writer tick, nothing queued sent.
+
+        Safe to call from any thread (a signal handler, a key reader). A landing in
+        progress is abandoned (:meth:`wait_for` returns at once) and :meth:`close` no
+        longer lands; the drone falls from where it is.
+        """
+        if not self.config.stream_rc or self._emergency.is_set():
+            return
+        with self._lock:
+            session = self._session
+            session.landing = False
+            session.drop_queued("by the emergency stop")
+            session.set_rc(self._disarmed())
+            self._emergency.set()
+            self._changed.notify_all()
+        _log.warning("link %s: EMERGENCY STOP: motors cut (disarm)", self.address)
+
+    @property
+    def emergency(self) -> bool:
+        """:meth:`emergency_stop` was called."""
+        return self._emergency.is_set()
 
     def _shutdown(self) -> None:
         self._closed = True
@@ -182,17 +248,23 @@ class DroneLink:
     # -- identity -------------------------------------------------------------------
     def _identify(self) -> None:
         timeout = self.config.identify_timeout_s
-        reply = self._request(MspId.FC_VARIANT, timeout)
-        if reply is None and self._session.last_rx_s is None:
-            raise LinkUnreachableError(
-                f"{self.address} accepted the connection but sent no MSP reply within "
-                f"{timeout:g} s: is it a flight controller speaking MSP v1?"
-            )
-        if isinstance(reply, FcVariant):
-            self.fc_variant = reply.identifier
-            if reply.variant is not FirmwareVariant.UNKNOWN:
-                with self._lock:
-                    self._session.set_variant(reply.variant)
+        deadline = self._clock() + timeout
+        with self._lock:
+            session = self._session
+            while not session.identified and not self._stop.is_set():
+                remaining = deadline - self._clock()
+                if remaining <= 0:
+                    break
+                self._changed.wait(min(remaining, 0.05))
+            if not session.identified:
+                if session.last_rx_s is None:
+                    raise LinkUnreachableError(
+                        f"{self.address} accepted the connection but sent no MSP reply within "
+                        f"{timeout:g} s: is it a flight controller speaking MSP v1? "
+                        "(no stick command was sent)"
+                    )
+                session.accept_unidentified()
+            self.fc_variant = session.fc_identifier
         api = self._request(MspId.API_VERSION, timeout)
         if isinstance(api, ApiVersion):
             self.api_version = api
@@ -227,6 +299,8 @@ class DroneLink:
         with self._lock:
             base = self._session.rc if rc is None else rc
             new = base.with_sticks(roll=roll, pitch=pitch, throttle=throttle, yaw=yaw)
+            if self._emergency.is_set() and new.arm_switch:
+                return self._session.rc  # after an emergency stop nothing re-arms the drone
             self._session.set_rc(new)
             return new
 
@@ -235,9 +309,11 @@ class DroneLink:
             raise LinkError(f"link to {self.address} is a read-only monitor (stream_rc=False)")
 
     def send(self, message: Message) -> None:
-        """Queue one message (sent once, in the next free writer slot)."""
+        """Queue one message (sent once, in the next free writer slot; none after an emergency)."""
         self._require_stream()
         with self._lock:
+            if self._emergency.is_set() and isinstance(message, SetCommand):
+                return
             self._session.queue_message(message)
 
     def query(self, cmd: MspId | int, timeout_s: float = 1.0) -> Message | RawMessage:
@@ -271,6 +347,8 @@ class DroneLink:
 
     def arm(self, *, wait: bool = True, timeout_s: float = 2.0) -> bool:
         """Arm by switch: ARM box on with throttle low. Returns whether STATUS confirms it."""
+        with self._lock:
+            self._session.landing = False
         self.set_rc(RcCommand.arming(alt_hold=self.config.alt_hold, heading=self.config.heading))
         return not wait or self.wait_for(lambda t: t.armed is True, timeout_s)
 
@@ -299,6 +377,8 @@ class DroneLink:
                 f"{self.address} runs {self.variant.name}, which has no take-off command; "
                 "arm() and raise the throttle instead"
             )
+        with self._lock:
+            self._session.landing = False
         self.set_rc(RcCommand.armed_neutral(alt_hold=True, heading=self.config.heading))
         self.send(SetCommand(PlutoCommand.TAKE_OFF))
         return not wait or self.wait_for(lambda t: t.armed is True, timeout_s)
@@ -317,6 +397,8 @@ class DroneLink:
 
     def _start_landing(self) -> None:
         neutral = RcCommand.armed_neutral(alt_hold=True, heading=self.config.heading)
+        with self._lock:
+            self._session.landing = True
         if self.variant.is_pluto:
             self.set_rc(neutral)
             self.send(SetCommand(PlutoCommand.LAND))
@@ -347,9 +429,9 @@ class DroneLink:
     # -- state ----------------------------------------------------------------------
     @property
     def connected(self) -> bool:
-        """A transport is open."""
+        """A connection is open and its firmware has identified itself."""
         with self._lock:
-            return self._transport is not None
+            return self._transport is not None and self._session.identified
 
     @property
     def telemetry(self) -> Telemetry:
@@ -365,7 +447,7 @@ class DroneLink:
                 if predicate(self._session.telemetry):
                     return True
                 remaining = deadline - self._clock()
-                if remaining <= 0 or self._stop.is_set():
+                if remaining <= 0 or self._stop.is_set() or self._emergency.is_set():
                     return False
                 self._changed.wait(min(remaining, 0.05))
 
@@ -376,7 +458,7 @@ class DroneLink:
             s = self._session
             last = s.last_rx_s
             return LinkHealth(
-                connected=self._transport is not None,
+                connected=self._transport is not None and s.identified,
                 variant=s.variant,
                 last_reply_age_s=None if last is None else self._clock() - last,
                 frames_sent=s.frames_sent,
@@ -386,87 +468,11 @@ class DroneLink:
                 rtt_s=s.rtt_s,
                 reconnects=self._reconnects,
                 rc_rate_hz=self.config.rate_hz,
+                silence_s=s.silence_s(self._clock()),
+                dead_connections=self._dead,
+                dropped_commands=s.dropped_oneshots,
+                fault=self._fault,
+                faults=self._faults,
+                rc_jitter_p99_s=RcJitter.p99(self._jitter.total),
+                rc_jitter_p99_per_window_s=tuple(self._jitter.window_p99_s),
             )
-
-    # -- threads --------------------------------------------------------------------
-    def _write_loop(self) -> None:
-        period = 1.0 / self.config.rate_hz
-        next_tick = self._clock()
-        backoff = self.config.backoff_initial_s
-        while not self._stop.is_set():
-            transport = self._current()
-            if transport is None:
-                if not self.config.reconnect:
-                    self._stop.wait(period)
-                    continue
-                if self._try_reconnect():
-                    backoff = self.config.backoff_initial_s
-                    next_tick = self._clock()
-                else:
-                    self._stop.wait(backoff)
-                    backoff = min(2.0 * backoff, self.config.backoff_max_s)
-                continue
-            try:
-                with self._lock:
-                    data = self._session.batch(self._clock())
-                transport.send(data)
-            except OSError as err:
-                self._lost(transport, err)
-                continue
-            except Exception:  # a bug must never stop the stream
-                _log.exception("link %s: failed to build an RC batch", self.address)
-            next_tick += period
-            delay = next_tick - self._clock()
-            if delay < -period:  # fell behind (suspended?): do not burst to catch up
-                next_tick = self._clock()
-                delay = 0.0
-            self._stop.wait(max(delay, 0.0))
-
-    def _try_reconnect(self) -> bool:
-        try:
-            transport = self._factory(self.address, self.config.connect_timeout_s)
-        except LinkUnreachableError as err:
-            _log.debug("reconnect to %s failed: %s", self.address, err)
-            return False
-        with self._lock:
-            if self._stop.is_set():
-                transport.close()
-                return False
-            self._transport = transport
-            self._reconnects += 1
-            self._changed.notify_all()
-        _log.info("link %s: reconnected", self.address)
-        return True
-
-    def _current(self) -> Transport | None:
-        with self._lock:
-            return self._transport
-
-    def _lost(self, transport: Transport, err: BaseException) -> None:
-        with self._lock:
-            if self._transport is not transport:
-                return
-            self._transport = None
-            self._session.connection_lost(self._clock())
-            self._changed.notify_all()
-        transport.close()
-        if not self._stop.is_set():
-            _log.warning("link %s lost: %s", self.address, err)
-
-    def _read_loop(self) -> None:
-        while not self._stop.is_set():
-            transport = self._current()
-            if transport is None:
-                with self._lock:
-                    self._changed.wait(0.05)
-                continue
-            try:
-                data = transport.recv(0.1)
-            except OSError as err:
-                self._lost(transport, err)
-                continue
-            if not data:
-                continue
-            with self._lock:
-                self._session.receive(data, self._clock())
-                self._changed.notify_all()

@@ -71,6 +71,7 @@ class LinkHealth:
     Attributes
     ----------
     connected : bool
+        A connection is open and the firmware on it has identified itself.
     variant : FirmwareVariant
         Firmware identified at connection.
     last_reply_age_s : float or None
@@ -82,11 +83,28 @@ class LinkHealth:
     acks : int
         Empty replies acknowledging commands.
     rtt_s : float or None
-        Median round trip of recent telemetry requests, s.
+        Median round trip of the last 10 probes (identity requests, one in flight per id), s.
     reconnects : int
         Successful reconnections after a lost connection.
     rc_rate_hz : float
         Configured RC stream rate, Hz.
+    silence_s : float
+        How long requests have gone unanswered, s (beyond ``liveness_timeout_s`` the
+        connection is declared dead).
+    dead_connections : int
+        Connections reset because they went silent or stopped taking data.
+    dropped_commands : int
+        Queued one-shot commands and queries dropped (overflow, lost connection).
+    fault : str or None
+        The latest internal error of the writer (it then streamed the last good
+        command), None if there was none.
+    faults : int
+        Writer ticks that failed internally.
+    rc_jitter_p99_s : float or None
+        99th percentile of |interval − period| between the RC frames sent, s (the
+        firmware's view of the stream's regularity; 0.25 ms resolution).
+    rc_jitter_p99_per_window_s : tuple of float
+        The same per minute of streaming.
     """
 
     connected: bool
@@ -99,3 +117,10 @@ class LinkHealth:
     rtt_s: float | None
     reconnects: int
     rc_rate_hz: float
+    silence_s: float = 0.0
+    dead_connections: int = 0
+    dropped_commands: int = 0
+    fault: str | None = None
+    faults: int = 0
+    rc_jitter_p99_s: float | None = None
+    rc_jitter_p99_per_window_s: tuple[float, ...] = ()

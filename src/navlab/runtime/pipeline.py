@@ -14,6 +14,7 @@ links in ``_drone_command``, re-exported from this module.
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from collections.abc import Sequence
@@ -39,13 +40,13 @@ from navlab.missions import (
     MissionSpec,
     Phase,
 )
-from navlab.msp import RcCommand, Telemetry
+from navlab.msp import PlutoCommand, RcCommand, Telemetry
 from navlab.msp.messages import rc_frame
 from navlab.runtime._drone_command import CommandLink, DroneCommand, DroneController, deliver
 from navlab.runtime._flight_config import FlightConfig
 from navlab.vision.localize import MarkerLocalizer, MarkerObservation
 from navlab.vision.sources import Frame
-from navlab.vision.whycon import WhyconConfig, WhyconDetector
+from navlab.vision.whycon import MarkerDetection, WhyconConfig, WhyconDetector
 
 __all__ = [
     "COMPUTE_STAGES",
@@ -59,6 +60,16 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
+
+_log = logging.getLogger(__name__)
+
+COMMAND_RETRY_S = 0.5
+"""A take-off or land command with no sign of it in telemetry this long after it was sent
+(take-off: not armed and nothing running; land: armed and no land running) was lost on
+the way (a lossy Wi-Fi bridge): it is sent again, s."""
+
+COMMAND_RETRIES = 10
+"""Resends of one take-off or land command at most."""
 
 #: Stages timed on every frame (wall clock), in pipeline order.
 COMPUTE_STAGES = ("detect", "identify", "estimate", "control", "encode")
@@ -172,6 +183,9 @@ class Pipeline:
         self._last_rc = [RcCommand.disarmed(heading=config.heading) for _ in missions]
         self._takeoff_sent_t = [math.inf] * config.n
         self._land_sent_t = [math.inf] * config.n
+        self._retries = [0] * config.n
+        self._act_delay_s = [config.act_delay_s] * config.n
+        self._link_latency_s: list[float | None] = [None] * config.n
         self._heading0: list[float | None] = [None] * config.n
         self._spot: list[FloatArray | None] = [None] * config.n
         self._controlling = [False] * config.n
@@ -181,6 +195,18 @@ class Pipeline:
     def done(self) -> bool:
         """Every drone's mission has finished."""
         return all(m.done for m in self.missions)
+
+    def set_link_latency(self, i: int, seconds: float) -> None:
+        """Drone ``i``'s measured one-way link latency, s: its prediction horizon follows it.
+
+        The horizon becomes ``act_delay_s`` with ``link_latency_s`` replaced by
+        ``seconds`` (clamped to 0..0.5 s), so a slow or jittery Wi-Fi is compensated
+        like any other delay of the loop.
+        """
+        cfg = self.config
+        self._link_latency_s[i] = seconds
+        measured = min(max(seconds, 0.0), 0.5)
+        self._act_delay_s[i] = min(max(cfg.act_delay_s - cfg.link_latency_s + measured, 0.0), 1.0)
 
     def abort(self, t_s: float, reason: str) -> list[DroneCommand]:
         """Land every flying drone now (Ctrl-C, a fault); returns the commands to send.
@@ -217,14 +243,37 @@ class Pipeline:
         now_s : float, optional
             Current time on that clock for link-health checks (default ``frame.t_s``).
         """
-        cfg = self.config
-        now = frame.t_s if now_s is None else now_s
         t0 = time.perf_counter()
         detections = self.detector.detect(frame.image)
+        return self._step(frame.t_s, frame.seq, detections, telemetry, now_s=now_s, t0=t0)
+
+    def coast(
+        self, t_s: float, telemetry: Sequence[Telemetry | None], *, now_s: float | None = None
+    ) -> FrameResult:
+        """Run the loop without a frame (the camera is late or stalled).
+
+        Estimators predict, missions and their safety rules run (a drone whose marker
+        is not seen holds, then lands), commands are produced as after a frame without
+        detections. ``seq`` of the result is -1.
+        """
+        return self._step(t_s, -1, (), telemetry, now_s=now_s, t0=time.perf_counter())
+
+    def _step(
+        self,
+        t_s: float,
+        seq: int,
+        detections: tuple[MarkerDetection, ...],
+        telemetry: Sequence[Telemetry | None],
+        *,
+        now_s: float | None,
+        t0: float,
+    ) -> FrameResult:
+        cfg = self.config
+        now = t_s if now_s is None else now_s
         observations = self.localizer.locate_all(detections)
         t1 = time.perf_counter()
 
-        predicted = np.array([e.predicted(frame.t_s).position_m for e in self.estimators])
+        predicted = np.array([e.predicted(t_s).position_m for e in self.estimators])
         sigma = np.array([float(np.max(e.state().position_sigma_m)) for e in self.estimators])
         if observations:
             observed = np.array([o.position_world_m for o in observations])
@@ -244,17 +293,17 @@ class Pipeline:
                 if sample.t_s > self._last_alt_t[i]:
                     self._last_alt_t[i] = sample.t_s
                     if self._airborne(i):
-                        est.update_altitude(frame.t_s, sample.value.altitude_m)
+                        est.update_altitude(t_s, sample.value.altitude_m)
             k = chosen[i]
             if k is not None:
                 obs = observations[k]
-                est.update_camera(self._measurement(frame.t_s, obs))
+                est.update_camera(self._measurement(t_s, obs))
                 observed_m.append(obs.position_world_m)
             else:
-                est.predict(frame.t_s)
+                est.predict(t_s)
                 observed_m.append(None)
             states.append(est.state())
-            control_states.append(est.predicted(frame.t_s + cfg.act_delay_s))
+            control_states.append(est.predicted(t_s + self._act_delay_s[i]))
         t3 = time.perf_counter()
 
         drones: list[DroneFrame] = []
@@ -262,7 +311,7 @@ class Pipeline:
         for i, mission in enumerate(self.missions):
             tel = telemetry[i] if i < len(telemetry) else None
             command, out = self._command(
-                i, frame.t_s, now=now, state=states[i], control_state=control_states[i], tel=tel
+                i, t_s, now=now, state=states[i], control_state=control_states[i], tel=tel
             )
             commands.append(command)
             drones.append(
@@ -287,7 +336,7 @@ class Pipeline:
             "control": t4 - t3,
             "encode": t5 - t4,
         }
-        return FrameResult(frame.seq, frame.t_s, tuple(drones), len(detections), timing)
+        return FrameResult(seq, t_s, tuple(drones), len(detections), timing)
 
     # -- internals ---------------------------------------------------------------------
     def _measurement(self, t_s: float, obs: MarkerObservation) -> CameraMeasurement:
@@ -348,15 +397,30 @@ class Pipeline:
         landed = False
         battery = None
         link_ok = True
+        resend: Action | None = None
         if tel is not None:
             cmd = tel.command
-            # A reply requested after the take-off command reached the drone (one round
-            # trip plus the writer's wait, well under 0.25 s) that shows no running command.
-            if cmd is not None and cmd.t_s > self._takeoff_sent_t[i] + 0.25:
-                takeoff_done = not cmd.value.running
             st = tel.status
-            if st is not None and st.t_s > self._land_sent_t[i] + 0.3:
+            # Replies requested after the take-off command reached the drone (one round
+            # trip plus the writer's wait, well under 0.25 s): no command running any more
+            # and the drone armed. Not armed and nothing running: the command was lost.
+            sent = self._takeoff_sent_t[i]
+            if cmd is not None and cmd.t_s > sent + 0.25 and not cmd.value.running:
+                if st is not None and st.t_s > sent + 0.25 and st.value.armed:
+                    takeoff_done = True
+                elif st is not None and st.t_s > sent + 0.25 and now - sent > COMMAND_RETRY_S:
+                    resend = Action.TAKEOFF
+            sent = self._land_sent_t[i]
+            if st is not None and st.t_s > sent + 0.3:
                 landed = not st.value.armed
+                landing = (
+                    cmd is not None
+                    and cmd.t_s > sent + 0.3
+                    and cmd.value.command == PlutoCommand.LAND
+                    and cmd.value.running
+                )
+                if st.value.armed and cmd is not None and cmd.t_s > sent + 0.3 and not landing:
+                    resend = Action.LAND if now - sent > COMMAND_RETRY_S else None
             battery = tel.battery_v
             last = max(
                 (s.t_s for s in (tel.status, tel.altitude, tel.attitude, tel.analog) if s),
@@ -373,9 +437,19 @@ class Pipeline:
             landed=landed,
             battery_v=battery,
             link_ok=link_ok,
+            link_latency_s=self._link_latency_s[i],
         )
         action = out.action
         phase = out.phase
+        expected = Phase.TAKEOFF if resend == Action.TAKEOFF else Phase.LAND
+        retry = resend is not None and phase is expected and action != resend
+        if retry and resend is not None and self._retries[i] < COMMAND_RETRIES:
+            self._retries[i] += 1
+            _log.warning(
+                "drone %d: no sign of the %s command after %.1f s: sending it again (%d/%d)",
+                i, resend.value, COMMAND_RETRY_S, self._retries[i], COMMAND_RETRIES,
+            )  # fmt: skip
+            action = resend
         if out.setpoint_m is not None and phase in (Phase.TAKEOFF, Phase.FLY):
             self._spot[i] = np.asarray(out.setpoint_m, dtype=np.float64)
         # While the firmware climbs or descends by itself (take-off, land command) the
@@ -413,6 +487,8 @@ class Pipeline:
             self._takeoff_sent_t[i] = now
         if action == Action.LAND:
             self._land_sent_t[i] = now
+        if action in (Action.TAKEOFF, Action.LAND) and resend is None:
+            self._retries[i] = 0
         self._last_action[i] = action
         self._last_rc[i] = rc
         return DroneCommand(action, rc), out
