@@ -26,11 +26,11 @@ EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 class _Fly:
     """A running ``navlab fly --sim``: its stderr lines with their arrival times."""
 
-    def __init__(self, *args: str) -> None:
+    def __init__(self, *args: str, stdin: int = subprocess.DEVNULL) -> None:
         env = {**os.environ, "COLUMNS": "200"}
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "navlab", "fly", str(EXAMPLES / "sim.yaml"), "--sim", *args],
-            stdin=subprocess.DEVNULL,
+            stdin=stdin,
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             text=True,
@@ -145,3 +145,30 @@ def test_sigusr1_is_an_emergency_stop() -> None:
     assert seconds < 1.0
     assert rc == 130
     assert result["emergency"] is True
+
+
+def test_the_e_key_is_an_emergency_stop() -> None:
+    """In a terminal (a pseudo-terminal here), ``e`` cuts the motors; the mode is restored."""
+    import pty
+    import termios
+
+    master, slave = pty.openpty()
+    before = termios.tcgetattr(slave)
+    fly = _Fly("--json", stdin=slave)
+    try:
+        fly.wait_for("reached", 30.0)
+        time.sleep(0.3)
+        t_key = time.monotonic()
+        os.write(master, b"e")
+        fly.wait_for("EMERGENCY STOP", 1.0)
+        t_disarmed = fly.wait_for("disarmed", 3.0)
+        rc, result = fly.finish()
+        after = termios.tcgetattr(slave)
+    finally:
+        fly.kill()
+        os.close(master)
+        os.close(slave)
+    assert t_disarmed - t_key < 1.0
+    assert rc == 130
+    assert result["emergency"] is True
+    assert after[3] == before[3]  # local modes (echo, canonical) as they were

@@ -68,7 +68,11 @@ def server_port() -> int:
 
 
 def test_link_survives_server_restart(server_port: int) -> None:
-    """Arm, take off, stream, read telemetry; kill and restart the server; link resumes."""
+    """Arm, take off, stream, read telemetry; kill and restart the server; link resumes.
+
+    After the restart it streams neutral sticks (a safe command), not the sticks of
+    before, until the caller sets new ones.
+    """
     proc = _start_server(server_port)
     try:
         config = LinkConfig(land_timeout_s=8.0, backoff_max_s=0.5)
@@ -86,9 +90,19 @@ def test_link_survives_server_restart(server_port: int) -> None:
                 time.sleep(0.02)
             assert not link.connected
 
+            lost_at = time.monotonic()
             proc = _start_server(server_port)  # the drone "reboots": on the floor, disarmed
             assert link.wait_for(lambda t: t.armed is False and _low(t), 10.0)
             assert link.health.reconnects >= 1
+            # it resumes from a safe command (neutral, alt-hold), never the old sticks
+            assert link.rc.pitch == 1500
+            assert link.wait_for(
+                lambda t: (
+                    t.rc is not None and t.rc.t_s > lost_at and t.rc.value.command().pitch == 1500
+                ),
+                3.0,
+            )
+            link.set_rc(pitch=1560)  # fresh sticks from the caller reach the drone
             assert link.wait_for(
                 lambda t: t.rc is not None and t.rc.value.command().pitch == 1560, 3.0
             )
