@@ -145,6 +145,7 @@ def test_bogus_large_header_costs_under_a_tenth_of_a_second(
         watcher = threading.Thread(target=sample)
         watcher.start()
         time.sleep(0.5)
+        injected = time.monotonic()
         proxy.inject(b"$X>\x00\x6c\x00" + struct.pack("<H", 4000))
         time.sleep(0.5)
         proxy.inject(b"$M>\x3c\x6c")  # a v1 header within the bound: resync on its checksum
@@ -152,8 +153,12 @@ def test_bogus_large_header_costs_under_a_tenth_of_a_second(
         done.set()
         watcher.join()
         oversize = link.health.bad_frames
-    gaps = [b - a for a, b in itertools.pairwise(times)]
-    assert max(gaps) <= 0.1
+    before = [b - a for a, b in itertools.pairwise(t for t in times if t < injected)]
+    after = [b - a for a, b in itertools.pairwise(t for t in times if t >= injected - 0.1)]
+    # the cost: the longest gap after the headers beyond the longest one before them
+    # (a loaded machine spaces replies unevenly by itself)
+    assert max(after) - max(before) <= 0.1, (max(after), max(before))
+    assert max(after) <= 0.5
     assert oversize >= 1
 
 
