@@ -410,3 +410,36 @@ def test_writer_completes_every_frame_it_starts() -> None:
         size = piece[3]
         assert len(piece) == 6 + size
         assert functools.reduce(operator.xor, piece[3:-1], 0) == piece[-1]
+
+
+def test_a_reconnect_after_an_emergency_stop_stays_disarmed(
+    proxied: tuple[Fleet, PlutoServer, FaultProxy],
+) -> None:
+    """Emergency stop, then the connection is reset: the new connection streams disarm only."""
+    fleet, server, proxy = proxied
+    with DroneLink(proxy.address, FAST) as link:
+        assert link.takeoff(wait=True)
+        link.emergency_stop()
+        time.sleep(0.1)
+        proxy.reset()
+        assert _until(lambda: link.health.reconnects >= 1 and link.health.connected, 3.0)
+        time.sleep(0.3)
+        newer = [d for d in proxy.rc_frames() if d.conn > 0]
+        with server.lock:
+            assert not fleet.readout(0).armed
+    assert newer
+    assert {_sticks(d.payload) for d in newer} == {RcCommand.disarmed().channels}
+
+
+def test_safe_command_after_a_reconnect() -> None:
+    """Disarmed after an emergency or if never armed; neutral in flight; descent if landing."""
+    from navlab.msp import FirmwareVariant
+
+    session = MspSession(LinkConfig(), RcCommand.armed_neutral())
+    assert session.safe_rc() == RcCommand.armed_neutral()
+    session.set_variant(FirmwareVariant.BETAFLIGHT)
+    session.landing = True
+    assert session.safe_rc().throttle == 1300
+    session.emergency = True
+    assert session.safe_rc() == RcCommand.disarmed()
+    assert MspSession(LinkConfig()).safe_rc() == RcCommand.disarmed()

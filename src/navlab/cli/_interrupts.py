@@ -20,8 +20,6 @@ from dataclasses import dataclass
 from types import FrameType
 from typing import Any
 
-from navlab.cli._common import err_console
-
 __all__ = ["EMERGENCY_KEY", "Interrupts", "flight_interrupts"]
 
 EMERGENCY_KEY = "e"
@@ -48,8 +46,8 @@ def flight_interrupts(what: str = "landing every drone") -> Iterator[Interrupts]
         if irq.emergency.is_set():
             return
         irq.emergency.set()
-        err_console.print(
-            f"[bold red]{source}: EMERGENCY STOP[/]: cutting the motors of every drone "
+        _say(
+            f"{source}: EMERGENCY STOP: cutting the motors of every drone "
             "(they fall from where they are)"
         )
 
@@ -60,9 +58,7 @@ def flight_interrupts(what: str = "landing every drone") -> Iterator[Interrupts]
         if not irq.stop.is_set():
             irq.stop.set()
             name = "Ctrl-C" if signum == signal.SIGINT else signal.Signals(signum).name
-            err_console.print(
-                f"[yellow]{name}:[/] {what} (Ctrl-C again, or {EMERGENCY_KEY!r}: cut the motors)"
-            )
+            _say(f"{name}: {what} (Ctrl-C again, or {EMERGENCY_KEY!r}: cut the motors)")
             return
         if signum != signal.SIGINT:
             return
@@ -85,6 +81,16 @@ def flight_interrupts(what: str = "landing every drone") -> Iterator[Interrupts]
         keys.stop()
         for s, h in previous.items():
             signal.signal(s, h)
+
+
+def _say(text: str) -> None:
+    """Write one line to stderr directly (safe in a signal handler).
+
+    The handler may have interrupted another write to stderr, and buffered streams are
+    not reentrant.
+    """
+    with contextlib.suppress(OSError):
+        os.write(2, f"{text}\n".encode("utf-8", "replace"))
 
 
 class _KeyReader:

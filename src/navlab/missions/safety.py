@@ -178,8 +178,9 @@ class SafetyMonitor:
             Battery voltage, V; None when no reading came (the low-battery timer
             neither starts nor resets).
         link_ok : bool
-            False when the command link is down (the firmware then lands by itself
-            after ~0.5 s, so the mission lands too).
+            False when the command link is down (a Pluto's firmware then descends from
+            1.1 s and lands from 2.3 s after the last stick command, so the mission
+            lands too).
         link_latency_s : float or None
             Measured one-way latency of the command link, s; None when not measured
             (the slow-link timer neither starts nor resets).

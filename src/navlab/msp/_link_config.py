@@ -42,7 +42,7 @@ class LinkConfig:
     Attributes
     ----------
     rate_hz : float
-        RC stream rate, Hz (45; ≥ 5 so the 0.5 s firmware failsafe never trips).
+        RC stream rate, Hz (45; ≥ 5 so the firmware's 0.5 s RX signal timeout never trips).
     telemetry : tuple of MspId
         Round-robin schedule of telemetry requests.
     telemetry_per_cycle : int
@@ -54,9 +54,9 @@ class LinkConfig:
     liveness_timeout_s : float
         Requests unanswered for longer than this declare the connection dead, s (0.5:
         a Pluto answers within ~10 ms and is asked ~90 times a second, so 0.5 s is
-        dozens of missed replies, and it is shorter than the firmware's own link-loss
-        failsafe of ≈ 0.7 s). The connection is then reset (never delivered later) and
-        reopened with backoff.
+        dozens of missed replies; it is also when a Pluto's receiver gives up on the
+        stream, which then descends from 1.1 s and lands from 2.3 s). The connection is
+        then reset (nothing queued in it is delivered later) and reopened with backoff.
     read_timeout_s : float
         How long the reader waits for bytes before checking for shutdown, s.
     write_timeout_s : float
@@ -71,8 +71,9 @@ class LinkConfig:
     reconnect : bool
         Reconnect when the connection drops.
     backoff_initial_s, backoff_max_s : float
-        Reconnection backoff, doubling from initial to max, s (≤ 1 s so a link is back
-        within about a second of the path returning).
+        Reconnection backoff, doubling from initial to max, s (≤ 1 s, so an attempt
+        follows the path's return within a second, plus the connection set-up: on a
+        real network up to ``connect_timeout_s`` when SYNs were lost).
     land_timeout_s : float
         How long :meth:`DroneLink.close` waits for the drone to land and disarm, s.
     disarm_hold_s : float

@@ -3,8 +3,11 @@
 The writer ticks at the RC rate: it reconnects a lost connection (backoff), declares a
 silent one dead (liveness), completes the unsent rest of a batch before anything new
 (frames are never torn; an unstarted batch carries the newest sticks), and on an
-internal error streams the last good command. The reader parses what arrives. Both
-only touch the link's state under its lock; :class:`DroneLink` inherits them.
+internal error streams the last good command. The reader parses what arrives, and only
+from the current connection. Session state is touched under the link's lock; the
+writer's own bookkeeping (fault counters, the last good frame, the jitter histogram) is
+written by the writer alone. Either loop that fails unexpectedly is reported and
+restarted; :class:`DroneLink` inherits them.
 """
 
 from __future__ import annotations
@@ -110,6 +113,27 @@ class LinkThreads:
 
     # -- threads --------------------------------------------------------------------
     def _write_loop(self) -> None:
+        self._keep_running(self._write_forever, "writer")
+
+    def _read_loop(self) -> None:
+        self._keep_running(self._read_forever, "reader")
+
+    def _keep_running(self, body: Callable[[], None], name: str) -> None:
+        """Run a thread's loop; an unexpected error is reported and the loop restarted.
+
+        A link thread must never die quietly: the writer is what keeps commanding the drone.
+        """
+        while not self._stop.is_set():
+            try:
+                body()
+                return
+            except Exception as err:
+                self._faults += 1
+                self._fault = f"{name}: {type(err).__name__}: {err}"
+                _log.exception("link %s: %s thread failed; restarting it", self.address, name)
+                self._stop.wait(0.02)
+
+    def _write_forever(self) -> None:
         cfg = self.config
         period = 1.0 / cfg.rate_hz
         next_tick = self._clock()
@@ -181,9 +205,10 @@ class LinkThreads:
         """
         try:
             with self._lock:
+                if not self._session.rc_enabled:
+                    self._good_rc = b""  # never the sticks of a previous connection
                 data = self._session.batch(now)
                 rc = self._session.rc_bytes() if self.config.stream_rc else b""
-                identified = self._session.identifications
         except Exception as err:  # a bug must never stop the stream: report it, keep streaming
             return self._faulty_batch(now, err)
         if self._fault_since is not None:
@@ -192,8 +217,6 @@ class LinkThreads:
         if rc and data.startswith(rc):
             self._good_rc = rc
             return data, len(rc)
-        if not identified:
-            self._good_rc = b""
         return data, 0
 
     def _faulty_batch(self, now: float, err: Exception) -> tuple[bytes, int]:
@@ -228,6 +251,7 @@ class LinkThreads:
             self._transport = transport
             self._reconnects += 1
             self._session.connection_opened()
+            self._good_rc = b""
             self._changed.notify_all()
         _log.info("link %s: reconnected; identifying the firmware before any stick", self.address)
         return True
@@ -244,14 +268,16 @@ class LinkThreads:
             self._transport = None
             if dead:
                 self._dead += 1
-            self._session.connection_lost(self._clock())
-            self._changed.notify_all()
-        transport.abort()
+            try:
+                self._session.connection_lost(self._clock())
+            finally:
+                self._changed.notify_all()
+                transport.abort()
         if not self._stop.is_set():
             state = "dead" if dead else "lost"
             _log.warning("link %s %s (%s): reset, reconnecting", self.address, state, why)
 
-    def _read_loop(self) -> None:
+    def _read_forever(self) -> None:
         timeout = self.config.read_timeout_s
         while not self._stop.is_set():
             transport = self._current()
@@ -267,6 +293,8 @@ class LinkThreads:
             if not data:
                 continue
             with self._lock:
+                if self._transport is not transport:
+                    continue  # bytes of a connection already replaced: never parsed
                 before = self._session.identifications
                 self._session.receive(data, self._clock())
                 back = self._session.identifications > before > 0

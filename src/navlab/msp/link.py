@@ -20,8 +20,8 @@ Safety:
   of reaching the drone in a burst when the path returns. The writer reconnects with
   backoff, identifies the firmware again and resumes from a safe command (armed
   neutral in altitude hold, or disarmed); queued one-shots (take-off, land) are
-  dropped with a log line, never replayed; a landing decided before the loss is
-  decided again.
+  dropped with a log line, never replayed (one already in the unsent rest of a batch
+  dies with its connection); a landing decided before the loss is decided again.
 * The writer never blocks on the socket and never tears a frame (the unsent rest of
   a batch is completed first, and a batch not started yet carries the newest
   sticks). On an internal error it streams the last good command and reports the
@@ -62,7 +62,7 @@ from navlab.msp.messages import (
     rc_frame,
 )
 from navlab.msp.rc import RcCommand
-from navlab.msp.session import MspSession
+from navlab.msp.session import LAND_THROTTLE_US, MspSession
 from navlab.msp.telemetry import LinkHealth, Telemetry
 from navlab.msp.transport import DroneAddress, TcpTransport, Transport, parse_address
 from navlab.msp.variants import FirmwareVariant
@@ -222,8 +222,13 @@ class DroneLink(LinkThreads):
         with self._lock:
             session = self._session
             session.landing = False
+            session.emergency = True
+            session.arm_requested = False
             session.drop_queued("by the emergency stop")
             session.set_rc(self._disarmed())
+            self._fallback = rc_frame(self._disarmed())  # even a writer fault now disarms
+            self._fallback_land = b""
+            self._good_rc = self._fallback
             self._emergency.set()
             self._changed.notify_all()
         _log.warning("link %s: EMERGENCY STOP: motors cut (disarm)", self.address)
@@ -403,7 +408,7 @@ class DroneLink(LinkThreads):
             self.set_rc(neutral)
             self.send(SetCommand(PlutoCommand.LAND))
         else:
-            self.set_rc(neutral.with_sticks(throttle=1300))
+            self.set_rc(neutral.with_sticks(throttle=LAND_THROTTLE_US))
 
     def _land_and_wait(self, timeout_s: float) -> bool:
         start = self._clock()

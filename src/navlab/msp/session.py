@@ -63,6 +63,9 @@ __all__ = ["MspSession"]
 
 _log = logging.getLogger(__name__)
 
+LAND_THROTTLE_US = 1300
+"""Throttle of a landing on firmware without a land command (altitude hold: a slow descent)."""
+
 _PROBES = tuple(int(m) for m in (MspId.API_VERSION, MspId.FC_VARIANT, MspId.FC_VERSION))
 """Round-trip probes: requests every firmware answers, of ids the telemetry never polls,
 each with at most one in flight, so its reply is unambiguous (MSP has no sequence
@@ -102,6 +105,7 @@ class MspSession:
         self.rc = initial_rc or RcCommand.disarmed(alt_hold=config.alt_hold, heading=config.heading)
         self.arm_requested = self.rc.arm_switch
         self.landing = False
+        self.emergency = False
         self.variant = config.assume_variant
         self.telemetry = Telemetry()
         self.parser = Parser(max_payload=self.variant.max_payload)
@@ -198,20 +202,30 @@ class MspSession:
     def connection_opened(self) -> None:
         """A new connection: resume from a safe command and identify the firmware again.
 
-        The streamed command becomes neutral sticks in altitude hold (armed) if the
-        drone may be armed, else disarmed; nothing queued on the old connection is sent.
+        The streamed command becomes :meth:`safe_rc`; nothing queued on the old connection
+        is sent.
         """
         self.parser.reset()
         self._unanswered_since = None
         self._probe_sent.clear()
         self.drop_queued("on reconnecting: never replayed to a drone that may have rebooted")
-        heading = self.config.heading
-        self.rc = (
-            RcCommand.armed_neutral(alt_hold=True, heading=heading)
-            if self.arm_requested
-            else RcCommand.disarmed(alt_hold=self.config.alt_hold, heading=heading)
-        )
+        self.rc = self.safe_rc()
         self.begin_identify()
+
+    def safe_rc(self) -> RcCommand:
+        """What to stream on a new connection or when nothing better is known.
+
+        Disarmed after an emergency stop or when the drone was never armed; otherwise
+        neutral sticks in altitude hold, or (landing a non-Pluto drone) the slow descent.
+        """
+        heading = self.config.heading
+        disarmed = RcCommand.disarmed(alt_hold=self.config.alt_hold, heading=heading)
+        if self.emergency or not self.arm_requested:
+            return disarmed
+        neutral = RcCommand.armed_neutral(alt_hold=True, heading=heading)
+        if self.landing and not self.variant.is_pluto:
+            return neutral.with_sticks(throttle=LAND_THROTTLE_US)
+        return neutral
 
     def silence_s(self, now: float) -> float:
         """How long requests have gone unanswered, s (0 when nothing is outstanding).

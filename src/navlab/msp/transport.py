@@ -147,14 +147,18 @@ class TcpTransport:
             raise LinkUnreachableError(
                 f"cannot reach drone at {address}: {err.strerror or err}"
             ) from err
-        sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-        sock.setsockopt(socket.SOL_SOCKET, socket.SO_KEEPALIVE, 1)
-        if send_buffer_bytes > 0:
-            sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, send_buffer_bytes)
-        user_timeout = getattr(socket, "TCP_USER_TIMEOUT", None)
-        if user_timeout is not None and user_timeout_s > 0.0:
-            sock.setsockopt(socket.IPPROTO_TCP, user_timeout, round(user_timeout_s * 1e3))
-        sock.setblocking(False)
+        try:
+            sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_KEEPALIVE, 1)
+            if send_buffer_bytes > 0:
+                sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, send_buffer_bytes)
+            user_timeout = getattr(socket, "TCP_USER_TIMEOUT", None)
+            if user_timeout is not None and user_timeout_s > 0.0:
+                sock.setsockopt(socket.IPPROTO_TCP, user_timeout, round(user_timeout_s * 1e3))
+            sock.setblocking(False)
+        except OSError as err:
+            sock.close()
+            raise LinkUnreachableError(f"cannot set up the connection to {address}: {err}") from err
         return cls(sock, address)
 
     def send(self, data: bytes) -> int:

@@ -214,19 +214,20 @@ class Pipeline:
         A drone still on the ground is left disarmed. The abort's events are reported with
         the next processed frame.
         """
-        out = []
-        for i, mission in enumerate(self.missions):
-            result = mission.abort(t_s, reason)
-            self._pending_events[i].extend(result.events)
-            if result.action == Action.LAND:
-                self._land_sent_t[i] = t_s
-                rc = self.controllers[i].neutral()
-            else:
-                rc = RcCommand.disarmed(heading=self.config.heading)
-            self._last_action[i] = result.action
-            self._last_rc[i] = rc
-            out.append(DroneCommand(result.action, rc))
-        return out
+        return [self.abort_drone(i, t_s, reason) for i in range(len(self.missions))]
+
+    def abort_drone(self, i: int, t_s: float, reason: str) -> DroneCommand:
+        """Land drone ``i`` now (its link is faulty, ...); its mission ends with ``reason``."""
+        result = self.missions[i].abort(t_s, reason)
+        self._pending_events[i].extend(result.events)
+        if result.action == Action.LAND:
+            self._land_sent_t[i] = t_s
+            rc = self.controllers[i].neutral()
+        else:
+            rc = RcCommand.disarmed(heading=self.config.heading)
+        self._last_action[i] = result.action
+        self._last_rc[i] = rc
+        return DroneCommand(result.action, rc)
 
     def process(
         self, frame: Frame, telemetry: Sequence[Telemetry | None], *, now_s: float | None = None

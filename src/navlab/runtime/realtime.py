@@ -45,7 +45,6 @@ from navlab.msp import DroneLink, LinkConfig, Telemetry
 from navlab.runtime.flight import flight_config, flight_link_config
 from navlab.runtime.pipeline import (
     COMPUTE_STAGES,
-    DroneCommand,
     DroneController,
     FlightConfig,
     Pipeline,
@@ -323,8 +322,8 @@ class _Loop:
                 aborted_at = elapsed
             for i, link in enumerate(links):
                 if link.health.faults and i not in faulty and aborted_at is None:
-                    faulty.add(i)  # the link cannot be trusted: land that drone
-                    deliver(link, DroneCommand(Action.LAND, pipeline.controllers[i].neutral()))
+                    faulty.add(i)  # the link cannot be trusted: land that drone, end its mission
+                    deliver(link, pipeline.abort_drone(i, t_s, "link fault"))
             telemetry = [_relative(link.telemetry, t0) for link in links]
             if frame is None:
                 if not stalled and now - last_frame_t > self.camera_timeout_s:
@@ -344,7 +343,7 @@ class _Loop:
                 result = pipeline.process(local, telemetry, now_s=max(elapsed, t_s))
                 frames += 1
             for i, d in enumerate(result.drones):
-                if i not in faulty or d.command.action == Action.LAND:
+                if i not in faulty or d.command.action != Action.CONTROL:
                     deliver(links[i], d.command)
                 for e in d.events:
                     self.note(i, e)

@@ -459,8 +459,19 @@ class FrameGrabber:
             return frame
 
     def close(self) -> None:
-        """Stop grabbing and close the source (a thread stuck in a hung read is abandoned)."""
+        """Stop grabbing and close the source.
+
+        A camera whose driver hangs inside ``grab()`` is not released under the stuck
+        thread (OpenCV's capture is not thread-safe): it is left to the process's exit,
+        with a warning. Other sources are closed, which also frees a read blocked on them.
+        """
         self._stop.set()
+        self._thread.join(timeout=0.2)
+        if self._thread.is_alive() and isinstance(self.source, CameraSource):
+            _log.warning(
+                "camera %s hangs in its driver: not released until navlab exits", self.name
+            )
+            return
         self.source.close()
         self._thread.join(timeout=0.5)
 
