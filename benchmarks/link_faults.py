@@ -15,18 +15,17 @@ Prints medians and ranges over the repeats (the machines are shared and noisy).
 from __future__ import annotations
 
 import argparse
-import itertools
 import json
 import statistics
 import struct
 import sys
-import threading
 import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # for tests.faults
 
 from tests.faults.proxy import FaultProxy
+from tests.faults.watch import AttitudeTimes
 
 from navlab.msp import DroneLink, LinkConfig, RcCommand
 from navlab.sim import Fleet, PlutoServer
@@ -60,26 +59,11 @@ def one_run(stall_s: float, seed: int) -> dict[str, float]:
         back = _until(lambda: link.health.connected, 5.0)
         time.sleep(0.3)
         stale = len(proxy.rc_frames(conn=0, after_s=back_at))
-        times: list[float] = []
-        done = threading.Event()
-
-        def watch() -> None:
-            last = None
-            while not done.is_set():
-                att = link.telemetry.attitude
-                if att is not None and att.t_s != last:
-                    last = att.t_s
-                    times.append(att.t_s)
-                time.sleep(0.001)
-
-        watcher = threading.Thread(target=watch)
-        watcher.start()
-        time.sleep(0.3)
-        proxy.inject(b"$X>\x00\x6c\x00" + struct.pack("<H", 4000))
-        time.sleep(0.5)
-        done.set()
-        watcher.join()
-        gap = max(b - a for a, b in itertools.pairwise(times))
+        with AttitudeTimes(link) as watch:
+            time.sleep(0.3)
+            proxy.inject(b"$X>\x00\x6c\x00" + struct.pack("<H", 4000))
+            time.sleep(0.5)
+        gap = max(watch.gaps())
         return {
             "notice_s": notice,
             "stale_rc_frames": float(stale),

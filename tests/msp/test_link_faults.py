@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import contextlib
 import functools
-import itertools
 import logging
 import operator
 import random
@@ -27,6 +26,7 @@ from navlab.msp.framing import encode
 from navlab.msp.session import MspSession
 from navlab.sim import Fleet, PlutoServer
 from tests.faults.proxy import FaultProxy, split_frames
+from tests.faults.watch import AttitudeTimes
 
 FAST = LinkConfig(land_timeout_s=3.0, disarm_hold_s=0.1)
 
@@ -130,31 +130,16 @@ def test_bogus_large_header_costs_under_a_tenth_of_a_second(
     _, _, proxy = proxied
     with DroneLink(proxy.address, FAST) as link:
         assert link.wait_for(lambda t: t.attitude is not None, 2.0)
-        times: list[float] = []
-        done = threading.Event()
-
-        def sample() -> None:
-            last = None
-            while not done.is_set():
-                att = link.telemetry.attitude
-                if att is not None and att.t_s != last:
-                    last = att.t_s
-                    times.append(att.t_s)
-                time.sleep(0.002)
-
-        watcher = threading.Thread(target=sample)
-        watcher.start()
-        time.sleep(0.5)
-        injected = time.monotonic()
-        proxy.inject(b"$X>\x00\x6c\x00" + struct.pack("<H", 4000))
-        time.sleep(0.5)
-        proxy.inject(b"$M>\x3c\x6c")  # a v1 header within the bound: resync on its checksum
-        time.sleep(0.5)
-        done.set()
-        watcher.join()
+        with AttitudeTimes(link) as watch:
+            time.sleep(0.5)
+            injected = time.monotonic()
+            proxy.inject(b"$X>\x00\x6c\x00" + struct.pack("<H", 4000))
+            time.sleep(0.5)
+            proxy.inject(b"$M>\x3c\x6c")  # a v1 header within the bound: resync on its checksum
+            time.sleep(0.5)
         oversize = link.health.bad_frames
-    before = [b - a for a, b in itertools.pairwise(t for t in times if t < injected)]
-    after = [b - a for a, b in itertools.pairwise(t for t in times if t >= injected - 0.1)]
+    before = watch.gaps(before_s=injected)
+    after = watch.gaps(after_s=injected - 0.1)
     # the cost: the longest gap after the headers beyond the longest one before them
     # (a loaded machine spaces replies unevenly by itself)
     assert max(after) - max(before) <= 0.1, (max(after), max(before))
