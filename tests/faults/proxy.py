@@ -41,6 +41,7 @@ from typing import Self
 __all__ = ["Delivered", "FaultProxy", "split_frames"]
 
 SET_RAW_RC = 200
+SET_COMMAND = 217
 
 
 def split_frames(buf: bytearray) -> list[bytes]:
@@ -228,6 +229,15 @@ class FaultProxy:
                 d
                 for d in self.delivered
                 if d.cmd == SET_RAW_RC and d.t_s > after_s and (conn is None or d.conn == conn)
+            ]
+
+    def set_commands(self, command: int) -> list[Delivered]:
+        """MSP_SET_COMMAND frames of one Pluto command (1 take-off, 2 land) delivered."""
+        with self._lock:
+            return [
+                d
+                for d in self.delivered
+                if d.cmd == SET_COMMAND and d.payload[:1] == bytes((command,))
             ]
 
     # -- the loop ---------------------------------------------------------------------

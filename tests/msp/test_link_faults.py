@@ -21,7 +21,7 @@ from collections.abc import Callable, Iterator
 
 import pytest
 
-from navlab.msp import DroneLink, LinkConfig, LinkUnreachableError, RcCommand
+from navlab.msp import DroneLink, LinkConfig, LinkUnreachableError, PlutoCommand, RcCommand
 from navlab.msp.framing import encode
 from navlab.msp.session import MspSession
 from navlab.sim import Fleet, PlutoServer
@@ -131,7 +131,7 @@ def test_bogus_large_header_costs_under_a_tenth_of_a_second(
     with DroneLink(proxy.address, FAST) as link:
         assert link.wait_for(lambda t: t.attitude is not None, 2.0)
         with AttitudeTimes(link) as watch:
-            time.sleep(0.5)
+            time.sleep(1.1)  # a baseline as long as the window after the headers
             injected = time.monotonic()
             proxy.inject(b"$X>\x00\x6c\x00" + struct.pack("<H", 4000))
             time.sleep(0.5)
@@ -164,7 +164,7 @@ def test_reset_connection_reconnects_and_drops_queued_commands(
         health = link.health
     assert health.dropped_commands >= 1
     assert any("dropped 1 queued command (take-off)" in r.getMessage() for r in caplog.records)
-    takeoffs = [d for d in proxy.delivered if d.cmd == 217 and d.payload[:1] == b"\x01"]
+    takeoffs = proxy.set_commands(PlutoCommand.TAKE_OFF)
     assert not takeoffs
 
 
@@ -295,14 +295,9 @@ def test_landing_decided_before_a_loss_is_decided_again_after_it(
         assert _until(lambda: proxy.resets_seen > 0, 0.5) is not None
         proxy.resume()
         assert _until(lambda: link.health.connected, 3.0) is not None
-        lands = [d for d in proxy.delivered if d.cmd == 217 and d.payload[:1] == b"\x02"]
+        lands = proxy.set_commands(PlutoCommand.LAND)
         assert (
-            _until(
-                lambda: any(
-                    d.conn > 0 for d in proxy.delivered if d.cmd == 217 and d.payload[:1] == b"\x02"
-                ),
-                2.0,
-            )
+            _until(lambda: any(d.conn > 0 for d in proxy.set_commands(PlutoCommand.LAND)), 2.0)
             is not None
         )
         stale = [d for d in lands if d.conn == 0]

@@ -41,7 +41,7 @@ from numpy.typing import NDArray
 from navlab.config import ArenaConfig
 from navlab.errors import InputError
 from navlab.missions import Action, EventKind, MissionEvent, MissionSpec
-from navlab.msp import DroneLink, LinkConfig, Telemetry
+from navlab.msp import DroneLink, LinkConfig, LinkHealth, Telemetry
 from navlab.runtime.flight import flight_config, flight_link_config
 from navlab.runtime.pipeline import (
     COMPUTE_STAGES,
@@ -258,10 +258,12 @@ class _Loop:
         if self.on_event is not None:
             self.on_event(i, event)
 
-    def watch_links(self, t_s: float) -> None:
-        """Events for the links' state changes: connection, faults and the armed flag."""
-        for i, link in enumerate(self.links):
-            health = link.health
+    def watch_links(self, t_s: float, healths: Sequence[LinkHealth]) -> None:
+        """Events for the links' state changes (connection, faults, the armed flag).
+
+        ``healths`` is each link's :attr:`DroneLink.health`, read once per tick.
+        """
+        for i, (link, health) in enumerate(zip(self.links, healths, strict=True)):
             if health.connected != self._connected[i]:
                 self._connected[i] = health.connected
                 kind = EventKind.LINK_BACK if health.connected else EventKind.LINK_LOST
@@ -284,7 +286,7 @@ class _Loop:
             self.note(i, MissionEvent(time.monotonic() - t0, EventKind.EMERGENCY, "motors cut"))
         deadline = time.monotonic() + 1.0
         while time.monotonic() < deadline:
-            self.watch_links(time.monotonic() - t0)
+            self.watch_links(time.monotonic() - t0, [link.health for link in self.links])
             if all(link.telemetry.armed is not True for link in self.links):
                 break
             time.sleep(0.01)
@@ -320,8 +322,9 @@ class _Loop:
                 for i, c in enumerate(pipeline.abort(t_s, why)):
                     deliver(links[i], c)
                 aborted_at = elapsed
+            healths = [link.health for link in links]  # one snapshot per link and tick
             for i, link in enumerate(links):
-                if link.health.faults and i not in faulty and aborted_at is None:
+                if healths[i].faults and i not in faulty and aborted_at is None:
                     faulty.add(i)  # the link cannot be trusted: land that drone, end its mission
                     deliver(link, pipeline.abort_drone(i, t_s, "link fault"))
             telemetry = [_relative(link.telemetry, t0) for link in links]
@@ -347,11 +350,10 @@ class _Loop:
                     deliver(links[i], d.command)
                 for e in d.events:
                     self.note(i, e)
-            self.watch_links(t_s)
-            for i, link in enumerate(links):
-                rtt = link.health.rtt_s
-                if rtt is not None:
-                    pipeline.set_link_latency(i, 0.5 * rtt)
+            self.watch_links(t_s, healths)
+            for i, h in enumerate(healths):
+                if h.rtt_s is not None:
+                    pipeline.set_link_latency(i, 0.5 * h.rtt_s)
             rec.add(
                 result.t_s,
                 est=[d.state.position_m for d in result.drones],
