@@ -251,8 +251,7 @@ class MspSession:
         cfg = self.config
         parts = [rc_frame(self.rc)] if cfg.stream_rc and self.rc_enabled else []
         requests = 0
-        for _ in range(min(cfg.oneshot_per_cycle, len(self._oneshots))):
-            frame, cmd, _ = self._oneshots.popleft()
+        for frame, cmd in self._next_oneshots(cfg.oneshot_per_cycle):
             parts.append(frame)
             if cmd is not None:
                 requests += 1
@@ -273,6 +272,21 @@ class MspSession:
             self._unanswered_since = now
         self.frames_sent += len(parts)
         return b"".join(parts)
+
+    def _next_oneshots(self, n: int) -> list[tuple[bytes, int | None]]:
+        """Pop up to ``n`` queued one-shots; while identifying, only the identification request.
+
+        A take-off or a query queued on a connection whose firmware has not answered yet
+        waits for the answer (or is dropped with the connection): nothing but
+        MSP_FC_VARIANT reaches a peer before it has said what it is.
+        """
+        if not self._identifying:
+            n = min(n, len(self._oneshots))
+            return [self._oneshots.popleft()[:2] for _ in range(n)]
+        picked = [e for e in self._oneshots if e[1] == MspId.FC_VARIANT][:n]
+        for entry in picked:
+            self._oneshots.remove(entry)
+        return [e[:2] for e in picked]
 
     # -- what came back ---------------------------------------------------------------
     def receive(self, data: bytes, now: float) -> int:
