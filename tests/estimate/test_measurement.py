@@ -14,7 +14,8 @@ def _reference_covariance(b: np.ndarray, r: float, sigma_r: float, sigma_b: floa
     """The textbook form σ_r² b bᵀ + (r σ_b)² (I − b bᵀ), written for clarity."""
     b = b / np.linalg.norm(b)
     along = np.outer(b, b)
-    return sigma_r**2 * along + (r * sigma_b) ** 2 * (np.eye(3) - along)
+    out: np.ndarray = sigma_r**2 * along + (r * sigma_b) ** 2 * (np.eye(3) - along)
+    return out
 
 
 def _bearings() -> list[np.ndarray]:

@@ -291,7 +291,7 @@ def _prior_covariance(a: FloatArray, q: FloatArray) -> FloatArray | None:
         except np.linalg.LinAlgError:
             return None
         step = ak.T @ hk @ sol[:, :3]
-        hk = hk + 0.5 * (step + step.T)
+        hk = np.asarray(hk + 0.5 * (step + step.T), dtype=np.float64)
         gk = gk + ak @ sol[:, 3:] @ ak.T
         ak = ak @ sol[:, :3]
         if not np.all(np.isfinite(hk)):

@@ -189,7 +189,8 @@ class DroneEstimator:
     def _q(self, dt: float) -> FloatArray:
         """Process noise accumulated over ``dt``, shape (7, 7)."""
         coef = np.array((dt * dt * dt / 3.0, 0.5 * dt * dt, dt))
-        return (coef @ self._q_stack).reshape(_N, _N)
+        q: FloatArray = (coef @ self._q_stack).reshape(_N, _N)
+        return q
 
     def _propagate(
         self, x: FloatArray, P: FloatArray, dt: float, accel: FloatArray | None

@@ -162,7 +162,8 @@ def pitch_roll_lookup(rc_rate: int, rc_expo: int) -> IntArray:
     ndarray of shape (6,), int64
     """
     i = np.arange(6, dtype=np.int64)
-    return (2500 + rc_expo * (i * i - 25)) * i * rc_rate // 2500
+    out: NDArray[np.int64] = (2500 + rc_expo * (i * i - 25)) * i * rc_rate // 2500
+    return out
 
 
 def stick_to_tilt_rad(

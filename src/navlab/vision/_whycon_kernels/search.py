@@ -304,8 +304,8 @@ def track_one(img, lab, w, h, trk, claim, ctr, runs, prm, res, st_o, st_i, seeds
     steps = trk[T_LOST] + 1.0
     px = trk[T_CX] + steps * trk[T_VX]
     py = trk[T_CY] + steps * trk[T_VY]
-    xs = min(max(np.int64(math.floor(px + 0.5)), 0), w - 1)
-    ys = min(max(np.int64(math.floor(py + 0.5)), 0), h - 1)
+    xs = min(max(math.floor(px + 0.5), 0), w - 1)
+    ys = min(max(math.floor(py + 0.5), 0), h - 1)
     motion = steps * math.hypot(trk[T_VX], trk[T_VY])
     half = np.int64(math.ceil(prm[PRM_WINDOW] * trk[T_A] * min(steps, 4.0) + motion)) + 2
     wx0 = max(xs - half, 0)
@@ -316,7 +316,7 @@ def track_one(img, lab, w, h, trk, claim, ctr, runs, prm, res, st_o, st_i, seeds
     hi = np.int64(255)
     one = np.int64(1)
     tsh = np.int64(SCALAR_SHIFT)
-    for k in range(-1, np.int64(prm[PRM_RETRIES]) + 1):
+    for k in range(-1, int(prm[PRM_RETRIES]) + 1):
         thr = own
         if k == -1:  # WhyCon's walk to the right from the predicted centre
             tmap = scalar_map(thr)
