@@ -28,7 +28,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from navlab.control import ControllerConfig
 from navlab.errors import InputError
-from navlab.estimate import EstimatorConfig
+from navlab.estimate import EstimatorConfig, IdentityMethod, TrackerConfig
 from navlab.files import read_yaml, validate_file
 from navlab.missions import SafetyConfig
 from navlab.sim.params import SimParams, dataclass_from_dict, sim_params_from_dict
@@ -135,9 +135,11 @@ def marker_sizes(
 class DroneConfig(_Model):
     """One drone: where it starts and, on hardware, where it is reached."""
 
+    name: str | None = Field(default=None, min_length=1, description="shown in reports")
     start_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     heading_deg: float = 0.0
     address: str | None = Field(default=None, description="HOST[:PORT] of the real drone")
+    marker_id: int | None = Field(default=None, ge=0, description="WhyCode id of its marker")
 
 
 class CameraConfig(_Model):
@@ -288,6 +290,12 @@ class ArenaConfig(_Model):
     name: str = "arena"
     marker: MarkerConfig = Field(default_factory=MarkerConfig)
     drones: tuple[DroneConfig, ...] = (DroneConfig(),)
+    identity: IdentityMethod = Field(
+        default="gated",
+        description="gated: Kalman-predicted Mahalanobis-gated tracks; nearest: the paper's "
+        "nearest previous position",
+    )
+    tracking: dict[str, Any] = Field(default_factory=dict)
     cameras: tuple[CameraConfig, ...] = (CameraConfig(),)
     robot: RobotConfig | None = None
     hoops: tuple[HoopConfig, ...] = ()
@@ -298,6 +306,13 @@ class ArenaConfig(_Model):
     control: dict[str, Any] = Field(default_factory=dict)
     estimate: dict[str, Any] = Field(default_factory=dict)
     safety: dict[str, Any] = Field(default_factory=dict)
+
+    @model_validator(mode="after")
+    def _unique_ids(self) -> ArenaConfig:
+        ids = [d.marker_id for d in self.drones if d.marker_id is not None]
+        if len(set(ids)) != len(ids):
+            raise ValueError(f"drones: marker_id must be unique, got {ids}")
+        return self
 
     def world_spec(self) -> WorldSpec:
         """The :class:`WorldSpec` of this arena."""
@@ -344,6 +359,25 @@ class ArenaConfig(_Model):
         """The :class:`EstimatorConfig` of the ``estimate:`` section."""
         return dataclass_from_dict(EstimatorConfig, self.estimate, source=f"{source}: estimate")
 
+    def tracker_config(self, source: str = "arena") -> TrackerConfig:
+        """The :class:`TrackerConfig` of ``identity:`` and the ``tracking:`` section.
+
+        A track is lost, by default, after the safety rule's ``lost_land_s``.
+        """
+        base: dict[str, Any] = {
+            "method": self.identity,
+            "lost_after_s": self.safety_config(source).lost_land_s,
+        }
+        return dataclass_from_dict(
+            TrackerConfig, _merge(base, self.tracking), source=f"{source}: tracking"
+        )
+
+    @property
+    def marker_ids(self) -> tuple[int | None, ...] | None:
+        """Each drone's WhyCode id, or None when every marker is plain WhyCon."""
+        ids = tuple(d.marker_id for d in self.drones)
+        return None if all(v is None for v in ids) else ids
+
     def safety_config(self, source: str = "arena") -> SafetyConfig:
         """The :class:`SafetyConfig` of the ``safety:`` section."""
         return dataclass_from_dict(SafetyConfig, self.safety, source=f"{source}: safety")
@@ -389,6 +423,7 @@ def load_arena(path: str | Path) -> ArenaConfig:
         config.controller_config(str(p))
         config.estimator_config(str(p))
         config.safety_config(str(p))
+        config.tracker_config(str(p))
         config.world_spec()
     except ValueError as err:
         raise InputError(f"{p}: {err}") from err

@@ -3,21 +3,39 @@
 Layers: :mod:`~navlab.estimate.measurement` (a detection as a precise bearing plus a
 noisy range, in the world frame), :mod:`~navlab.estimate.kalman` (constant-velocity
 filter per drone fusing camera fixes with the telemetry altitude and its bias) and
-:mod:`~navlab.estimate.identity` (gated optimal assignment of observations to drones,
-with WhyCode ids). Nothing here imports :mod:`navlab.sim` or :mod:`navlab.runtime`.
+:mod:`~navlab.estimate.identity` (the optimal assignment solver, with WhyCode ids) and
+:mod:`~navlab.estimate.tracks` (each drone's track predicted, gated by its own
+covariance, coasting, lost and re-acquired; the paper's nearest-position baseline).
+Nothing here imports :mod:`navlab.sim` or :mod:`navlab.runtime`.
 """
 
 from navlab.estimate.identity import Assignment, Identifier
 from navlab.estimate.kalman import DroneEstimator, DroneState, EstimatorConfig
 from navlab.estimate.measurement import CameraMeasurement, bearing_sigma_rad, camera_measurement
+from navlab.estimate.tracks import (
+    Association,
+    IdentityMethod,
+    NearestIdentifier,
+    TrackAssociator,
+    TrackerConfig,
+    TrackPrediction,
+    TrackStatus,
+)
 
 __all__ = [
     "Assignment",
+    "Association",
     "CameraMeasurement",
     "DroneEstimator",
     "DroneState",
     "EstimatorConfig",
     "Identifier",
+    "IdentityMethod",
+    "NearestIdentifier",
+    "TrackAssociator",
+    "TrackPrediction",
+    "TrackStatus",
+    "TrackerConfig",
     "bearing_sigma_rad",
     "camera_measurement",
 ]

@@ -143,10 +143,6 @@ class Identifier:
         self._no_id = drone_ids < 0
         self._has_ids = bool(known)
         self._gate2 = np.full(n, self.gate_m * self.gate_m)
-        # Lexicographic costs (see the module notes): normalised distances sum to < N,
-        # an id bonus outweighs any sum of them, a forbidden pair outweighs both.
-        self._id_bonus = float(n + 1)
-        self._forbidden = float(n + 1) * (self._id_bonus + 1.0)
 
     def assign(
         self,
@@ -204,7 +200,53 @@ class Identifier:
         diff = pred[:, None, :] - obs[None, :, :]
         cost = (diff * diff).sum(axis=2)
         cost /= gate2[:, None]
-        allowed = cost <= 1.0
+        return self.assign_costs(cost, allowed=cost <= 1.0, observed_ids=observed_ids)
+
+    def assign_costs(
+        self,
+        cost: ArrayLike,
+        *,
+        allowed: ArrayLike | None = None,
+        observed_ids: Sequence[int | None] | None = None,
+    ) -> Assignment:
+        """Assign from precomputed costs.
+
+        Parameters
+        ----------
+        cost : array_like of shape (N, M)
+            Per drone and observation a cost (e.g. a squared normalised distance, or a
+            negative log-likelihood); the sum over the chosen pairs is minimised.
+        allowed : array_like of bool, shape (N, M), or None
+            Pairs inside the drones' gates (default: ``cost <= 1``).
+        observed_ids : sequence of (int or None), length M, or None
+            Decoded WhyCode id per observation.
+
+        Returns
+        -------
+        Assignment
+        """
+        n = self.n_drones
+        cost = np.array(cost, dtype=np.float64)
+        if cost.ndim != 2 or cost.shape[0] != n:
+            raise ValueError(f"cost must have shape ({n}, M), got {cost.shape}")
+        m = cost.shape[1]
+        if m == 0:
+            return Assignment((), (None,) * n)
+        allowed = cost <= 1.0 if allowed is None else np.array(allowed, dtype=bool)
+        if allowed.shape != cost.shape:
+            raise ValueError(f"allowed must have shape {cost.shape}, got {allowed.shape}")
+        allowed &= np.isfinite(cost)
+        # Lexicographic costs (see the module notes): allowed costs shifted to [0, span)
+        # sum to < N·span, an id bonus outweighs any sum of them, a forbidden pair
+        # outweighs both.
+        if allowed.any():
+            cost -= cost[allowed].min()
+            span = float(cost[allowed].max()) + 1.0
+        else:
+            span = 1.0
+        cost[~allowed] = 0.0
+        id_bonus = span * (n + 1)
+        forbidden = float(n + 1) * (id_bonus + span)
         if observed_ids is not None:
             oid = _id_array("observed_ids", observed_ids, m, none=-2)
             if self._has_ids:
@@ -217,8 +259,8 @@ class Identifier:
                 ok = match | (oid < 0)[None, :]
                 ok |= self._no_id[:, None] & unowned[None, :]
                 allowed &= ok
-                np.subtract(cost, self._id_bonus, out=cost, where=match)
-        rows, cols = linear_sum_assignment(np.where(allowed, cost, self._forbidden))
+                np.subtract(cost, id_bonus, out=cost, where=match)
+        rows, cols = linear_sum_assignment(np.where(allowed, cost, forbidden))
         drone_for_obs: list[int | None] = [None] * m
         obs_for_drone: list[int | None] = [None] * n
         for i, j, ok in zip(

@@ -1,7 +1,7 @@
 """What the closed loop knows about the arena and its drones: :class:`FlightConfig`.
 
 Camera, marker size, start poses, the controller, estimator and safety settings, and the
-loop's latency, identity-gate, link-timeout and start-up settings.
+loop's latency, identity-tracker, link-timeout and start-up settings.
 """
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from navlab.control import ControllerConfig
-from navlab.estimate import EstimatorConfig
+from navlab.estimate import EstimatorConfig, TrackerConfig
 from navlab.missions import SafetyConfig
 from navlab.msp.rc import HeadingMode
 from navlab.vision.camera import CameraModel
@@ -44,8 +44,10 @@ class FlightConfig:
         drone (:meth:`Pipeline.set_link_latency`).
     center_sigma_px : float
         1σ error of a marker's image centre, px (sets the bearing noise).
-    gate_m : float
-        Identity gate: how far an observation may be from a drone's prediction, m.
+    tracker : TrackerConfig
+        How observations are told apart: the identity method and its gates.
+    marker_ids : tuple of (int or None), or None
+        WhyCode id of each drone's marker (None: plain WhyCon, all alike).
     telemetry_timeout_s : float
         No telemetry for this long → the link counts as lost, s.
     mission_start_s : float
@@ -66,7 +68,8 @@ class FlightConfig:
     act_delay_s: float = 0.06
     link_latency_s: float = 0.0
     center_sigma_px: float = 0.05
-    gate_m: float = 0.3
+    tracker: TrackerConfig = field(default_factory=TrackerConfig)
+    marker_ids: tuple[int | None, ...] | None = None
     telemetry_timeout_s: float = 1.0
     mission_start_s: float = 0.3
     heading: HeadingMode = HeadingMode.FREE
@@ -77,6 +80,11 @@ class FlightConfig:
         if len(self.headings_rad) != len(self.starts_m):
             raise ValueError(
                 f"headings_rad: need {len(self.starts_m)} headings, got {len(self.headings_rad)}"
+            )
+        if self.marker_ids is not None and len(self.marker_ids) != len(self.starts_m):
+            raise ValueError(
+                f"marker_ids: need {len(self.starts_m)} ids (None for plain markers), "
+                f"got {len(self.marker_ids)}"
             )
         if not 0.0 <= self.act_delay_s <= 1.0:
             raise ValueError(f"act_delay_s must be within 0..1 s, got {self.act_delay_s}")

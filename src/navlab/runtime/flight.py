@@ -221,6 +221,8 @@ def flight_config(
         controller=arena.controller_config(source),
         estimator=arena.estimator_config(source),
         safety=arena.safety_config(source),
+        tracker=arena.tracker_config(source),
+        marker_ids=arena.marker_ids,
         act_delay_s=act,
         link_latency_s=link_latency_s,
         heading=link.heading,

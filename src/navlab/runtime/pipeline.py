@@ -18,7 +18,7 @@ import logging
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -28,7 +28,10 @@ from navlab.estimate import (
     CameraMeasurement,
     DroneEstimator,
     DroneState,
-    Identifier,
+    NearestIdentifier,
+    TrackAssociator,
+    TrackPrediction,
+    TrackStatus,
     bearing_sigma_rad,
     camera_measurement,
 )
@@ -71,6 +74,10 @@ the way (a lossy Wi-Fi bridge): it is sent again, s."""
 COMMAND_RETRIES = 10
 """Resends of one take-off or land command at most."""
 
+RESEED_AFTER = 5
+"""Consecutive observations given to a drone by the tracker and rejected by its filter
+after which the filter restarts at the observation."""
+
 #: Stages timed on every frame (wall clock), in pipeline order.
 COMPUTE_STAGES = ("detect", "identify", "estimate", "control", "encode")
 
@@ -92,6 +99,8 @@ class DroneFrame:
     command : DroneCommand
     events : tuple of MissionEvent
         Events raised on this frame.
+    track : TrackStatus
+        Its identity track this frame (confirmed, coasting or lost).
     """
 
     observed_m: FloatArray | None
@@ -101,6 +110,7 @@ class DroneFrame:
     phase: Phase
     command: DroneCommand
     events: tuple[MissionEvent, ...]
+    track: TrackStatus = TrackStatus.CONFIRMED
 
 
 @dataclass(frozen=True, slots=True)
@@ -118,6 +128,11 @@ class FrameResult:
         Markers the detector found (drones, clutter and other markers).
     timing_s : dict of str to float
         Wall-clock time of each of :data:`COMPUTE_STAGES`, s.
+    observations_m : ndarray of shape (M, 3)
+        Every marker located in this frame (drones and others), world frame, m: what
+        another identity method can be replayed on.
+    ambiguous : int
+        Observations given to no drone because two tracks could explain them.
     """
 
     seq: int
@@ -125,6 +140,8 @@ class FrameResult:
     drones: tuple[DroneFrame, ...]
     detections: int
     timing_s: dict[str, float]
+    observations_m: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
+    ambiguous: int = 0
 
 
 class Pipeline:
@@ -160,7 +177,10 @@ class Pipeline:
         self.localizer = MarkerLocalizer(cam, config.marker_outer_m)
         self._world_R_camera = cam.world_T_camera[:3, :3].copy()
         self._bearing_sigma = bearing_sigma_rad(cam.fx, config.center_sigma_px)
-        self.identifier = Identifier(config.n, gate_m=config.gate_m)
+        self.tracks = TrackAssociator(config.n, config.tracker, marker_ids=config.marker_ids)
+        self.nearest = (
+            NearestIdentifier(config.starts_m) if config.tracker.method == "nearest" else None
+        )
         self.estimators = [
             DroneEstimator(config.estimator, np.asarray(s, dtype=np.float64), 0.0)
             for s in config.starts_m
@@ -190,6 +210,7 @@ class Pipeline:
         self._spot: list[FloatArray | None] = [None] * config.n
         self._controlling = [False] * config.n
         self._pending_events: list[list[MissionEvent]] = [[] for _ in range(config.n)]
+        self._rejected = [0] * config.n
 
     @property
     def done(self) -> bool:
@@ -274,14 +295,13 @@ class Pipeline:
         observations = self.localizer.locate_all(detections)
         t1 = time.perf_counter()
 
-        predicted = np.array([e.predicted(t_s).position_m for e in self.estimators])
-        sigma = np.array([float(np.max(e.state().position_sigma_m)) for e in self.estimators])
-        if observations:
-            observed = np.array([o.position_world_m for o in observations])
-            assignment = self.identifier.assign(predicted, observed, sigma_m=sigma)
-            chosen = assignment.observation_for_drone
-        else:
-            chosen = (None,) * cfg.n
+        measurements = [self._measurement(t_s, o) for o in observations]
+        observed = (
+            np.array([o.position_world_m for o in observations])
+            if observations
+            else np.zeros((0, 3))
+        )
+        chosen, status, ambiguous = self._identify(t_s, observations, measurements, telemetry)
         t2 = time.perf_counter()
 
         states: list[DroneState] = []
@@ -297,9 +317,11 @@ class Pipeline:
                         est.update_altitude(t_s, sample.value.altitude_m)
             k = chosen[i]
             if k is not None:
-                obs = observations[k]
-                est.update_camera(self._measurement(t_s, obs))
-                observed_m.append(obs.position_world_m)
+                if est.update_camera(measurements[k]):
+                    self._rejected[i] = 0
+                else:
+                    self._reseed_if_diverged(i, measurements[k])
+                observed_m.append(observations[k].position_world_m)
             else:
                 est.predict(t_s)
                 observed_m.append(None)
@@ -324,6 +346,7 @@ class Pipeline:
                     phase=mission.phase,
                     command=command,
                     events=self._take_events(i, out),
+                    track=status[i],
                 )
             )
         t4 = time.perf_counter()
@@ -337,9 +360,52 @@ class Pipeline:
             "control": t4 - t3,
             "encode": t5 - t4,
         }
-        return FrameResult(seq, t_s, tuple(drones), len(detections), timing)
+        return FrameResult(seq, t_s, tuple(drones), len(detections), timing, observed, ambiguous)
 
     # -- internals ---------------------------------------------------------------------
+    def _identify(
+        self,
+        t_s: float,
+        observations: Sequence[MarkerObservation],
+        measurements: Sequence[CameraMeasurement],
+        telemetry: Sequence[Telemetry | None],
+    ) -> tuple[tuple[int | None, ...], tuple[TrackStatus, ...], int]:
+        """Observation per drone, track status per drone, ambiguous observations."""
+        cfg = self.config
+        if self.nearest is not None:  # the paper's baseline
+            a = self.nearest.assign([o.position_world_m for o in observations])
+            chosen = a.observation_for_drone
+            status = tuple(
+                TrackStatus.COASTING if k is None else TrackStatus.CONFIRMED for k in chosen
+            )
+            return chosen, status, 0
+        predictions: list[TrackPrediction] = []
+        alt_var = cfg.estimator.altitude_sigma_m**2
+        for i, est in enumerate(self.estimators):
+            st = est.predicted(t_s)
+            alt_z: float | None = None
+            var = 0.0
+            tel = telemetry[i] if i < len(telemetry) else None
+            sample = None if tel is None else tel.altitude
+            if (
+                sample is not None
+                and self._airborne(i)
+                and abs(t_s - sample.t_s) <= cfg.tracker.altitude_max_age_s
+            ):
+                alt_z = sample.value.altitude_m - st.altitude_bias_m
+                var = alt_var + float(st.covariance[6, 6])
+            predictions.append(
+                TrackPrediction(st.position_m, st.covariance[:3, :3], st.since_camera_s, alt_z, var)
+            )
+        ids = [o.detection.id for o in observations]
+        assoc = self.tracks.associate(
+            predictions,
+            np.array([m.position_m for m in measurements]).reshape(-1, 3),
+            np.array([m.covariance_m2 for m in measurements]).reshape(-1, 3, 3),
+            observed_ids=ids if any(v is not None for v in ids) else None,
+        )
+        return assoc.assignment.observation_for_drone, assoc.status, len(assoc.ambiguous)
+
     def _measurement(self, t_s: float, obs: MarkerObservation) -> CameraMeasurement:
         bearing = self._world_R_camera @ obs.bearing_cam
         return camera_measurement(
@@ -350,6 +416,27 @@ class Pipeline:
             obs.range_sigma_m,
             bearing_sigma_rad=self._bearing_sigma,
         )
+
+    def _reseed_if_diverged(self, i: int, m: CameraMeasurement) -> None:
+        """The tracker keeps giving drone ``i`` observations its filter rejects: restart it.
+
+        A shove faster than the filter's process noise puts the marker outside the
+        filter's own gate for good; the identity gate (which allows the drone's top
+        speed) still follows it. After :data:`RESEED_AFTER` such frames the filter
+        restarts at the observation.
+        """
+        self._rejected[i] += 1
+        if self._rejected[i] < RESEED_AFTER:
+            return
+        _log.warning(
+            "drone %d: its filter rejected %d observations in a row: restarted at (%.2f, %.2f, "
+            "%.2f) m",
+            i, self._rejected[i], *m.position_m.tolist(),
+        )  # fmt: skip
+        est = self.estimators[i]
+        est.reset(m.position_m, m.t_s)
+        est.update_camera(m)
+        self._rejected[i] = 0
 
     def _take_events(self, i: int, out: MissionOutput | None) -> tuple[MissionEvent, ...]:
         pending = tuple(self._pending_events[i])
