@@ -38,6 +38,7 @@ class DemoName(StrEnum):
     waypoints = "waypoints"
     drift = "drift"
     link = "link"
+    formation = "formation"
     all = "all"
 
 
@@ -53,8 +54,13 @@ def demo(
         typer.Argument(help="Which demo; 'all' runs drift, hover and waypoints."),
     ] = DemoName.all,
     drones: Annotated[
-        int, typer.Option("--drones", min=1, help="Number of drones (flight and link demos).")
-    ] = 1,
+        int | None,
+        typer.Option(
+            "--drones",
+            min=1,
+            help="Number of drones (flight and link demos: 1; formation: the pattern's own).",
+        ),
+    ] = None,
     seconds: Annotated[
         float | None,
         typer.Option(
@@ -64,6 +70,14 @@ def demo(
         ),
     ] = None,
     seed: Annotated[int, typer.Option("--seed", help="Random seed (lockstep demos).")] = 0,
+    pattern: Annotated[
+        str,
+        typer.Option(
+            "--pattern",
+            help="Formation: rotation (the paper's 3 drones, default), circle, square, "
+            "line, grid, v or crossing.",
+        ),
+    ] = "rotation",
     config: ConfigOption = None,
     out: Annotated[
         Path, typer.Option("--out", help="Directory for figures, logs and metrics.json.")
@@ -73,23 +87,50 @@ def demo(
     """Fly the paper's experiments against the built-in simulator (no hardware needed).
 
     hover: take off, hold 1 m for 20 s, land. waypoints: the A/B/C 1 m steps. drift:
-    neutral sticks without external control. link: virtual Plutos over TCP. Writes
+    neutral sticks without external control. link: virtual Plutos over TCP. formation:
+    many drones in a pattern (--pattern, --drones), identities counted against the
+    truth beside the paper's nearest-position method. Writes
     OUT/metrics.json and, per demo, OUT/<demo>/ with figures and the flight log.
     """
-    from navlab.apps import run_drift_demo, run_flight_demo, run_link_demo
+    from navlab.apps import run_drift_demo, run_flight_demo, run_formation_demo, run_link_demo
     from navlab.config import load_arena
 
     started = time.perf_counter()
     written: list[Path] = []
+    drones_given = drones is not None
+    n_drones = drones or 1
 
     def go() -> dict[str, Any]:
         arena = None if config is None else load_arena(config)
         results: dict[str, Any] = {}
         if name == DemoName.link:
-            link = run_link_demo(drones, progress=lambda msg: say("link demo", msg))
+            link = run_link_demo(n_drones, progress=lambda msg: say("link demo", msg))
             results["link"] = link.to_json()
             if not as_json:
                 _print_link_table(link)
+        if name == DemoName.formation:
+            ensure_kernels()
+            with progress("formation demo", enabled=True) as tick:
+
+                def on_formation_event(i: int, e: MissionEvent, tick: Progress = tick) -> None:
+                    tick(e.t_s, 0.0, event_phase(e))
+
+                formation = run_formation_demo(
+                    pattern,
+                    drones=drones if drones_given else None,
+                    seconds=seconds,
+                    seed=seed,
+                    out=out / "formation",
+                    arena=arena,
+                    progress=tick,
+                    on_event=on_formation_event,
+                )
+            results["formation"] = formation.to_json()
+            written.extend(formation.figures)
+            if formation.log_path is not None:
+                written.append(formation.log_path)
+            if not as_json:
+                _print_formation_table(results["formation"])
         if name in (DemoName.drift, DemoName.all):
             drift_s = 10.0 if seconds is None else seconds
             say("drift demo", f"neutral sticks for {drift_s:g} s, no external control")
@@ -117,7 +158,7 @@ def demo(
                     kind,
                     seed=seed,
                     out=out / kind,
-                    drones=drones,
+                    drones=n_drones,
                     arena=arena,
                     seconds=seconds if kind == "hover" else None,
                     progress=tick,
@@ -141,6 +182,20 @@ def demo(
         emit(results if len(results) > 1 else next(iter(results.values())))
     if not all(r.get("ok", True) for r in results.values()):
         raise typer.Exit(1)
+
+
+def _print_formation_table(r: dict[str, Any]) -> None:
+    def cm(v: float | None) -> str:
+        return "-" if v is None else f"{100.0 * v:.1f} cm"
+
+    say(
+        "formation",
+        f"{r['pattern']} with {r['drones']} drones: identity swaps {r['id_swaps']} (paper's "
+        f"nearest position on the same frames: {r['baseline_id_swaps']}), formation RMS "
+        f"{cm(r['formation_rms_m'])}, min separation {cm(r['min_separation_m'])}, "
+        f"collisions {r['collisions']}, lost {len(r['lost_drones'])}, identify "
+        f"{r['latency_ms']['identify']:.3f} ms per frame",
+    )
 
 
 def _print_flight_table(kind: str, r: dict[str, Any]) -> None:

@@ -225,6 +225,8 @@ class RelayExperiment(_AxisExperiment):
         velocity_m_s: ArrayLike,
         yaw_rad: float,
         t_s: float,
+        *,
+        feedforward_velocity_m_s: ArrayLike | None = None,
     ) -> ControlOutput:
         """One control step (see :meth:`PositionController.update`)."""
         sp = np.asarray(setpoint_m, dtype=np.float64)
@@ -234,7 +236,14 @@ class RelayExperiment(_AxisExperiment):
             self._take_axis()
         if self.state is ExperimentState.RUNNING:
             self._relay_step(sp, pos, t_s, s)
-        return self.inner.update(setpoint_m, position_m, velocity_m_s, yaw_rad, t_s)
+        return self.inner.update(
+            setpoint_m,
+            position_m,
+            velocity_m_s,
+            yaw_rad,
+            t_s,
+            feedforward_velocity_m_s=feedforward_velocity_m_s,
+        )
 
     def _relay_step(self, sp: FloatArray, pos: FloatArray, t_s: float, s: RelaySettings) -> None:
         assert self.t_start_s is not None
@@ -365,6 +374,8 @@ class SweepExperiment(_AxisExperiment):
         velocity_m_s: ArrayLike,
         yaw_rad: float,
         t_s: float,
+        *,
+        feedforward_velocity_m_s: ArrayLike | None = None,
     ) -> ControlOutput:
         """One control step (see :meth:`PositionController.update`)."""
         sp = np.array(setpoint_m, dtype=np.float64)
@@ -437,9 +448,18 @@ class RecordingController:
         velocity_m_s: ArrayLike,
         yaw_rad: float,
         t_s: float,
+        *,
+        feedforward_velocity_m_s: ArrayLike | None = None,
     ) -> ControlOutput:
         """One control step (see :meth:`PositionController.update`), recorded."""
-        out = self.inner.update(setpoint_m, position_m, velocity_m_s, yaw_rad, t_s)
+        out = self.inner.update(
+            setpoint_m,
+            position_m,
+            velocity_m_s,
+            yaw_rad,
+            t_s,
+            feedforward_velocity_m_s=feedforward_velocity_m_s,
+        )
         self.t_s.append(t_s)
         self.output.append(float(out.u_world[self.axis]))
         return out

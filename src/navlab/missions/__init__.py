@@ -8,9 +8,22 @@ setpoint for the position controller and the events. Every update passes through
 link lost → land), and every way out of the air goes through a landing.
 
 One runner flies one drone; a fleet runs one runner per drone, each with its own spec
-(:meth:`MissionSpec.offset`). Nothing here imports the simulator or the runtime.
+(:meth:`MissionSpec.offset`), or a formation (:class:`FormationSpec`, planned by
+:meth:`FormationSpec.plan` into one ``timed`` spec per drone on a shared clock).
+Nothing here imports the simulator or the runtime.
 """
 
+from navlab.missions.formation import (
+    PATTERNS,
+    FormationError,
+    FormationPlan,
+    FormationSpec,
+    FormationStep,
+    Pattern,
+    load_flight,
+    min_pairwise_separation,
+    transition_separation,
+)
 from navlab.missions.runner import (
     Action,
     EventKind,
@@ -23,18 +36,27 @@ from navlab.missions.safety import SafetyConfig, SafetyMonitor, SafetyStatus, Ve
 from navlab.missions.spec import MissionKind, MissionSpec, Waypoint, load_mission
 
 __all__ = [
+    "PATTERNS",
     "Action",
     "EventKind",
+    "FormationError",
+    "FormationPlan",
+    "FormationSpec",
+    "FormationStep",
     "MissionEvent",
     "MissionKind",
     "MissionOutput",
     "MissionRunner",
     "MissionSpec",
+    "Pattern",
     "Phase",
     "SafetyConfig",
     "SafetyMonitor",
     "SafetyStatus",
     "Verdict",
     "Waypoint",
+    "load_flight",
     "load_mission",
+    "min_pairwise_separation",
+    "transition_separation",
 ]

@@ -37,7 +37,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from navlab.missions.safety import SafetyConfig, SafetyMonitor, SafetyStatus, Verdict
-from navlab.missions.spec import MissionSpec
+from navlab.missions.spec import MissionSpec, smoothstep
 
 __all__ = [
     "Action",
@@ -114,6 +114,8 @@ class EventKind(StrEnum):
     """Frames arrive again after a stall (real-time runs)."""
     EMERGENCY = "emergency"
     """Emergency stop: the motors were cut (disarm) wherever the drone was."""
+    SEPARATION = "separation"
+    """The separation guard sent the drone away from another one that came too close."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -158,6 +160,9 @@ class MissionOutput:
         Index of the current waypoint during ``FLY`` and ``HOLD``, else None.
     events : tuple of MissionEvent
         Events of this update only, in order.
+    setpoint_velocity_m_s : ndarray of shape (3,) or None
+        Velocity of a moving setpoint (a ``timed`` mission's glide), m/s; None when the
+        setpoint stands still. Read-only.
     """
 
     phase: Phase
@@ -165,6 +170,7 @@ class MissionOutput:
     setpoint_m: NDArray[np.float64] | None
     waypoint_index: int | None
     events: tuple[MissionEvent, ...]
+    setpoint_velocity_m_s: NDArray[np.float64] | None = None
 
 
 class MissionRunner:
@@ -198,6 +204,7 @@ class MissionRunner:
         self._hold_from_s: float | None = None
         self._lost_at_s = 0.0
         self._complete = False
+        self._timed_started = False
         self._plan_done = False
         self._land_reason: str | None = None
         self._events: list[MissionEvent] = []
@@ -336,12 +343,13 @@ class MissionRunner:
     # phases ------------------------------------------------------------------------------
 
     def _wait(self, t_s: float, status: SafetyStatus) -> MissionOutput:
-        if status.verdict is Verdict.OK:
+        waiting = t_s - self._start_s() < self._spec.takeoff_delay_s
+        if status.verdict is Verdict.OK and not waiting:
             self._enter(Phase.TAKEOFF, t_s)
             self._command_sent = True
             self._event(t_s, EventKind.TAKEOFF)
             return self._output(Action.TAKEOFF, self._takeoff_point)
-        reason = status.reason or "not ready"
+        reason = status.reason or ("waiting for its turn" if waiting else "not ready")
         if status.verdict is Verdict.LAND:
             self._event(t_s, EventKind.ABORT, reason)
             return self._finish(t_s, "never took off", reason)
@@ -383,6 +391,8 @@ class MissionRunner:
             )
             if self._reached and not self._complete:
                 self._hold_from_s = t_s
+        if self._spec.kind == "timed":
+            return self._fly_timed(t_s, position)
         self._check_reached(t_s, position)
         if self._reached and not self._complete and self._hold_done(t_s):
             self._event(t_s, EventKind.HELD, f"waypoint {self._index}")
@@ -399,6 +409,42 @@ class MissionRunner:
                 self._hold_from_s = None
                 self._event(t_s, EventKind.COMPLETE, f"holding at waypoint {self._index}")
         return self._output(Action.CONTROL, self._waypoints[self._index], self._index)
+
+    def _fly_timed(self, t_s: float, position: NDArray[np.float64] | None) -> MissionOutput | None:
+        """The setpoint on the shared clock; None when the mission turns to ``LAND``."""
+        spec = self._spec
+        if self._complete:
+            return self._output(Action.CONTROL, self._waypoints[-1], len(self._waypoints) - 1)
+        t = t_s - self._start_s() - spec.schedule_start_s
+        if t < 0.0:
+            return self._output(Action.CONTROL, self._takeoff_point)
+        prev = self._takeoff_point
+        for k, w in enumerate(spec.waypoints):
+            target = self._waypoints[k]
+            if k > self._index or (k == self._index and not self._timed_started):
+                if k > self._index:
+                    self._event(t_s, EventKind.HELD, f"waypoint {self._index}")
+                self._goto(t_s, k)
+                self._timed_started = True
+            if k == self._index:
+                self._check_reached(t_s, position)
+            if t < w.move_s:
+                tau = t / w.move_s
+                sp = prev + smoothstep(tau) * (target - prev)
+                v = 6.0 * tau * (1.0 - tau) / w.move_s * (target - prev)
+                return self._output(Action.CONTROL, _frozen(sp), k, _frozen(v))
+            t -= w.move_s
+            if t < w.hold_s:
+                return self._output(Action.CONTROL, target, k)
+            t -= w.hold_s
+            prev = target
+        self._event(t_s, EventKind.HELD, f"waypoint {self._index}")
+        self._plan_done = True
+        if spec.land_at_end:
+            self._begin_land(t_s, "mission complete")
+            return None
+        self._complete = True
+        return self._output(Action.CONTROL, self._waypoints[-1], len(self._waypoints) - 1)
 
     def _land(self, t_s: float, landed: bool) -> MissionOutput:
         if not self._command_sent:
@@ -481,10 +527,13 @@ class MissionRunner:
         action: Action,
         setpoint_m: NDArray[np.float64] | None = None,
         waypoint_index: int | None = None,
+        setpoint_velocity_m_s: NDArray[np.float64] | None = None,
     ) -> MissionOutput:
         events = tuple(self._new)
         self._new.clear()
-        return MissionOutput(self._phase, action, setpoint_m, waypoint_index, events)
+        return MissionOutput(
+            self._phase, action, setpoint_m, waypoint_index, events, setpoint_velocity_m_s
+        )
 
 
 def _vector(name: str, value: ArrayLike) -> NDArray[np.float64]:

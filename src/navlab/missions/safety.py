@@ -60,6 +60,11 @@ class SafetyConfig:
     link_latency_debounce_s : float
         The latency must be high this long (net of the time it was low again: an
         up/down timer, so a bursty link does not reset it) before it lands the drone, s.
+    separation_guard_m : float
+        Runtime separation guard: two airborne drones whose estimates come closer than
+        this are each sent away from the other, whatever their missions say, m (0.2:
+        below a formation's planned 0.25 m, so only a real conflict triggers it; 0
+        disables the guard).
     """
 
     lost_hold_s: float = 0.2
@@ -70,8 +75,11 @@ class SafetyConfig:
     battery_debounce_s: float = 1.0
     link_latency_max_s: float = 0.1
     link_latency_debounce_s: float = 2.0
+    separation_guard_m: float = 0.2
 
     def __post_init__(self) -> None:
+        if not (math.isfinite(self.separation_guard_m) and self.separation_guard_m >= 0.0):
+            raise ValueError(f"separation_guard_m must be >= 0 m, got {self.separation_guard_m}")
         if not (math.isfinite(self.lost_hold_s) and self.lost_hold_s >= 0.0):
             raise ValueError(f"lost_hold_s must be >= 0 s, got {self.lost_hold_s}")
         if not (math.isfinite(self.lost_land_s) and self.lost_land_s > self.lost_hold_s):

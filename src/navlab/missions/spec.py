@@ -32,10 +32,18 @@ from pydantic import BaseModel, ConfigDict, Field
 from navlab.errors import InputError
 from navlab.files import read_yaml, validate_file
 
-__all__ = ["MissionKind", "MissionSpec", "Waypoint", "load_mission"]
+__all__ = ["MissionKind", "MissionSpec", "Waypoint", "load_mission", "smoothstep"]
 
-MissionKind = Literal["hover", "waypoints"]
-"""What a mission does: hold one point (``hover``) or visit points in order."""
+MissionKind = Literal["hover", "waypoints", "timed"]
+"""What a mission does: hold one point (``hover``), visit points in order, each held once
+reached (``waypoints``), or fly its points on a fixed clock shared with other drones
+(``timed``: formations)."""
+
+
+def smoothstep(tau: float) -> float:
+    """The common time-scaling ``3τ² − 2τ³`` on [0, 1] (zero speed at both ends)."""
+    x = min(max(tau, 0.0), 1.0)
+    return x * x * (3.0 - 2.0 * x)
 
 
 @dataclass(frozen=True, slots=True)
@@ -50,12 +58,17 @@ class Waypoint:
         The waypoint counts as reached once the drone is within this 3D distance, m.
     hold_s : float
         Time to stay after reaching it, s, counted from the moment it is reached
-        (overshoot after that does not restart the count).
+        (overshoot after that does not restart the count); in a ``timed`` mission,
+        from the end of its move.
+    move_s : float
+        ``timed`` missions: the setpoint glides here from the previous point over this
+        time, s, with the time-scaling ``3τ² − 2τ³``; 0 jumps (other kinds: unused).
     """
 
     position_m: tuple[float, float, float]
     tolerance_m: float = 0.05
     hold_s: float = 3.0
+    move_s: float = 0.0
 
     def __post_init__(self) -> None:
         position = tuple(float(v) for v in self.position_m)
@@ -67,6 +80,8 @@ class Waypoint:
             raise ValueError(f"tolerance_m must be > 0 m, got {self.tolerance_m}")
         if not (math.isfinite(self.hold_s) and self.hold_s >= 0.0):
             raise ValueError(f"hold_s must be >= 0 s, got {self.hold_s}")
+        if not (math.isfinite(self.move_s) and self.move_s >= 0.0):
+            raise ValueError(f"move_s must be >= 0 s, got {self.move_s}")
         object.__setattr__(self, "position_m", position)
 
     def shifted(self, dx_m: float, dy_m: float, dz_m: float) -> Waypoint:
@@ -104,6 +119,12 @@ class MissionSpec:
     land_timeout_s : float
         Longest wait for the drone to report it has landed, s (MagisV2 disarms at
         the latest 30 s into a landing); then the mission ends anyway.
+    takeoff_delay_s : float
+        Wait this long after the mission's start before taking off, s (drones of a
+        formation take off in sequence).
+    schedule_start_s : float
+        ``timed`` missions: when the first point's move starts, from the mission's
+        start, s; until then the drone holds its take-off point.
     """
 
     name: str
@@ -115,13 +136,15 @@ class MissionSpec:
     max_duration_s: float = 120.0
     takeoff_timeout_s: float = 6.0
     land_timeout_s: float = 35.0
+    takeoff_delay_s: float = 0.0
+    schedule_start_s: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "waypoints", tuple(self.waypoints))
         if not self.name:
             raise ValueError("name must not be empty")
-        if self.kind not in ("hover", "waypoints"):
-            raise ValueError(f"kind must be 'hover' or 'waypoints', got {self.kind!r}")
+        if self.kind not in ("hover", "waypoints", "timed"):
+            raise ValueError(f"kind must be 'hover', 'waypoints' or 'timed', got {self.kind!r}")
         if not self.waypoints:
             raise ValueError("a mission needs at least one waypoint")
         for name in ("takeoff_height_m", "hover_s", "max_duration_s"):
@@ -132,6 +155,10 @@ class MissionSpec:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise ValueError(f"{name} must be > 0 s, got {value}")
+        for name in ("takeoff_delay_s", "schedule_start_s"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"{name} must be >= 0 s, got {value}")
         if self.kind == "hover":
             if len(self.waypoints) != 1:
                 raise ValueError(
@@ -143,6 +170,8 @@ class MissionSpec:
                     f"not {self.waypoints[0].hold_s} s"
                 )
         holds = sum(w.hold_s for w in self.waypoints)
+        if self.kind == "timed":
+            holds += self.schedule_start_s + sum(w.move_s for w in self.waypoints)
         if holds >= self.max_duration_s:
             raise ValueError(
                 f"max_duration_s ({self.max_duration_s} s) leaves no time beyond the holds "
@@ -156,6 +185,9 @@ class MissionSpec:
         and 5 s of landing (the figures of the simulated Pluto); capped at
         ``max_duration_s``. For progress bars: a real flight may take longer or shorter.
         """
+        if self.kind == "timed":
+            flown = self.schedule_start_s + sum(w.move_s + w.hold_s for w in self.waypoints)
+            return min(flown + 5.0, self.max_duration_s)
         typical = 8.0 + sum(w.hold_s + 4.0 for w in self.waypoints)
         return min(typical + (5.0 if self.land_at_end else 0.0), self.max_duration_s)
 
@@ -255,6 +287,7 @@ class MissionSpec:
                     "position_m": list(w.position_m),
                     "tolerance_m": w.tolerance_m,
                     "hold_s": w.hold_s,
+                    "move_s": w.move_s,
                 }
                 for w in self.waypoints
             ],
@@ -264,6 +297,8 @@ class MissionSpec:
             "max_duration_s": self.max_duration_s,
             "takeoff_timeout_s": self.takeoff_timeout_s,
             "land_timeout_s": self.land_timeout_s,
+            "takeoff_delay_s": self.takeoff_delay_s,
+            "schedule_start_s": self.schedule_start_s,
         }
 
     @classmethod
@@ -309,6 +344,7 @@ class _WaypointModel(_Model):
     position_m: tuple[float, float, float]
     tolerance_m: float = Field(default=_DEFAULT_WAYPOINT.tolerance_m, gt=0.0)
     hold_s: float = Field(default=_DEFAULT_WAYPOINT.hold_s, ge=0.0)
+    move_s: float = Field(default=0.0, ge=0.0)
 
 
 class _MissionModel(_Model):
@@ -321,6 +357,8 @@ class _MissionModel(_Model):
     max_duration_s: float = Field(default=_DEFAULT.max_duration_s, gt=0.0)
     takeoff_timeout_s: float = Field(default=_DEFAULT.takeoff_timeout_s, gt=0.0)
     land_timeout_s: float = Field(default=_DEFAULT.land_timeout_s, gt=0.0)
+    takeoff_delay_s: float = Field(default=0.0, ge=0.0)
+    schedule_start_s: float = Field(default=0.0, ge=0.0)
 
     def spec(self, source: str, default_name: str) -> MissionSpec:
         """The :class:`MissionSpec`, after the checks that span several fields."""
@@ -340,7 +378,7 @@ class _MissionModel(_Model):
                     )
                 hold_s = self.hover_s
             try:
-                waypoints.append(Waypoint(w.position_m, w.tolerance_m, hold_s))
+                waypoints.append(Waypoint(w.position_m, w.tolerance_m, hold_s, w.move_s))
             except ValueError as err:
                 raise InputError(f"{source}: field 'waypoints.{i}.position_m': {err}") from err
         try:
@@ -354,6 +392,8 @@ class _MissionModel(_Model):
                 max_duration_s=self.max_duration_s,
                 takeoff_timeout_s=self.takeoff_timeout_s,
                 land_timeout_s=self.land_timeout_s,
+                takeoff_delay_s=self.takeoff_delay_s,
+                schedule_start_s=self.schedule_start_s,
             )
         except ValueError as err:
             raise InputError(f"{source}: {err}") from err

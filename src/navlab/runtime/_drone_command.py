@@ -33,8 +33,13 @@ class DroneController(Protocol):
         velocity_m_s: ArrayLike,
         yaw_rad: float,
         t_s: float,
+        *,
+        feedforward_velocity_m_s: ArrayLike | None = None,
     ) -> ControlOutput:
-        """One control step toward ``setpoint_m`` (world frame, m) at time ``t_s``."""
+        """One control step toward ``setpoint_m`` (world frame, m) at time ``t_s``.
+
+        ``feedforward_velocity_m_s`` is the setpoint's own velocity (m/s), when it moves.
+        """
         ...
 
     def reset(self, t_s: float | None = None) -> None:

@@ -130,6 +130,9 @@ class FlightLog:
     crashed : tuple of bool
     seconds : float
         Simulated duration, s.
+    observations : tuple of ndarray, length F
+        Every marker located in each frame, each of shape (M, 3), m: another identity
+        method can be replayed on them.
     """
 
     t_s: FloatArray
@@ -148,6 +151,7 @@ class FlightLog:
     armed_end: tuple[bool, ...]
     crashed: tuple[bool, ...]
     seconds: float
+    observations: tuple[FloatArray, ...] = ()
 
     @property
     def n(self) -> int:
@@ -242,6 +246,7 @@ class _Recorder:
     phase: list[list[str]] = field(default_factory=list)
     compute: list[list[float]] = field(default_factory=list)
     events: list[tuple[int, MissionEvent]] = field(default_factory=list)
+    observations: list[FloatArray] = field(default_factory=list)
 
 
 def fly_lockstep(
@@ -377,6 +382,7 @@ def fly_lockstep(
         armed_end=tuple(r.armed for r in readouts),
         crashed=tuple(r.crashed for r in readouts),
         seconds=world.time_s,
+        observations=tuple(rec.observations),
     )
 
 
@@ -391,6 +397,7 @@ def _record(rec: _Recorder, t_s: float, truth: FloatArray, result: FrameResult) 
     nan3 = np.full(3, np.nan)
     rec.t.append(t_s)
     rec.truth.append(truth)
+    rec.observations.append(result.observations_m)
     rec.est.append(np.array([d.state.position_m for d in result.drones]))
     rec.sigma.append(np.array([d.state.position_sigma_m for d in result.drones]))
     rec.obs.append(

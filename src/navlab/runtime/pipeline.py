@@ -37,6 +37,7 @@ from navlab.estimate import (
 )
 from navlab.missions import (
     Action,
+    EventKind,
     MissionEvent,
     MissionOutput,
     MissionRunner,
@@ -211,6 +212,7 @@ class Pipeline:
         self._controlling = [False] * config.n
         self._pending_events: list[list[MissionEvent]] = [[] for _ in range(config.n)]
         self._rejected = [0] * config.n
+        self._conflicts: set[tuple[int, int]] = set()
 
     @property
     def done(self) -> bool:
@@ -331,10 +333,17 @@ class Pipeline:
 
         drones: list[DroneFrame] = []
         commands: list[DroneCommand] = []
+        away = self._separation_guard(t_s, control_states)
         for i, mission in enumerate(self.missions):
             tel = telemetry[i] if i < len(telemetry) else None
             command, out = self._command(
-                i, t_s, now=now, state=states[i], control_state=control_states[i], tel=tel
+                i,
+                t_s,
+                now=now,
+                state=states[i],
+                control_state=control_states[i],
+                tel=tel,
+                away_m=away[i],
             )
             commands.append(command)
             drones.append(
@@ -417,6 +426,52 @@ class Pipeline:
             bearing_sigma_rad=self._bearing_sigma,
         )
 
+    def _separation_guard(
+        self, t_s: float, states: Sequence[DroneState]
+    ) -> list[FloatArray | None]:
+        """Setpoints that part airborne drones closer than ``separation_guard_m``.
+
+        Each drone of a conflicting pair is sent to its own position moved away from
+        the other by half the shortfall plus 5 cm; a drone in several conflicts sums
+        them. Returns per drone the override (None: no conflict). Events mark the start
+        of each conflict.
+        """
+        guard = self.config.safety.separation_guard_m
+        n = len(states)
+        out: list[FloatArray | None] = [None] * n
+        if guard <= 0.0 or n < 2:
+            return out
+        flying = [self._airborne(i) and self._controlling[i] for i in range(n)]
+        pos = np.array([s.position_m for s in states])
+        conflicts: set[tuple[int, int]] = set()
+        for i in range(n):
+            if not flying[i]:
+                continue
+            for j in range(i + 1, n):
+                if not flying[j]:
+                    continue
+                d = pos[i] - pos[j]
+                dist = float(np.linalg.norm(d))
+                if dist >= guard:
+                    continue
+                conflicts.add((i, j))
+                u = d / dist if dist > 1e-6 else np.array([1.0, 0.0, 0.0])
+                push = 0.5 * (guard - dist) + 0.05
+                for k, sign in ((i, 1.0), (j, -1.0)):
+                    base = out[k] if out[k] is not None else pos[k]
+                    out[k] = base + sign * push * u
+                if (i, j) not in self._conflicts:
+                    for k, other in ((i, j), (j, i)):
+                        self._pending_events[k].append(
+                            MissionEvent(
+                                t_s,
+                                EventKind.SEPARATION,
+                                f"drone {other} {dist:.2f} m away (guard {guard:g} m)",
+                            )
+                        )
+        self._conflicts = conflicts
+        return out
+
     def _reseed_if_diverged(self, i: int, m: CameraMeasurement) -> None:
         """The tracker keeps giving drone ``i`` observations its filter rejects: restart it.
 
@@ -474,6 +529,7 @@ class Pipeline:
         state: DroneState,
         control_state: DroneState,
         tel: Telemetry | None,
+        away_m: FloatArray | None = None,
     ) -> tuple[DroneCommand, MissionOutput | None]:
         cfg = self.config
         controller = self.controllers[i]
@@ -554,6 +610,13 @@ class Pipeline:
             if not self._controlling[i]:
                 controller.reset(t_s)
             target = out.setpoint_m if action == Action.CONTROL else spot
+            ffv = None if out is None or action != Action.CONTROL else out.setpoint_velocity_m_s
+            if ffv is not None and target is not None:
+                # the controller sees the state predicted to the moment its command acts:
+                # lead a moving setpoint by the same horizon
+                target = target + ffv * self._act_delay_s[i]
+            if away_m is not None and action == Action.CONTROL:
+                target, ffv = away_m, None
             assert target is not None
             rc = controller.update(
                 target,
@@ -561,6 +624,7 @@ class Pipeline:
                 control_state.velocity_m_s,
                 self._yaw(i, tel),
                 t_s,
+                feedforward_velocity_m_s=ffv,
             ).rc
             if hold_xy:
                 rc = rc.with_sticks(throttle=controller.neutral().throttle)

@@ -30,6 +30,8 @@ __all__ = [
     "FIRMWARE_PHASES",
     "drift_figure",
     "figure_spec",
+    "formation_error_figure",
+    "formation_top_figure",
     "gain_units",
     "hold_figure",
     "relay_figure",
@@ -418,6 +420,68 @@ def tune_step_figure(
     axes[3].grid(True, alpha=0.3)
     _legend(axes[3])
     _time_axis(axes[3], t)
+    fig.suptitle(title)
+    return fig
+
+
+def formation_top_figure(truth_m: ArrayLike, setpoint_m: ArrayLike, *, title: str) -> Figure:
+    """Top view of every drone's true path with its setpoints (x right, y up, metres).
+
+    Parameters
+    ----------
+    truth_m, setpoint_m : array_like of shape (T, N, 3)
+        True marker positions and mission setpoints (NaN: none), world frame, m.
+    title : str
+    """
+    truth = np.asarray(truth_m, dtype=np.float64)
+    sp = np.asarray(setpoint_m, dtype=np.float64)
+    n = truth.shape[1]
+    fig = Figure(figsize=(8.0, 7.0), layout="constrained")
+    ax = fig.subplots()
+    for i in range(n):
+        color = f"C{i % 10}"
+        ax.plot(sp[:, i, 0], sp[:, i, 1], color=color, linewidth=0.8, linestyle=":")
+        ax.plot(truth[:, i, 0], truth[:, i, 1], color=color, linewidth=1.0)
+        ax.plot(truth[0, i, 0], truth[0, i, 1], marker="o", color=color, markersize=4)
+    ax.plot([], [], color="black", linewidth=1.0, label="true path")
+    ax.plot([], [], color="black", linewidth=0.8, linestyle=":", label="setpoints")
+    ax.plot([], [], color="black", marker="o", linestyle="", markersize=4, label="start")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title("top view")
+    _legend(ax)
+    fig.suptitle(title)
+    return fig
+
+
+def formation_error_figure(
+    t_s: ArrayLike, error_m: ArrayLike, window: ArrayLike, *, title: str
+) -> Figure:
+    """Each drone's distance from its slot against time, over the formation window.
+
+    Parameters
+    ----------
+    t_s : array_like of shape (T,)
+        Frame times, s.
+    error_m : array_like of shape (T, N, 3)
+        True position minus setpoint, m.
+    window : array_like of shape (T,), bool
+        Frames in formation (``formation_rms_m`` is their RMS).
+    title : str
+    """
+    t = np.asarray(t_s, dtype=np.float64)
+    err = np.asarray(error_m, dtype=np.float64)
+    mask = np.asarray(window, dtype=bool)
+    dist = np.where(mask[:, None], np.linalg.norm(err, axis=2), np.nan)
+    fig = Figure(figsize=(10.0, 5.0), layout="constrained")
+    ax = fig.subplots()
+    for i in range(err.shape[1]):
+        ax.plot(t, 100.0 * dist[:, i], linewidth=0.8, color=f"C{i % 10}")
+    rms = _rms(dist[mask].reshape(-1)) if mask.any() else math.nan
+    ax.set_ylabel("distance from slot (cm)")
+    ax.set_title(f"every drone; RMS {100.0 * rms:.2f} cm")
+    _time_axis(ax, t)
     fig.suptitle(title)
     return fig
 
