@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 from rich.table import Table
@@ -176,3 +176,44 @@ def bench_detect(
             f"max {c['whycon_max_ms']:.3f} ms; frames to re-acquire a marker hidden for "
             f"1, 5, 30 frames: {reacquire}"
         )
+
+
+@app.command("pipeline")
+def bench_pipeline(
+    as_json: JsonFlag = False,
+    drones: Annotated[
+        str, typer.Option("--drones", help="Drone counts, comma-separated (each 1..50).")
+    ] = "1,3,10,30",
+    seed: Annotated[int, typer.Option("--seed", help="Simulator seed.")] = 0,
+) -> None:
+    """Per-stage compute of the closed loop per frame with N drones (medians, ms)."""
+    from navlab.bench.pipeline import PAPER_MS
+    from navlab.bench.pipeline import bench_pipeline as measure
+    from navlab.errors import InputError
+
+    def go() -> Any:
+        try:
+            counts = [int(v) for v in drones.split(",") if v.strip()]
+        except ValueError as err:
+            raise InputError(f"--drones must be comma-separated integers, got {drones!r}") from err
+        if not counts or not all(1 <= c <= 50 for c in counts):
+            raise InputError(f"--drones: each count must be within 1..50, got {drones!r}")
+        return measure(counts, seed=seed, progress=lambda m: err_console.print(f"bench: {m}"))
+
+    result = run(go)
+    if as_json:
+        emit(result.to_json())
+        return
+    table = Table(title="Pipeline compute per frame (median, ms; lockstep, this machine)")
+    for col in ("drones", "detect", "identify", "estimate", "control", "encode", "compute"):
+        table.add_column(col)
+    for n, row in result.drones.items():
+        table.add_row(
+            n,
+            *(f"{row[k]:.3f}" for k in ("detect", "identify", "estimate", "control", "encode")),
+            f"{row['compute_ms']:.3f}",
+        )
+    table.add_row(
+        "paper (3)", "12", f"{PAPER_MS['identify']:g}", "", f"{PAPER_MS['control']:g}", "", ""
+    )
+    err_console.print(table)

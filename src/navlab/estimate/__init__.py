@@ -10,8 +10,13 @@ Nothing here imports :mod:`navlab.sim` or :mod:`navlab.runtime`.
 """
 
 from navlab.estimate.identity import Assignment, Identifier
-from navlab.estimate.kalman import DroneEstimator, DroneState, EstimatorConfig
-from navlab.estimate.measurement import CameraMeasurement, bearing_sigma_rad, camera_measurement
+from navlab.estimate.kalman import DroneEstimator, DroneState, EstimatorConfig, predict_positions
+from navlab.estimate.measurement import (
+    CameraMeasurement,
+    bearing_sigma_rad,
+    camera_measurement,
+    measurement_covariances,
+)
 from navlab.estimate.tracks import (
     Association,
     IdentityMethod,
@@ -38,4 +43,6 @@ __all__ = [
     "TrackerConfig",
     "bearing_sigma_rad",
     "camera_measurement",
+    "measurement_covariances",
+    "predict_positions",
 ]

@@ -226,27 +226,28 @@ class Identifier:
         Assignment
         """
         n = self.n_drones
-        cost = np.array(cost, dtype=np.float64)
-        if cost.ndim != 2 or cost.shape[0] != n:
-            raise ValueError(f"cost must have shape ({n}, M), got {cost.shape}")
-        m = cost.shape[1]
+        c = np.asarray(cost, dtype=np.float64)
+        if c.ndim != 2 or c.shape[0] != n:
+            raise ValueError(f"cost must have shape ({n}, M), got {c.shape}")
+        m = c.shape[1]
         if m == 0:
             return Assignment((), (None,) * n)
-        allowed = cost <= 1.0 if allowed is None else np.array(allowed, dtype=bool)
-        if allowed.shape != cost.shape:
-            raise ValueError(f"allowed must have shape {cost.shape}, got {allowed.shape}")
-        allowed &= np.isfinite(cost)
+        if allowed is None:
+            ok = c <= 1.0
+        else:
+            ok = np.asarray(allowed, dtype=bool)
+            if ok.shape != c.shape:
+                raise ValueError(f"allowed must have shape {c.shape}, got {ok.shape}")
+            ok = ok & np.isfinite(c)
         # Lexicographic costs (see the module notes): allowed costs shifted to [0, span)
         # sum to < N·span, an id bonus outweighs any sum of them, a forbidden pair
         # outweighs both.
-        if allowed.any():
-            cost -= cost[allowed].min()
-            span = float(cost[allowed].max()) + 1.0
-        else:
-            span = 1.0
-        cost[~allowed] = 0.0
+        values = c[ok]
+        lo = float(values.min()) if values.size else 0.0
+        span = float(values.max()) - lo + 1.0 if values.size else 1.0
         id_bonus = span * (n + 1)
         forbidden = float(n + 1) * (id_bonus + span)
+        work = np.where(ok, c - lo, forbidden)
         if observed_ids is not None:
             oid = _id_array("observed_ids", observed_ids, m, none=-2)
             if self._has_ids:
@@ -256,17 +257,19 @@ class Identifier:
                 # to a drone without an id.
                 match = self._drone_ids[:, None] == oid[None, :]
                 unowned = ~match.any(axis=0)
-                ok = match | (oid < 0)[None, :]
-                ok |= self._no_id[:, None] & unowned[None, :]
-                allowed &= ok
-                np.subtract(cost, id_bonus, out=cost, where=match)
-        rows, cols = linear_sum_assignment(np.where(allowed, cost, forbidden))
+                keep = match | (oid < 0)[None, :]
+                keep |= self._no_id[:, None] & unowned[None, :]
+                ok &= keep
+                work[~ok] = forbidden
+                work[match & ok] -= id_bonus
+        rows, cols = linear_sum_assignment(work)
+        allowed_pairs = ok
         drone_for_obs: list[int | None] = [None] * m
         obs_for_drone: list[int | None] = [None] * n
-        for i, j, ok in zip(
-            rows.tolist(), cols.tolist(), allowed[rows, cols].tolist(), strict=True
+        for i, j, fine in zip(
+            rows.tolist(), cols.tolist(), allowed_pairs[rows, cols].tolist(), strict=True
         ):
-            if ok:
+            if fine:
                 drone_for_obs[j] = i
                 obs_for_drone[i] = j
         return Assignment(tuple(drone_for_obs), tuple(obs_for_drone))

@@ -33,20 +33,23 @@ References
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from navlab.estimate._estimator_config import EstimatorConfig
+from navlab.estimate._track_kernels import predict_positions as predict_positions_kernel
 from navlab.estimate.measurement import CameraMeasurement, _finite, _vector3
 
-__all__ = ["DroneEstimator", "DroneState", "EstimatorConfig"]
+__all__ = ["DroneEstimator", "DroneState", "EstimatorConfig", "predict_positions"]
 
 FloatArray = NDArray[np.float64]
 
 _N = 7
 _BIAS = 6
+_Q_POS = np.array([0, _N + 1, 2 * _N + 2])  # flat indices of the x, y, z diagonal
 
 
 @dataclass(frozen=True, slots=True)
@@ -128,6 +131,7 @@ class DroneEstimator:
             q1[_BIAS, _BIAS] = config.altitude_bias_walk_m_sqrt_s**2
         # Q(dt) = [dt³/3, dt²/2, dt] @ _q_stack (continuous white acceleration, [1] §6.2).
         self._q_stack = np.stack([q3, q2, q1]).reshape(3, _N * _N)
+        self._q_pos = self._q_stack[0, _Q_POS].copy()  # the dt³/3 coefficients of x, y, z
         self._F = np.eye(_N)
         self._eye = np.eye(_N)
         self._h_cam = np.zeros((3, _N))
@@ -441,3 +445,28 @@ def _inv3(S: FloatArray) -> FloatArray:
             (C * r, (b * g - a * h) * r, (a * e - b * d) * r),
         )
     )
+
+
+def predict_positions(
+    estimators: Sequence[DroneEstimator], t_s: float
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """The position block of every filter predicted to ``t_s``, in one compiled pass.
+
+    For identity gating: the same numbers as ``DroneEstimator.predicted(t_s)`` gives for
+    position, without building a state per drone. No filter changes.
+
+    Returns
+    -------
+    position_m : ndarray of shape (N, 3)
+    covariance_m2 : ndarray of shape (N, 3, 3)
+    since_camera_s : ndarray of shape (N,)
+        Time since each filter's last camera update, at ``t_s``, s.
+    altitude_bias_m, altitude_bias_var_m2 : ndarray of shape (N,)
+    """
+    xs = np.stack([e._x for e in estimators])
+    ps = np.stack([e._P for e in estimators])
+    times = np.array([(e._t, e._t_camera) for e in estimators])
+    qdiag = np.stack([e._q_pos for e in estimators])
+    pos, cov = predict_positions_kernel(xs, ps, t_s - times[:, 0], qdiag)
+    since = t_s - times[:, 1]
+    return pos, cov, since, xs[:, _BIAS].copy(), ps[:, _BIAS, _BIAS].copy()

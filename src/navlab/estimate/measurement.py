@@ -22,7 +22,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["CameraMeasurement", "bearing_sigma_rad", "camera_measurement"]
+__all__ = [
+    "CameraMeasurement",
+    "bearing_sigma_rad",
+    "camera_measurement",
+    "measurement_covariances",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -235,3 +240,31 @@ def bearing_sigma_rad(focal_px: float, center_sigma_px: float = 0.05) -> float:
     0.0002
     """
     return _positive("center_sigma_px", center_sigma_px) / _positive("focal_px", focal_px)
+
+
+def measurement_covariances(
+    bearings_world: ArrayLike,
+    range_m: ArrayLike,
+    range_sigma_m: ArrayLike,
+    *,
+    bearing_sigma_rad: float,
+) -> FloatArray:
+    r"""The covariances of :func:`camera_measurement` for M markers at once, shape (M, 3, 3).
+
+    Parameters
+    ----------
+    bearings_world : array_like of shape (M, 3)
+        Rays from the camera (normalised here).
+    range_m, range_sigma_m : array_like of shape (M,)
+        Ranges and their 1σ, m.
+    bearing_sigma_rad : float
+        1σ bearing error, rad.
+    """
+    b = np.asarray(bearings_world, dtype=np.float64).reshape(-1, 3)
+    b = b / np.linalg.norm(b, axis=1, keepdims=True)
+    r = np.asarray(range_m, dtype=np.float64).reshape(-1)
+    sr = np.asarray(range_sigma_m, dtype=np.float64).reshape(-1)
+    across = (r * bearing_sigma_rad) ** 2
+    outer = b[:, :, None] * b[:, None, :]
+    out: FloatArray = (sr * sr - across)[:, None, None] * outer + across[:, None, None] * np.eye(3)
+    return out

@@ -51,6 +51,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.stats import chi2
 
+from navlab.estimate._track_kernels import gate_pairs
 from navlab.estimate.identity import Assignment, Identifier
 
 __all__ = [
@@ -253,26 +254,76 @@ class TrackAssociator:
         ValueError
             Arguments of the wrong length or shape.
         """
+        if len(tracks) != self.n:
+            raise ValueError(f"tracks: need {self.n}, got {len(tracks)}")
+        return self.associate_arrays(
+            np.array([t.position_m for t in tracks], dtype=np.float64).reshape(-1, 3),
+            np.array([t.covariance_m2 for t in tracks], dtype=np.float64).reshape(-1, 3, 3),
+            observed_m,
+            observed_cov_m2,
+            since_seen_s=np.array([t.since_seen_s for t in tracks], dtype=np.float64),
+            altitude_z_m=np.array(
+                [math.nan if t.altitude_z_m is None else t.altitude_z_m for t in tracks],
+                dtype=np.float64,
+            ),
+            altitude_var_m2=np.array([t.altitude_var_m2 for t in tracks], dtype=np.float64),
+            observed_ids=observed_ids,
+        )
+
+    def associate_arrays(
+        self,
+        position_m: FloatArray,
+        covariance_m2: FloatArray,
+        observed_m: ArrayLike,
+        observed_cov_m2: ArrayLike,
+        *,
+        since_seen_s: FloatArray,
+        altitude_z_m: FloatArray,
+        altitude_var_m2: FloatArray,
+        observed_ids: Sequence[int | None] | None = None,
+    ) -> Association:
+        """:meth:`associate` on the tracks' fields stacked into arrays.
+
+        Shapes: ``position_m`` (N, 3), ``covariance_m2`` (N, 3, 3), ``since_seen_s``,
+        ``altitude_z_m`` (NaN: no altitude cue) and ``altitude_var_m2`` (N,).
+        """
         cfg = self.config
         n = self.n
-        if len(tracks) != n:
-            raise ValueError(f"tracks: need {n}, got {len(tracks)}")
-        obs = np.asarray(observed_m, dtype=np.float64).reshape(-1, 3)
+        if position_m.shape != (n, 3) or covariance_m2.shape != (n, 3, 3):
+            raise ValueError(
+                f"tracks: need positions ({n}, 3) and covariances ({n}, 3, 3), got "
+                f"{position_m.shape} and {covariance_m2.shape}"
+            )
+        obs = np.ascontiguousarray(observed_m, dtype=np.float64).reshape(-1, 3)
         m = obs.shape[0]
-        cov = np.asarray(observed_cov_m2, dtype=np.float64).reshape(m, 3, 3)
-        lost = np.array([t.since_seen_s > cfg.lost_after_s for t in tracks], dtype=bool)
+        cov = np.ascontiguousarray(observed_cov_m2, dtype=np.float64).reshape(m, 3, 3)
+        lost = since_seen_s > cfg.lost_after_s
         if m == 0:
             status = tuple(TrackStatus.LOST if lost[i] else TrackStatus.COASTING for i in range(n))
             return Association(Assignment((), (None,) * n), status, ())
-        inside, loglik = self._gates(tracks, obs, cov)
-        cost = -loglik
+        alt = altitude_z_m if cfg.use_altitude else np.full(n, np.nan)
+        inside, loglik = gate_pairs(
+            np.ascontiguousarray(position_m, dtype=np.float64),
+            np.ascontiguousarray(covariance_m2, dtype=np.float64),
+            np.ascontiguousarray(since_seen_s, dtype=np.float64),
+            np.ascontiguousarray(alt, dtype=np.float64),
+            np.ascontiguousarray(altitude_var_m2, dtype=np.float64),
+            obs,
+            cov,
+            cfg.gate_floor_m**2,
+            self._chi2[3],
+            self._chi2[4],
+            cfg.max_speed_m_s,
+            cfg.max_gate_m**2,
+        )
+        cost = np.where(inside, -loglik, 0.0)
         # live tracks first, then lost ones with what is left (re-acquisition)
         obs_for: list[int | None] = [None] * n
         live = ~lost
         for group in (live, lost):
-            if not group.any():
-                continue
             ok = inside & group[:, None]
+            if not ok.any():
+                continue
             taken = [j for j in obs_for if j is not None]
             if taken:
                 ok[:, taken] = False
@@ -280,24 +331,11 @@ class TrackAssociator:
             for i, j in enumerate(a.observation_for_drone):
                 if group[i] and j is not None:
                     obs_for[i] = j
-        ambiguous: list[int] = []
-        for i in range(n):
-            j = obs_for[i]
-            if j is None:
-                continue
-            rivals = [
-                k
-                for k in range(n)
-                if k != i
-                and obs_for[k] is None
-                and live[k]
-                and inside[k, j]
-                and loglik[k, j] >= loglik[i, j] - _AMBIGUOUS_LOG_RATIO
-            ]
-            if rivals:
-                ambiguous.append(j)
-                for k in (i, *rivals):
-                    obs_for[k] = None
+        ambiguous = self._ambiguous(obs_for, inside, loglik, live)
+        for j in ambiguous:
+            for i in range(n):
+                if obs_for[i] == j:
+                    obs_for[i] = None
         drone_for: list[int | None] = [None] * m
         for i, j in enumerate(obs_for):
             if j is not None:
@@ -310,38 +348,25 @@ class TrackAssociator:
             else TrackStatus.COASTING
             for i in range(n)
         )
-        return Association(
-            Assignment(tuple(drone_for), tuple(obs_for)), status, tuple(sorted(set(ambiguous)))
-        )
+        return Association(Assignment(tuple(drone_for), tuple(obs_for)), status, ambiguous)
 
-    def _gates(
-        self, tracks: Sequence[TrackPrediction], obs: FloatArray, cov: FloatArray
-    ) -> tuple[NDArray[np.bool_], FloatArray]:
-        """Which pairs are inside the gates, and their log-likelihoods; each (N, M)."""
-        cfg = self.config
-        floor2 = cfg.gate_floor_m**2
-        floor = floor2 * np.eye(3)
-        m = obs.shape[0]
-        inside = np.empty((self.n, m), dtype=bool)
-        loglik = np.empty((self.n, m))
-        max2 = cfg.max_gate_m**2
-        for i, t in enumerate(tracks):
-            nu = obs - t.position_m[None, :]
-            S = t.covariance_m2[None, :, :] + cov + floor[None, :, :]
-            d2 = np.einsum("mi,mi->m", nu, np.linalg.solve(S, nu[:, :, None])[:, :, 0])
-            logdet = np.linalg.slogdet(S)[1]
-            gate = self._chi2[3]
-            if cfg.use_altitude and t.altitude_z_m is not None:
-                dz = obs[:, 2] - t.altitude_z_m
-                var = t.altitude_var_m2 + cov[:, 2, 2] + floor2
-                d2 = d2 + dz * dz / var
-                logdet = logdet + np.log(var)
-                gate = self._chi2[4]
-            dist2 = (nu * nu).sum(axis=1)
-            reach = cfg.max_speed_m_s * t.since_seen_s
-            inside[i] = ((d2 <= gate) | (dist2 <= reach * reach)) & (dist2 <= max2)
-            loglik[i] = -0.5 * (d2 + logdet)
-        return inside, loglik
+    @staticmethod
+    def _ambiguous(
+        obs_for: list[int | None],
+        inside: NDArray[np.bool_],
+        loglik: FloatArray,
+        live: NDArray[np.bool_],
+    ) -> tuple[int, ...]:
+        """Observations that a live track left without one could have made as well."""
+        pairs = [(i, j) for i, j in enumerate(obs_for) if j is not None]
+        idle = live & np.array([j is None for j in obs_for])
+        if not pairs or not idle.any():
+            return ()
+        rows = np.array([i for i, _ in pairs])
+        cols = np.array([j for _, j in pairs])
+        near = inside[:, cols] & idle[:, None]
+        near &= loglik[:, cols] >= loglik[rows, cols][None, :] - _AMBIGUOUS_LOG_RATIO
+        return tuple(sorted(int(j) for j in cols[near.any(axis=0)]))
 
 
 class NearestIdentifier:

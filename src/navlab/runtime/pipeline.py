@@ -30,10 +30,11 @@ from navlab.estimate import (
     DroneState,
     NearestIdentifier,
     TrackAssociator,
-    TrackPrediction,
     TrackStatus,
     bearing_sigma_rad,
     camera_measurement,
+    measurement_covariances,
+    predict_positions,
 )
 from navlab.missions import (
     Action,
@@ -297,13 +298,12 @@ class Pipeline:
         observations = self.localizer.locate_all(detections)
         t1 = time.perf_counter()
 
-        measurements = [self._measurement(t_s, o) for o in observations]
         observed = (
             np.array([o.position_world_m for o in observations])
             if observations
             else np.zeros((0, 3))
         )
-        chosen, status, ambiguous = self._identify(t_s, observations, measurements, telemetry)
+        chosen, status, ambiguous = self._identify(t_s, observations, observed, telemetry)
         t2 = time.perf_counter()
 
         states: list[DroneState] = []
@@ -319,10 +319,11 @@ class Pipeline:
                         est.update_altitude(t_s, sample.value.altitude_m)
             k = chosen[i]
             if k is not None:
-                if est.update_camera(measurements[k]):
+                measurement = self._measurement(t_s, observations[k])
+                if est.update_camera(measurement):
                     self._rejected[i] = 0
                 else:
-                    self._reseed_if_diverged(i, measurements[k])
+                    self._reseed_if_diverged(i, measurement)
                 observed_m.append(observations[k].position_world_m)
             else:
                 est.predict(t_s)
@@ -376,41 +377,41 @@ class Pipeline:
         self,
         t_s: float,
         observations: Sequence[MarkerObservation],
-        measurements: Sequence[CameraMeasurement],
+        observed: FloatArray,
         telemetry: Sequence[Telemetry | None],
     ) -> tuple[tuple[int | None, ...], tuple[TrackStatus, ...], int]:
         """Observation per drone, track status per drone, ambiguous observations."""
         cfg = self.config
         if self.nearest is not None:  # the paper's baseline
-            a = self.nearest.assign([o.position_world_m for o in observations])
-            chosen = a.observation_for_drone
+            chosen = self.nearest.assign(observed).observation_for_drone
             status = tuple(
                 TrackStatus.COASTING if k is None else TrackStatus.CONFIRMED for k in chosen
             )
             return chosen, status, 0
-        predictions: list[TrackPrediction] = []
-        alt_var = cfg.estimator.altitude_sigma_m**2
-        for i, est in enumerate(self.estimators):
-            st = est.predicted(t_s)
-            alt_z: float | None = None
-            var = 0.0
-            tel = telemetry[i] if i < len(telemetry) else None
-            sample = None if tel is None else tel.altitude
-            if (
-                sample is not None
-                and self._airborne(i)
-                and abs(t_s - sample.t_s) <= cfg.tracker.altitude_max_age_s
-            ):
-                alt_z = sample.value.altitude_m - st.altitude_bias_m
-                var = alt_var + float(st.covariance[6, 6])
-            predictions.append(
-                TrackPrediction(st.position_m, st.covariance[:3, :3], st.since_camera_s, alt_z, var)
-            )
+        pos, cov, since, bias, bias_var = predict_positions(self.estimators, t_s)
+        alt_z = np.full(cfg.n, np.nan)
+        if cfg.tracker.use_altitude:
+            max_age = cfg.tracker.altitude_max_age_s
+            for i, tel in enumerate(telemetry[: cfg.n]):
+                sample = None if tel is None else tel.altitude
+                if sample is not None and self._airborne(i) and abs(t_s - sample.t_s) <= max_age:
+                    alt_z[i] = sample.value.altitude_m - bias[i]
+        bearings = np.array([o.bearing_cam for o in observations]).reshape(-1, 3)
+        obs_cov = measurement_covariances(
+            bearings @ self._world_R_camera.T,
+            [o.range_m for o in observations],
+            [o.range_sigma_m for o in observations],
+            bearing_sigma_rad=self._bearing_sigma,
+        )
         ids = [o.detection.id for o in observations]
-        assoc = self.tracks.associate(
-            predictions,
-            np.array([m.position_m for m in measurements]).reshape(-1, 3),
-            np.array([m.covariance_m2 for m in measurements]).reshape(-1, 3, 3),
+        assoc = self.tracks.associate_arrays(
+            pos,
+            cov,
+            observed,
+            obs_cov,
+            since_seen_s=since,
+            altitude_z_m=alt_z,
+            altitude_var_m2=cfg.estimator.altitude_sigma_m**2 + bias_var,
             observed_ids=ids if any(v is not None for v in ids) else None,
         )
         return assoc.assignment.observation_for_drone, assoc.status, len(assoc.ambiguous)
