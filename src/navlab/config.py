@@ -290,6 +290,11 @@ class ArenaConfig(_Model):
     name: str = "arena"
     marker: MarkerConfig = Field(default_factory=MarkerConfig)
     drones: tuple[DroneConfig, ...] = (DroneConfig(),)
+    mission: str | None = Field(
+        default=None,
+        description="the mission `navlab fly` flies without --mission (path relative to "
+        "the arena file)",
+    )
     identity: IdentityMethod = Field(
         default="gated",
         description="gated: Kalman-predicted Mahalanobis-gated tracks; nearest: the paper's "

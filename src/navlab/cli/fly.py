@@ -105,15 +105,33 @@ def _plan(
 ) -> tuple[Any, list[Any], float, float]:
     """The arena, one mission per drone, the time limit and the expected duration (s)."""
     from navlab.config import load_arena
-    from navlab.missions import MissionSpec, load_mission
+    from navlab.errors import InputError
+    from navlab.missions import FormationError, FormationSpec, MissionSpec, load_flight
 
     arena = load_arena(config)
-    spec = MissionSpec.hover() if mission is None else load_mission(mission)
+    if mission is None and arena.mission is not None:
+        mission = config.parent / arena.mission
+    spec = MissionSpec.hover() if mission is None else load_flight(mission)
     starts = [d.start_m for d in arena.drones]
-    missions = [spec.offset(s[0] - starts[0][0], s[1] - starts[0][1], 0.0) for s in starts]
+    if isinstance(spec, FormationSpec):
+        safety = arena.safety_config(str(config))
+        try:
+            plan = spec.plan(
+                starts, bounds_min_m=safety.bounds_min_m, bounds_max_m=safety.bounds_max_m
+            )
+        except FormationError as err:
+            raise InputError(
+                f"{mission}: the {spec.pattern} formation with the {len(starts)} drones of "
+                f"{config}: {err}"
+            ) from err
+        missions = plan.missions()
+        expected = plan.duration_s + 8.0
+        limit = min(seconds, missions[0].max_duration_s)
+    else:
+        missions = [spec.offset(s[0] - starts[0][0], s[1] - starts[0][1], 0.0) for s in starts]
+        limit = min(seconds, spec.max_duration_s)
+        expected = spec.expected_duration_s()
     ensure_kernels()
-    limit = min(seconds, spec.max_duration_s)
-    expected = spec.expected_duration_s()
     where = "virtual drones (simulator, real time)" if sim else "real drones"
     say(
         "fly",

@@ -77,10 +77,15 @@ class RcJitter:
     @classmethod
     def p99(cls, counts: list[int]) -> float | None:
         """99th percentile of a histogram, s (the upper edge of its bin; None if empty)."""
+        return cls.percentile(counts, 0.99)
+
+    @classmethod
+    def percentile(cls, counts: list[int], q: float) -> float | None:
+        """The ``q`` quantile (0..1) of a histogram, s (upper edge of its bin; None if empty)."""
         n = sum(counts)
         if n == 0:
             return None
-        need = 0.99 * n
+        need = q * n
         seen = 0
         for k, c in enumerate(counts):
             seen += c

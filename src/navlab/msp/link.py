@@ -479,5 +479,6 @@ class DroneLink(LinkThreads):
                 fault=self._fault,
                 faults=self._faults,
                 rc_jitter_p99_s=RcJitter.p99(self._jitter.total),
+                rc_jitter_p95_s=RcJitter.percentile(self._jitter.total, 0.95),
                 rc_jitter_p99_per_window_s=tuple(self._jitter.window_p99_s),
             )

@@ -105,6 +105,8 @@ class LinkHealth:
         firmware's view of the stream's regularity; 0.25 ms resolution).
     rc_jitter_p99_per_window_s : tuple of float
         The same per minute of streaming.
+    rc_jitter_p95_s : float or None
+        The 95th percentile of the same, s.
     """
 
     connected: bool
@@ -124,3 +126,4 @@ class LinkHealth:
     faults: int = 0
     rc_jitter_p99_s: float | None = None
     rc_jitter_p99_per_window_s: tuple[float, ...] = ()
+    rc_jitter_p95_s: float | None = None

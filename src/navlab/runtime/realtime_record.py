@@ -106,6 +106,8 @@ class RealtimeResult:
             "seconds": round(self.seconds, 2),
             "frames": self.frames,
             "dropped": self.dropped,
+            "dropped_pct": round(100.0 * self.dropped / max(self.frames + self.dropped, 1), 3),
+            "rc_jitter_ms": {"p95": [_ms(h.rc_jitter_p95_s) for h in self.link_health]},
             "hold_rms_xy_m": None if not np.isfinite(hold_xy) else round(hold_xy, 4),
             "hold_rms_z_m": None if not np.isfinite(hold_z) else round(hold_z, 4),
             "loc_err_mean_m": loc,
@@ -139,6 +141,7 @@ def _link_json(h: LinkHealth) -> dict[str, Any]:
         "dead_connections": h.dead_connections,
         "dropped_commands": h.dropped_commands,
         "faults": h.faults,
+        "rc_jitter_p95_ms": _ms(h.rc_jitter_p95_s),
         "rc_jitter_p99_ms": _ms(h.rc_jitter_p99_s),
         "rc_jitter_p99_per_minute_ms": [_ms(v) for v in h.rc_jitter_p99_per_window_s],
     }

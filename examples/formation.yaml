@@ -1,0 +1,28 @@
+# Ten identical drones for the formation missions of examples/missions/formation_*.yaml.
+# `navlab fly examples/formation.yaml --sim` flies its default mission (crossing) with ten
+# virtual Plutos over TCP in real time; --mission picks another pattern. On hardware, put each
+# drone's address (station mode: `navlab drone wifi`, README) in its entry.
+name: formation
+marker: {outer_m: 0.055, inner_m: 0.020}   # identical plain WhyCon markers
+identity: gated      # or nearest: the paper's nearest previous position (a baseline)
+mission: missions/formation_crossing.yaml
+drones:
+  - {name: pluto0, start_m: [-0.78, -0.48, 0.0]}   # address: 192.168.1.101 on hardware
+  - {name: pluto1, start_m: [-0.18, -0.48, 0.0]}   # address: 192.168.1.102 on hardware
+  - {name: pluto2, start_m: [0.42, -0.48, 0.0]}   # address: 192.168.1.103 on hardware
+  - {name: pluto3, start_m: [1.02, -0.48, 0.0]}   # address: 192.168.1.104 on hardware
+  - {name: pluto4, start_m: [-0.78, 0.12, 0.0]}   # address: 192.168.1.105 on hardware
+  - {name: pluto5, start_m: [-0.18, 0.12, 0.0]}   # address: 192.168.1.106 on hardware
+  - {name: pluto6, start_m: [0.42, 0.12, 0.0]}   # address: 192.168.1.107 on hardware
+  - {name: pluto7, start_m: [1.02, 0.12, 0.0]}   # address: 192.168.1.108 on hardware
+  - {name: pluto8, start_m: [-0.78, 0.72, 0.0]}   # address: 192.168.1.109 on hardware
+  - {name: pluto9, start_m: [-0.18, 0.72, 0.0]}   # address: 192.168.1.110 on hardware
+cameras:
+  - {width: 640, height: 480, fps: 120, height_m: 3.0, hfov_deg: 95,
+     distortion: plumb_bob, coefficients: [-0.25, 0.06, 0.0, 0.0, 0.0]}
+sim:
+  link: {latency_s: 0.04, jitter_s: 0.01, drop_probability: 0.01}
+render: {noise_sigma_dn: 2.0, exposure_s: 0.008}
+safety:
+  lost_land_s: 2.5          # a track lost this long lands its drone; the others fly on
+  separation_guard_m: 0.2   # two drones closer than this are sent apart
