@@ -118,3 +118,38 @@ def drone_land(address: Address, timeout: Timeout = 2.0) -> None:
 
     if not run(lambda: land_drone(address, timeout_s=timeout, say=_say(address))):
         fail(f"drone at {address} did not report disarmed after landing", 1)
+
+
+@app.command("wifi")
+def drone_wifi(
+    address: Address,
+    ssid: Annotated[str, typer.Option("--ssid", help="The access point's network name.")],
+    password: Annotated[
+        str, typer.Option("--password", help="Its WPA password (8..64 bytes, no spaces).")
+    ],
+    as_json: JsonFlag = False,
+    timeout: Timeout = 3.0,
+) -> None:
+    """Put the drone's Wi-Fi bridge into station mode on network SSID (+++AT commands).
+
+    The bridge keeps its own access point as well (mode 3) and restarts; find its new
+    address in the access point's DHCP client list and put it in the arena file.
+    """
+    from dataclasses import asdict
+
+    from navlab.msp.transport import parse_address
+    from navlab.msp.wifi import set_station_mode
+
+    result = run(
+        lambda: set_station_mode(parse_address(address), ssid, password, timeout_s=timeout)
+    )
+    if as_json:
+        emit(asdict(result))
+        return
+    say(
+        "drone",
+        f"{result.address}: joins {result.ssid!r} as a station (mode 3, was "
+        f"{result.mode_before}){'; the bridge restarts' if result.restarted else ''}. Its "
+        "address on that network comes from the access point's DHCP: put it in the arena "
+        "file (drones: - address: HOST)",
+    )

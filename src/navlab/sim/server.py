@@ -24,6 +24,7 @@ from typing import Protocol, Self
 from navlab.errors import InputError
 from navlab.sim.backend import DroneBackend
 from navlab.sim.virtual_pluto import PlutoIdentity, VirtualPluto
+from navlab.sim.wifi_bridge import VirtualBridge
 
 __all__ = ["DEFAULT_BASE_PORT", "PlutoServer", "SteppedBackend"]
 
@@ -90,6 +91,8 @@ class PlutoServer:
         self._selector: selectors.BaseSelector | None = None
         self._listeners: list[socket.socket] = []
         self._clients: dict[socket.socket, VirtualPluto] = {}
+        self.bridges = [VirtualBridge() for _ in range(backend.n)]
+        """Each drone's Wi-Fi bridge (``+++AT`` configuration), kept across connections."""
         self._peers: dict[socket.socket, str] = {}
         self._threads: list[threading.Thread] = []
         self.ports: list[int] = []
@@ -246,6 +249,14 @@ class PlutoServer:
             return
         if not data:
             self._drop(conn)
+            return
+        if data.startswith(b"+++AT"):  # the ESP8266 bridge's own configuration command
+            answer, restart = self.bridges[pluto.index].handle(data)
+            with contextlib.suppress(OSError):
+                conn.sendall(answer)
+            if restart:
+                _log.info("drone %d: Wi-Fi bridge restarts (mode changed)", pluto.index)
+                self._drop(conn)
             return
         try:
             with self.lock:
