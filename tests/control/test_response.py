@@ -13,9 +13,7 @@ from navlab.control.response import rms, step_metrics
 def _second_order(zeta: float, wn: float, t: np.ndarray) -> np.ndarray:
     wd = wn * math.sqrt(1.0 - zeta**2)
     phi = math.acos(zeta)
-    out: np.ndarray = 1.0 - np.exp(-zeta * wn * t) * np.sin(wd * t + phi) / math.sqrt(
-        1.0 - zeta**2
-    )
+    out: np.ndarray = 1.0 - np.exp(-zeta * wn * t) * np.sin(wd * t + phi) / math.sqrt(1.0 - zeta**2)
     return out
 
 

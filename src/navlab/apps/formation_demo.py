@@ -70,7 +70,7 @@ def formation_arena(drones: int) -> ArenaConfig:
 
 def formation_spec(pattern: str, drones: int, seconds: float | None = None) -> FormationSpec:
     """The demo's sizes for ``pattern`` with ``drones``: spacing and radius grow to fit."""
-    spacing = 0.6 if drones <= 5 else 0.4 if drones <= 20 else 0.38
+    spacing = 0.6 if drones <= 5 else 0.4 if drones <= 20 else 0.45
     # ring neighbours 2 r sin(π/N) apart: keep them 0.42 m apart at least
     radius = max(0.6, 0.42 / (2.0 * math.sin(math.pi / max(drones, 2))))
     return FormationSpec(

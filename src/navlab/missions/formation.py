@@ -29,7 +29,11 @@ Patterns (``pattern``):
   (inscribed in the circle of radius ``r``) move vertex to vertex; a third holds the
   centre.
 - ``line``, ``grid``, ``v``: N drones ``spacing_m`` apart; the pattern then turns by 45°
-  about its centre and back, slots re-assigned at each turn to minimise travel.
+  about its centre and back, slots re-assigned at each turn to minimise travel. A pattern
+  too big to turn inside the arena, or whose turn would pass two drones too close,
+  contracts to 80 % about its centre and expands back instead (every pair's distance
+  then changes monotonically along the straight glides, so it never dips below the
+  smaller of its two ends).
 - ``crossing``: two staggered rows face each other and swap sides through the centre
   line at one height, and back: each drone passes between two of the other row, half a
   spacing from each (the hard case for identities). Roles are fixed: no re-assignment.
@@ -86,6 +90,8 @@ DEFAULT_DRONES = {
 
 _STEP_DEG = 10.0
 _TRAVERSAL_STEPS = 36
+_CONTRACTION = 0.8
+"""Scale of the contracted pattern (the transition of patterns too big to turn)."""
 _PEAK_SPEED_FACTOR = 1.5
 """Peak speed of the smooth time-scaling over the mean speed (ds/dτ at τ = ½)."""
 
@@ -311,8 +317,34 @@ class FormationSpec:
         lift = _takeoff_points(starts, self.height_m)
         centre = np.array([*self.centre_m, 0.0])
         layouts = [np.column_stack([xy, np.full(n, self.height_m)]) + centre for xy in layouts]
-        for xy in layouts:
-            self._check_bounds(xy, bounds_min_m, bounds_max_m)
+        self._check_bounds(layouts[0], bounds_min_m, bounds_max_m)
+        # fixed roles: the pattern's own steps; re-assigned: the turn by 45°, or (a pattern
+        # too big to turn inside the arena or without a close pass) the contraction
+        candidates = [layouts] if not reassign else [layouts[:2], [layouts[0], layouts[2]]]
+        first_error: FormationError | None = None
+        for sequence in candidates:
+            try:
+                for xy in sequence:
+                    self._check_bounds(xy, bounds_min_m, bounds_max_m)
+                steps = self._steps(sequence, lift, reassign=reassign)
+                break
+            except FormationError as err:
+                first_error = first_error or err
+        else:
+            assert first_error is not None
+            raise first_error
+        froms = [lift] + [st.slots_m for st in steps[:-1]]
+        separation = min(
+            min_pairwise_separation(starts[:, :2]),
+            *(transition_separation(a, st.slots_m) for a, st in zip(froms, steps, strict=True)),
+        )
+        start = (n - 1) * self.takeoff_gap_s + takeoff_settle_s
+        return FormationPlan(self, starts, tuple(steps), start, separation)
+
+    def _steps(
+        self, layouts: list[FloatArray], lift: FloatArray, *, reassign: bool
+    ) -> list[FormationStep]:
+        """The timeline through ``layouts`` (repeated) for ``seconds``, each glide checked."""
         steps: list[FormationStep] = []
         prev = lift
         order: NDArray[np.intp] | None = None
@@ -331,14 +363,7 @@ class FormationSpec:
             prev = slots
             k += 1
             if elapsed >= self.seconds:
-                break
-        froms = [lift] + [st.slots_m for st in steps[:-1]]
-        separation = min(
-            min_pairwise_separation(starts[:, :2]),
-            *(transition_separation(a, st.slots_m) for a, st in zip(froms, steps, strict=True)),
-        )
-        start = (n - 1) * self.takeoff_gap_s + takeoff_settle_s
-        return FormationPlan(self, starts, tuple(steps), start, separation)
+                return steps
 
     def _layouts(self, n: int) -> tuple[list[FloatArray], bool]:
         """The pattern's layouts, each (N, 2) in role order, m, and whether to re-assign.
@@ -382,10 +407,10 @@ class FormationSpec:
             back = there * np.array([1.0, -1.0])
             return [there, back], False
         base = {"line": _line, "grid": _grid, "v": _vee}[p](n, self.spacing_m)
-        base = base - base.mean(axis=0)
+        base = base - 0.5 * (base.min(axis=0) + base.max(axis=0))  # centre its bounding box
         c, s_ = math.cos(math.pi / 4), math.sin(math.pi / 4)
         turned = base @ np.array([[c, s_], [-s_, c]])
-        return [base, turned], True
+        return [base, turned, _CONTRACTION * base], True
 
     def _move_time(self, a: FloatArray, b: FloatArray) -> float:
         far = float(np.max(np.linalg.norm(b - a, axis=1)))

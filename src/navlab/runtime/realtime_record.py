@@ -13,6 +13,7 @@ from navlab.missions import MissionEvent
 from navlab.msp import LinkHealth
 from navlab.runtime.flight_metrics import hold_mask
 from navlab.runtime.pipeline import COMPUTE_STAGES
+from navlab.runtime.swarm_metrics import min_separation
 
 __all__ = ["RealtimeResult", "Record"]
 
@@ -79,6 +80,23 @@ class RealtimeResult:
     land_reason: tuple[str | None, ...] = ()
     link_health: tuple[LinkHealth, ...] = ()
 
+    def formation_rms_m(self, settle_s: float = 3.0) -> float | None:
+        """RMS distance of every drone from its setpoint while all of them fly, m.
+
+        From ``settle_s`` after the first frame in which every drone flies; the truth
+        (on hardware: the estimates). None with one drone or without such frames.
+        """
+        if self.setpoint_m.shape[1] < 2:
+            return None
+        flying = np.all(self.phase == "fly", axis=1)
+        if not flying.any():
+            return None
+        window = flying & (self.t_s >= self.t_s[np.argmax(flying)] + settle_s)
+        pos = self.truth_m if self.truth_m is not None else self.estimate_m
+        d = np.linalg.norm(pos[window] - self.setpoint_m[window], axis=2)
+        d = d[np.isfinite(d)]
+        return float(np.sqrt(np.mean(d * d))) if d.size else None
+
     def hold_rms_m(self, drone: int = 0, settle_s: float = 3.0) -> tuple[float, float]:
         """RMS hold error (horizontal, vertical), m.
 
@@ -97,6 +115,8 @@ class RealtimeResult:
         """JSON-ready summary."""
         med = np.median(self.compute_s, axis=0) if len(self.compute_s) else np.zeros(5)
         hold_xy, hold_z = self.hold_rms_m()
+        formation = self.formation_rms_m()
+        separation = None if self.truth_m is None else min_separation(self.truth_m)
         loc = None
         if self.truth_m is not None:
             airborne = np.isin(self.phase[:, 0], ("fly", "hold"))
@@ -111,6 +131,8 @@ class RealtimeResult:
             "hold_rms_xy_m": None if not np.isfinite(hold_xy) else round(hold_xy, 4),
             "hold_rms_z_m": None if not np.isfinite(hold_z) else round(hold_z, 4),
             "loc_err_mean_m": loc,
+            "formation_rms_m": None if formation is None else round(formation, 4),
+            "min_separation_m": None if separation is None else round(separation, 4),
             "compute_ms": {
                 s: round(1e3 * float(v), 4) for s, v in zip(COMPUTE_STAGES, med, strict=True)
             },
