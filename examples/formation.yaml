@@ -6,7 +6,8 @@
 # half of them (README). On hardware the simulator's share is gone: try the camera's rate.
 # On hardware, put each drone's address (station mode: `navlab drone wifi`, README) in its entry.
 name: formation
-marker: {outer_m: 0.055, inner_m: 0.020}   # identical plain WhyCon markers
+marker: {outer_m: 0.090, inner_m: 0.035}   # identical plain WhyCon markers (55 mm ones are
+# 6 px at the image's edges from 3 m: the detector's limit)
 identity: gated      # or nearest: the paper's nearest previous position (a baseline)
 mission: missions/formation_grid.yaml
 drones:

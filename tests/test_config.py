@@ -94,7 +94,7 @@ def test_missing_file() -> None:
         ),
         (
             "drones:\n  - zzz: 1\n",
-            "unknown field 'drones.0.zzz' (known: address, heading_deg, start_m)",
+            "unknown field 'drones.0.zzz' (known: address, heading_deg, marker_id, name, start_m)",
         ),
     ],
 )

@@ -20,7 +20,7 @@ from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
 from navlab.apps.flight_demo import paper_arena, write_flight_log
-from navlab.config import ArenaConfig, DroneConfig
+from navlab.config import ArenaConfig, DroneConfig, MarkerConfig
 from navlab.errors import InputError
 from navlab.missions import (
     PATTERNS,
@@ -32,7 +32,6 @@ from navlab.missions import (
 from navlab.missions.formation import DEFAULT_DRONES, formation_json
 from navlab.runtime.flight import FlightLog, fly_lockstep
 from navlab.runtime.swarm_metrics import collisions, id_swaps, min_separation, replay_nearest
-from navlab.sim.fleet import grid_positions
 from navlab.viz.figures import formation_error_figure, formation_top_figure, save_figure
 
 __all__ = [
@@ -52,20 +51,37 @@ FORMATION_SETTLE_S = 1.0
 
 
 def formation_arena(drones: int) -> ArenaConfig:
-    """The paper's camera with ``drones`` standing on a grid: 0.6 m apart up to ten, else 0.5."""
+    """The paper's camera with ``drones`` standing on a grid, centred on the origin.
+
+    Up to three drones (the paper's formations): the paper's set-up, 55/20 mm markers,
+    120 fps, 0.6 m apart. More drones spread towards the image's edges, where a 55 mm
+    marker at 1 m is about 6 px across: at the detector's limit (its smallest semi-axis
+    is 3 px), so a slight tilt loses it. They carry 90/35 mm markers. Over ten drones
+    they also stand 0.45 m apart and the camera runs at 60 fps (half the frames to
+    simulate: a 50-drone run takes minutes).
+    """
     if not 1 <= drones <= MAX_DRONES:
         raise InputError(f"--drones must be within 1..{MAX_DRONES}, got {drones}")
     base = paper_arena(1)
-    starts = grid_positions(drones, spacing_m=0.6 if drones <= 10 else 0.5)
-    return base.model_copy(
-        update={
-            "name": "formation",
-            "drones": tuple(
-                DroneConfig(name=f"pluto{i}", start_m=(float(x), float(y), 0.0))
-                for i, (x, y, _) in enumerate(starts)
-            ),
-        }
-    )
+    big = drones > 10
+    swarm = drones > 3
+    cols = max(1, math.ceil(math.sqrt(drones)))
+    spacing = 0.45 if big else 0.6
+    k = np.arange(drones)
+    xy = np.column_stack([(k % cols) * spacing, (k // cols) * spacing])
+    xy -= 0.5 * (xy.min(axis=0) + xy.max(axis=0))
+    update: dict[str, Any] = {
+        "name": "formation",
+        "drones": tuple(
+            DroneConfig(name=f"pluto{i}", start_m=(float(x), float(y), 0.0))
+            for i, (x, y) in enumerate(xy)
+        ),
+    }
+    if swarm:
+        update["marker"] = MarkerConfig(outer_m=0.090, inner_m=0.035)
+    if big:
+        update["cameras"] = tuple(c.model_copy(update={"fps": 60.0}) for c in base.cameras)
+    return base.model_copy(update=update)
 
 
 def formation_spec(pattern: str, drones: int, seconds: float | None = None) -> FormationSpec:
@@ -89,6 +105,7 @@ class FormationDemoResult:
 
     plan: FormationPlan
     seed: int
+    dropout: float
     log: FlightLog
     id_swaps: tuple[int, ...]
     baseline_id_swaps: tuple[int, ...]
@@ -98,6 +115,7 @@ class FormationDemoResult:
     min_separation_m: float | None
     collisions: int
     lost_drones: tuple[int, ...]
+    completed: tuple[int, ...]
     latency_ms: dict[str, float]
     figures: tuple[Path, ...]
     log_path: Path | None
@@ -109,12 +127,14 @@ class FormationDemoResult:
             "pattern": self.plan.spec.pattern,
             "drones": self.plan.n,
             "seed": self.seed,
+            "dropout": self.dropout,
             "id_swaps": int(sum(self.id_swaps)),
             "baseline_id_swaps": int(sum(self.baseline_id_swaps)),
             "formation_rms_m": _r(self.formation_rms_m),
             "min_separation_m": _r(self.min_separation_m),
             "collisions": self.collisions,
             "lost_drones": list(self.lost_drones),
+            "completed": len(self.completed),
             "latency_ms": self.latency_ms,
             "baseline_identify_ms": round(self.baseline_identify_ms, 4),
             "drones_detail": [
@@ -157,6 +177,7 @@ def run_formation_demo(
     spec: FormationSpec | None = None,
     progress: Callable[[float, float], None] | None = None,
     on_event: Callable[[int, MissionEvent], None] | None = None,
+    dropout: float = 0.0,
 ) -> FormationDemoResult:
     """Plan and fly a formation in lockstep; measure identities, separation and error.
 
@@ -177,6 +198,9 @@ def run_formation_demo(
     spec : FormationSpec, optional
         Default :func:`formation_spec`.
     progress, on_event : callable, optional
+    dropout : float
+        Probability that a marker is hidden in a frame (occlusions, missed detections):
+        what tells the identity methods apart.
 
     Raises
     ------
@@ -188,6 +212,8 @@ def run_formation_demo(
         raise InputError(f"unknown pattern {pattern!r} (one of {', '.join(PATTERNS)})")
     if seconds is not None and not 1.0 <= seconds <= 600.0:
         raise InputError(f"--seconds must be within 1..600, got {seconds}")
+    if not 0.0 <= dropout <= 0.5:
+        raise InputError(f"--dropout must be within 0..0.5, got {dropout}")
     if arena is None:
         arena = formation_arena(DEFAULT_DRONES[pattern] if drones is None else drones)
     elif drones is not None and drones != len(arena.drones):
@@ -210,6 +236,7 @@ def run_formation_demo(
         max_seconds=plan.duration_s + 45.0,
         progress=None if progress is None else (lambda t: progress(t, expected)),
         on_event=on_event,
+        dropout=dropout,
     )
     swaps = id_swaps(log.truth_m, log.observed_m)
     base, base_s = replay_nearest(starts, log.observations)
@@ -235,10 +262,20 @@ def run_formation_demo(
         ]
         log_path = write_flight_log(log, Path(out) / "log.csv")
     done = len({i for i, e in log.events if e.kind == "done"}) == n
-    ok = done and not any(log.crashed) and not any(log.armed_end) and bumps == 0
+    completed = tuple(
+        sorted({i for i, e in log.events if e.kind == "land" and e.detail == "mission complete"})
+    )
+    ok = (
+        done
+        and len(completed) == n
+        and not any(log.crashed)
+        and not any(log.armed_end)
+        and bumps == 0
+    )
     return FormationDemoResult(
         plan=plan,
         seed=seed,
+        dropout=dropout,
         log=log,
         id_swaps=tuple(int(v) for v in swaps),
         baseline_id_swaps=tuple(int(v) for v in base_swaps),
@@ -248,6 +285,7 @@ def run_formation_demo(
         min_separation_m=min_separation(log.truth_m),
         collisions=bumps,
         lost_drones=lost,
+        completed=completed,
         latency_ms=log.latency_ms(),
         figures=tuple(figures),
         log_path=log_path,

@@ -78,6 +78,14 @@ def demo(
             "line, grid, v or crossing.",
         ),
     ] = "rotation",
+    dropout: Annotated[
+        float,
+        typer.Option(
+            "--dropout",
+            help="Formation: probability that a marker is hidden in a frame (0..0.5), to "
+            "stress the identities.",
+        ),
+    ] = 0.0,
     config: ConfigOption = None,
     out: Annotated[
         Path, typer.Option("--out", help="Directory for figures, logs and metrics.json.")
@@ -120,6 +128,7 @@ def demo(
                     drones=drones if drones_given else None,
                     seconds=seconds,
                     seed=seed,
+                    dropout=dropout,
                     out=out / "formation",
                     arena=arena,
                     progress=tick,

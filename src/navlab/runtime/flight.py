@@ -262,6 +262,7 @@ def fly_lockstep(
     progress: Callable[[float], None] | None = None,
     controllers: Sequence[DroneController] | None = None,
     on_event: Callable[[int, MissionEvent], None] | None = None,
+    dropout: float = 0.0,
 ) -> FlightLog:
     """Fly ``missions`` (one per drone) in the simulated arena until they end.
 
@@ -285,6 +286,9 @@ def fly_lockstep(
         Replace the position controllers (one per drone), e.g. with a relay experiment.
     on_event : callable, optional
         Called with (drone index, event) as each mission event happens.
+    dropout : float
+        Probability that a drone's marker is hidden from the camera in a frame, each
+        drone and frame drawn apart (seeded): occlusions and missed detections.
     """
     params = params or arena.sim_params()
     render = render or arena.render_options()
@@ -296,6 +300,9 @@ def fly_lockstep(
     camera = cfg.camera
     renderer = Renderer(camera, render)
     rng = np.random.default_rng(np.random.SeedSequence([seed, 0x6E61766C]))
+    drop_rng = np.random.default_rng(np.random.SeedSequence([seed, 0x64726F70]))
+    if not 0.0 <= dropout < 1.0:
+        raise ValueError(f"dropout must be within [0, 1), got {dropout}")
     links = [SimTimeLink(world, i, link_config) for i in range(cfg.n)]
     pipeline = Pipeline(cfg, missions, controllers=controllers)
     capture = capture_latency_s(camera.fps, render.exposure_s)
@@ -341,6 +348,8 @@ def fly_lockstep(
         advance_to(t_frame)
         scene = world.scene()
         hidden = {f.drone for f in faults if f.kind == "occlude" and f.active(t_frame)}
+        if dropout > 0.0:
+            hidden.update(np.nonzero(drop_rng.random(cfg.n) < dropout)[0].tolist())
         if hidden:
             scene = dataclasses.replace(
                 scene, markers=tuple(m for m in scene.markers if m.id not in hidden)
