@@ -17,7 +17,8 @@ pytestmark = [pytest.mark.slow, pytest.mark.swarm, pytest.mark.timeout(900)]
 
 
 def _two_minutes(pattern: str, drones: int, seconds: float) -> dict[str, Any]:
-    result = run_formation_demo(pattern, drones=drones, seconds=seconds, seed=1)
+    """Two simulated minutes with one marker detection in ten missing (seeded)."""
+    result = run_formation_demo(pattern, drones=drones, seconds=seconds, seed=1, dropout=0.1)
     assert result.log.seconds >= 120.0
     return result.to_json()
 
@@ -26,7 +27,7 @@ def test_rotation_three_drones_two_minutes() -> None:
     """The paper's rotation formation: no swap, ≤ 5 cm from the slots, never closer than 25 cm."""
     r = _two_minutes("rotation", 3, 106.0)
     assert r["id_swaps"] == 0
-    assert r["baseline_id_swaps"] >= 0  # reported beside ours (README)
+    assert r["baseline_id_swaps"] > 0  # the paper's method on the same frames (README)
     assert r["formation_rms_m"] <= 0.05
     assert r["min_separation_m"] >= 0.25
     assert r["collisions"] == 0
