@@ -115,7 +115,8 @@ def test_name_defaults_to_the_file_name(tmp_path: Path) -> None:
         ),
         (
             "kind: waypoints\nwaypoints:\n  - {position_m: [0, 0, 1], speed: 2}\n",
-            r"unknown field 'waypoints\.0\.speed' \(known: hold_s, move_s, position_m, tolerance_m\)",
+            r"unknown field 'waypoints\.0\.speed' "
+            r"\(known: hold_s, move_s, position_m, tolerance_m\)",
         ),
         ("kind: waypoints\nwaypoints:\n  - {position_m: [0, 1]}\n", "waypoints.0.position_m"),
         ("kind: waypoints\nwaypoints:\n  - {position_m: [0, 0, .nan]}\n", "position_m.2"),
