@@ -143,10 +143,6 @@ class Identifier:
         self._no_id = drone_ids < 0
         self._has_ids = bool(known)
         self._gate2 = np.full(n, self.gate_m * self.gate_m)
-        # Lexicographic costs (see the module notes): normalised distances sum to < N,
-        # an id bonus outweighs any sum of them, a forbidden pair outweighs both.
-        self._id_bonus = float(n + 1)
-        self._forbidden = float(n + 1) * (self._id_bonus + 1.0)
 
     def assign(
         self,
@@ -204,7 +200,54 @@ class Identifier:
         diff = pred[:, None, :] - obs[None, :, :]
         cost = (diff * diff).sum(axis=2)
         cost /= gate2[:, None]
-        allowed = cost <= 1.0
+        return self.assign_costs(cost, allowed=cost <= 1.0, observed_ids=observed_ids)
+
+    def assign_costs(
+        self,
+        cost: ArrayLike,
+        *,
+        allowed: ArrayLike | None = None,
+        observed_ids: Sequence[int | None] | None = None,
+    ) -> Assignment:
+        """Assign from precomputed costs.
+
+        Parameters
+        ----------
+        cost : array_like of shape (N, M)
+            Per drone and observation a cost (e.g. a squared normalised distance, or a
+            negative log-likelihood); the sum over the chosen pairs is minimised.
+        allowed : array_like of bool, shape (N, M), or None
+            Pairs inside the drones' gates (default: ``cost <= 1``).
+        observed_ids : sequence of (int or None), length M, or None
+            Decoded WhyCode id per observation.
+
+        Returns
+        -------
+        Assignment
+        """
+        n = self.n_drones
+        c = np.asarray(cost, dtype=np.float64)
+        if c.ndim != 2 or c.shape[0] != n:
+            raise ValueError(f"cost must have shape ({n}, M), got {c.shape}")
+        m = c.shape[1]
+        if m == 0:
+            return Assignment((), (None,) * n)
+        if allowed is None:
+            ok = c <= 1.0
+        else:
+            ok = np.asarray(allowed, dtype=bool)
+            if ok.shape != c.shape:
+                raise ValueError(f"allowed must have shape {c.shape}, got {ok.shape}")
+            ok = ok & np.isfinite(c)
+        # Lexicographic costs (see the module notes): allowed costs shifted to [0, span)
+        # sum to < N·span, an id bonus outweighs any sum of them, a forbidden pair
+        # outweighs both.
+        values = c[ok]
+        lo = float(values.min()) if values.size else 0.0
+        span = float(values.max()) - lo + 1.0 if values.size else 1.0
+        id_bonus = span * (n + 1)
+        forbidden = float(n + 1) * (id_bonus + span)
+        work = np.where(ok, c - lo, forbidden)
         if observed_ids is not None:
             oid = _id_array("observed_ids", observed_ids, m, none=-2)
             if self._has_ids:
@@ -214,17 +257,19 @@ class Identifier:
                 # to a drone without an id.
                 match = self._drone_ids[:, None] == oid[None, :]
                 unowned = ~match.any(axis=0)
-                ok = match | (oid < 0)[None, :]
-                ok |= self._no_id[:, None] & unowned[None, :]
-                allowed &= ok
-                np.subtract(cost, self._id_bonus, out=cost, where=match)
-        rows, cols = linear_sum_assignment(np.where(allowed, cost, self._forbidden))
+                keep = match | (oid < 0)[None, :]
+                keep |= self._no_id[:, None] & unowned[None, :]
+                ok &= keep
+                work[~ok] = forbidden
+                work[match & ok] -= id_bonus
+        rows, cols = linear_sum_assignment(work)
+        allowed_pairs = ok
         drone_for_obs: list[int | None] = [None] * m
         obs_for_drone: list[int | None] = [None] * n
-        for i, j, ok in zip(
-            rows.tolist(), cols.tolist(), allowed[rows, cols].tolist(), strict=True
+        for i, j, fine in zip(
+            rows.tolist(), cols.tolist(), allowed_pairs[rows, cols].tolist(), strict=True
         ):
-            if ok:
+            if fine:
                 drone_for_obs[j] = i
                 obs_for_drone[i] = j
         return Assignment(tuple(drone_for_obs), tuple(obs_for_drone))

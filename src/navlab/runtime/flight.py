@@ -130,6 +130,9 @@ class FlightLog:
     crashed : tuple of bool
     seconds : float
         Simulated duration, s.
+    observations : tuple of ndarray, length F
+        Every marker located in each frame, each of shape (M, 3), m: another identity
+        method can be replayed on them.
     """
 
     t_s: FloatArray
@@ -148,6 +151,7 @@ class FlightLog:
     armed_end: tuple[bool, ...]
     crashed: tuple[bool, ...]
     seconds: float
+    observations: tuple[FloatArray, ...] = ()
 
     @property
     def n(self) -> int:
@@ -221,6 +225,8 @@ def flight_config(
         controller=arena.controller_config(source),
         estimator=arena.estimator_config(source),
         safety=arena.safety_config(source),
+        tracker=arena.tracker_config(source),
+        marker_ids=arena.marker_ids,
         act_delay_s=act,
         link_latency_s=link_latency_s,
         heading=link.heading,
@@ -240,6 +246,7 @@ class _Recorder:
     phase: list[list[str]] = field(default_factory=list)
     compute: list[list[float]] = field(default_factory=list)
     events: list[tuple[int, MissionEvent]] = field(default_factory=list)
+    observations: list[FloatArray] = field(default_factory=list)
 
 
 def fly_lockstep(
@@ -255,6 +262,7 @@ def fly_lockstep(
     progress: Callable[[float], None] | None = None,
     controllers: Sequence[DroneController] | None = None,
     on_event: Callable[[int, MissionEvent], None] | None = None,
+    dropout: float = 0.0,
 ) -> FlightLog:
     """Fly ``missions`` (one per drone) in the simulated arena until they end.
 
@@ -278,6 +286,9 @@ def fly_lockstep(
         Replace the position controllers (one per drone), e.g. with a relay experiment.
     on_event : callable, optional
         Called with (drone index, event) as each mission event happens.
+    dropout : float
+        Probability that a drone's marker is hidden from the camera in a frame, each
+        drone and frame drawn apart (seeded): occlusions and missed detections.
     """
     params = params or arena.sim_params()
     render = render or arena.render_options()
@@ -289,6 +300,9 @@ def fly_lockstep(
     camera = cfg.camera
     renderer = Renderer(camera, render)
     rng = np.random.default_rng(np.random.SeedSequence([seed, 0x6E61766C]))
+    drop_rng = np.random.default_rng(np.random.SeedSequence([seed, 0x64726F70]))
+    if not 0.0 <= dropout < 1.0:
+        raise ValueError(f"dropout must be within [0, 1), got {dropout}")
     links = [SimTimeLink(world, i, link_config) for i in range(cfg.n)]
     pipeline = Pipeline(cfg, missions, controllers=controllers)
     capture = capture_latency_s(camera.fps, render.exposure_s)
@@ -334,6 +348,8 @@ def fly_lockstep(
         advance_to(t_frame)
         scene = world.scene()
         hidden = {f.drone for f in faults if f.kind == "occlude" and f.active(t_frame)}
+        if dropout > 0.0:
+            hidden.update(np.nonzero(drop_rng.random(cfg.n) < dropout)[0].tolist())
         if hidden:
             scene = dataclasses.replace(
                 scene, markers=tuple(m for m in scene.markers if m.id not in hidden)
@@ -375,6 +391,7 @@ def fly_lockstep(
         armed_end=tuple(r.armed for r in readouts),
         crashed=tuple(r.crashed for r in readouts),
         seconds=world.time_s,
+        observations=tuple(rec.observations),
     )
 
 
@@ -389,6 +406,7 @@ def _record(rec: _Recorder, t_s: float, truth: FloatArray, result: FrameResult) 
     nan3 = np.full(3, np.nan)
     rec.t.append(t_s)
     rec.truth.append(truth)
+    rec.observations.append(result.observations_m)
     rec.est.append(np.array([d.state.position_m for d in result.drones]))
     rec.sigma.append(np.array([d.state.position_sigma_m for d in result.drones]))
     rec.obs.append(

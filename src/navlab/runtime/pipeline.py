@@ -18,7 +18,7 @@ import logging
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -28,12 +28,17 @@ from navlab.estimate import (
     CameraMeasurement,
     DroneEstimator,
     DroneState,
-    Identifier,
+    NearestIdentifier,
+    TrackAssociator,
+    TrackStatus,
     bearing_sigma_rad,
     camera_measurement,
+    measurement_covariances,
+    predict_positions,
 )
 from navlab.missions import (
     Action,
+    EventKind,
     MissionEvent,
     MissionOutput,
     MissionRunner,
@@ -71,6 +76,10 @@ the way (a lossy Wi-Fi bridge): it is sent again, s."""
 COMMAND_RETRIES = 10
 """Resends of one take-off or land command at most."""
 
+RESEED_AFTER = 5
+"""Consecutive observations given to a drone by the tracker and rejected by its filter
+after which the filter restarts at the observation."""
+
 #: Stages timed on every frame (wall clock), in pipeline order.
 COMPUTE_STAGES = ("detect", "identify", "estimate", "control", "encode")
 
@@ -92,6 +101,8 @@ class DroneFrame:
     command : DroneCommand
     events : tuple of MissionEvent
         Events raised on this frame.
+    track : TrackStatus
+        Its identity track this frame (confirmed, coasting or lost).
     """
 
     observed_m: FloatArray | None
@@ -101,6 +112,7 @@ class DroneFrame:
     phase: Phase
     command: DroneCommand
     events: tuple[MissionEvent, ...]
+    track: TrackStatus = TrackStatus.CONFIRMED
 
 
 @dataclass(frozen=True, slots=True)
@@ -118,6 +130,11 @@ class FrameResult:
         Markers the detector found (drones, clutter and other markers).
     timing_s : dict of str to float
         Wall-clock time of each of :data:`COMPUTE_STAGES`, s.
+    observations_m : ndarray of shape (M, 3)
+        Every marker located in this frame (drones and others), world frame, m: what
+        another identity method can be replayed on.
+    ambiguous : int
+        Observations given to no drone because two tracks could explain them.
     """
 
     seq: int
@@ -125,6 +142,8 @@ class FrameResult:
     drones: tuple[DroneFrame, ...]
     detections: int
     timing_s: dict[str, float]
+    observations_m: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
+    ambiguous: int = 0
 
 
 class Pipeline:
@@ -160,7 +179,10 @@ class Pipeline:
         self.localizer = MarkerLocalizer(cam, config.marker_outer_m)
         self._world_R_camera = cam.world_T_camera[:3, :3].copy()
         self._bearing_sigma = bearing_sigma_rad(cam.fx, config.center_sigma_px)
-        self.identifier = Identifier(config.n, gate_m=config.gate_m)
+        self.tracks = TrackAssociator(config.n, config.tracker, marker_ids=config.marker_ids)
+        self.nearest = (
+            NearestIdentifier(config.starts_m) if config.tracker.method == "nearest" else None
+        )
         self.estimators = [
             DroneEstimator(config.estimator, np.asarray(s, dtype=np.float64), 0.0)
             for s in config.starts_m
@@ -190,6 +212,8 @@ class Pipeline:
         self._spot: list[FloatArray | None] = [None] * config.n
         self._controlling = [False] * config.n
         self._pending_events: list[list[MissionEvent]] = [[] for _ in range(config.n)]
+        self._rejected = [0] * config.n
+        self._conflicts: set[tuple[int, int]] = set()
 
     @property
     def done(self) -> bool:
@@ -274,14 +298,12 @@ class Pipeline:
         observations = self.localizer.locate_all(detections)
         t1 = time.perf_counter()
 
-        predicted = np.array([e.predicted(t_s).position_m for e in self.estimators])
-        sigma = np.array([float(np.max(e.state().position_sigma_m)) for e in self.estimators])
-        if observations:
-            observed = np.array([o.position_world_m for o in observations])
-            assignment = self.identifier.assign(predicted, observed, sigma_m=sigma)
-            chosen = assignment.observation_for_drone
-        else:
-            chosen = (None,) * cfg.n
+        observed = (
+            np.array([o.position_world_m for o in observations])
+            if observations
+            else np.zeros((0, 3))
+        )
+        chosen, status, ambiguous = self._identify(t_s, observations, observed, telemetry)
         t2 = time.perf_counter()
 
         states: list[DroneState] = []
@@ -297,9 +319,12 @@ class Pipeline:
                         est.update_altitude(t_s, sample.value.altitude_m)
             k = chosen[i]
             if k is not None:
-                obs = observations[k]
-                est.update_camera(self._measurement(t_s, obs))
-                observed_m.append(obs.position_world_m)
+                measurement = self._measurement(t_s, observations[k])
+                if est.update_camera(measurement):
+                    self._rejected[i] = 0
+                else:
+                    self._reseed_if_diverged(i, measurement)
+                observed_m.append(observations[k].position_world_m)
             else:
                 est.predict(t_s)
                 observed_m.append(None)
@@ -309,10 +334,17 @@ class Pipeline:
 
         drones: list[DroneFrame] = []
         commands: list[DroneCommand] = []
+        away = self._separation_guard(t_s, control_states)
         for i, mission in enumerate(self.missions):
             tel = telemetry[i] if i < len(telemetry) else None
             command, out = self._command(
-                i, t_s, now=now, state=states[i], control_state=control_states[i], tel=tel
+                i,
+                t_s,
+                now=now,
+                state=states[i],
+                control_state=control_states[i],
+                tel=tel,
+                away_m=away[i],
             )
             commands.append(command)
             drones.append(
@@ -324,6 +356,7 @@ class Pipeline:
                     phase=mission.phase,
                     command=command,
                     events=self._take_events(i, out),
+                    track=status[i],
                 )
             )
         t4 = time.perf_counter()
@@ -337,9 +370,52 @@ class Pipeline:
             "control": t4 - t3,
             "encode": t5 - t4,
         }
-        return FrameResult(seq, t_s, tuple(drones), len(detections), timing)
+        return FrameResult(seq, t_s, tuple(drones), len(detections), timing, observed, ambiguous)
 
     # -- internals ---------------------------------------------------------------------
+    def _identify(
+        self,
+        t_s: float,
+        observations: Sequence[MarkerObservation],
+        observed: FloatArray,
+        telemetry: Sequence[Telemetry | None],
+    ) -> tuple[tuple[int | None, ...], tuple[TrackStatus, ...], int]:
+        """Observation per drone, track status per drone, ambiguous observations."""
+        cfg = self.config
+        if self.nearest is not None:  # the paper's baseline
+            chosen = self.nearest.assign(observed).observation_for_drone
+            status = tuple(
+                TrackStatus.COASTING if k is None else TrackStatus.CONFIRMED for k in chosen
+            )
+            return chosen, status, 0
+        pos, cov, since, bias, bias_var = predict_positions(self.estimators, t_s)
+        alt_z = np.full(cfg.n, np.nan)
+        if cfg.tracker.use_altitude:
+            max_age = cfg.tracker.altitude_max_age_s
+            for i, tel in enumerate(telemetry[: cfg.n]):
+                sample = None if tel is None else tel.altitude
+                if sample is not None and self._airborne(i) and abs(t_s - sample.t_s) <= max_age:
+                    alt_z[i] = sample.value.altitude_m - bias[i]
+        bearings = np.array([o.bearing_cam for o in observations]).reshape(-1, 3)
+        obs_cov = measurement_covariances(
+            bearings @ self._world_R_camera.T,
+            [o.range_m for o in observations],
+            [o.range_sigma_m for o in observations],
+            bearing_sigma_rad=self._bearing_sigma,
+        )
+        ids = [o.detection.id for o in observations]
+        assoc = self.tracks.associate_arrays(
+            pos,
+            cov,
+            observed,
+            obs_cov,
+            since_seen_s=since,
+            altitude_z_m=alt_z,
+            altitude_var_m2=cfg.estimator.altitude_sigma_m**2 + bias_var,
+            observed_ids=ids if any(v is not None for v in ids) else None,
+        )
+        return assoc.assignment.observation_for_drone, assoc.status, len(assoc.ambiguous)
+
     def _measurement(self, t_s: float, obs: MarkerObservation) -> CameraMeasurement:
         bearing = self._world_R_camera @ obs.bearing_cam
         return camera_measurement(
@@ -350,6 +426,73 @@ class Pipeline:
             obs.range_sigma_m,
             bearing_sigma_rad=self._bearing_sigma,
         )
+
+    def _separation_guard(
+        self, t_s: float, states: Sequence[DroneState]
+    ) -> list[FloatArray | None]:
+        """Setpoints that part airborne drones closer than ``separation_guard_m``.
+
+        Each drone of a conflicting pair is sent to its own position moved away from
+        the other by half the shortfall plus 5 cm; a drone in several conflicts sums
+        them. Returns per drone the override (None: no conflict). Events mark the start
+        of each conflict.
+        """
+        guard = self.config.safety.separation_guard_m
+        n = len(states)
+        out: list[FloatArray | None] = [None] * n
+        if guard <= 0.0 or n < 2:
+            return out
+        flying = [self._airborne(i) and self._controlling[i] for i in range(n)]
+        pos = np.array([s.position_m for s in states])
+        conflicts: set[tuple[int, int]] = set()
+        for i in range(n):
+            if not flying[i]:
+                continue
+            for j in range(i + 1, n):
+                if not flying[j]:
+                    continue
+                d = pos[i] - pos[j]
+                dist = float(np.linalg.norm(d))
+                if dist >= guard:
+                    continue
+                conflicts.add((i, j))
+                u = d / dist if dist > 1e-6 else np.array([1.0, 0.0, 0.0])
+                push = 0.5 * (guard - dist) + 0.05
+                for k, sign in ((i, 1.0), (j, -1.0)):
+                    base = out[k] if out[k] is not None else pos[k]
+                    out[k] = base + sign * push * u
+                if (i, j) not in self._conflicts:
+                    for k, other in ((i, j), (j, i)):
+                        self._pending_events[k].append(
+                            MissionEvent(
+                                t_s,
+                                EventKind.SEPARATION,
+                                f"drone {other} {dist:.2f} m away (guard {guard:g} m)",
+                            )
+                        )
+        self._conflicts = conflicts
+        return out
+
+    def _reseed_if_diverged(self, i: int, m: CameraMeasurement) -> None:
+        """The tracker keeps giving drone ``i`` observations its filter rejects: restart it.
+
+        A shove faster than the filter's process noise puts the marker outside the
+        filter's own gate for good; the identity gate (which allows the drone's top
+        speed) still follows it. After :data:`RESEED_AFTER` such frames the filter
+        restarts at the observation.
+        """
+        self._rejected[i] += 1
+        if self._rejected[i] < RESEED_AFTER:
+            return
+        _log.warning(
+            "drone %d: its filter rejected %d observations in a row: restarted at (%.2f, %.2f, "
+            "%.2f) m",
+            i, self._rejected[i], *m.position_m.tolist(),
+        )  # fmt: skip
+        est = self.estimators[i]
+        est.reset(m.position_m, m.t_s)
+        est.update_camera(m)
+        self._rejected[i] = 0
 
     def _take_events(self, i: int, out: MissionOutput | None) -> tuple[MissionEvent, ...]:
         pending = tuple(self._pending_events[i])
@@ -387,6 +530,7 @@ class Pipeline:
         state: DroneState,
         control_state: DroneState,
         tel: Telemetry | None,
+        away_m: FloatArray | None = None,
     ) -> tuple[DroneCommand, MissionOutput | None]:
         cfg = self.config
         controller = self.controllers[i]
@@ -467,6 +611,13 @@ class Pipeline:
             if not self._controlling[i]:
                 controller.reset(t_s)
             target = out.setpoint_m if action == Action.CONTROL else spot
+            ffv = None if out is None or action != Action.CONTROL else out.setpoint_velocity_m_s
+            if ffv is not None and target is not None:
+                # the controller sees the state predicted to the moment its command acts:
+                # lead a moving setpoint by the same horizon
+                target = target + ffv * self._act_delay_s[i]
+            if away_m is not None and action == Action.CONTROL:
+                target, ffv = away_m, None
             assert target is not None
             rc = controller.update(
                 target,
@@ -474,6 +625,7 @@ class Pipeline:
                 control_state.velocity_m_s,
                 self._yaw(i, tel),
                 t_s,
+                feedforward_velocity_m_s=ffv,
             ).rc
             if hold_xy:
                 rc = rc.with_sticks(throttle=controller.neutral().throttle)
