@@ -39,6 +39,7 @@ def test_a_short_rotation_has_every_field_of_the_contract(tmp_path: Path) -> Non
         (("--pattern", "grid", "--drones", "60"), "--drones must be within 1..50"),
         (("--pattern", "line", "--drones", "4", "--config", str(EXAMPLES / "formation.yaml")),
          "the arena file has 10 start positions"),
+        (("--dropout", "0.9"), "--dropout must be within 0..0.5"),
     ],
 )  # fmt: skip
 def test_bad_formation_input_exits_2_with_one_message(
@@ -63,3 +64,11 @@ def test_a_formation_mission_that_cannot_fit_the_arena_is_refused_by_fly(
     assert ran.code == 2, ran.err
     assert "outside the arena" in ran.err
     assert json.loads(ran.out or "null") is None
+
+
+def test_formation_flags_are_refused_for_other_demos(
+    navlab_main: Callable[..., Ran], tmp_path: Path
+) -> None:
+    ran = navlab_main("demo", "hover", "--pattern", "grid", "--out", str(tmp_path))
+    assert ran.code == 2
+    assert "--pattern is for `navlab demo formation`" in ran.err

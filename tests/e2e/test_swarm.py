@@ -25,7 +25,7 @@ def _two_minutes(pattern: str, drones: int, seconds: float) -> dict[str, Any]:
 
 def test_rotation_three_drones_two_minutes() -> None:
     """The paper's rotation formation: no swap, ≤ 5 cm from the slots, never closer than 25 cm."""
-    r = _two_minutes("rotation", 3, 106.0)
+    r = _two_minutes("rotation", 3, 110.0)
     assert r["id_swaps"] == 0
     assert r["baseline_id_swaps"] > 0  # the paper's method on the same frames (README)
     assert r["formation_rms_m"] <= 0.05
@@ -37,7 +37,7 @@ def test_rotation_three_drones_two_minutes() -> None:
 
 def test_crossing_ten_drones_at_one_height_two_minutes() -> None:
     """Ten drones swap sides through the centre line, again and again: no identity swaps."""
-    r = _two_minutes("crossing", 10, 90.0)
+    r = _two_minutes("crossing", 10, 94.0)
     assert r["id_swaps"] == 0
     assert r["formation_rms_m"] <= 0.08
     assert r["min_separation_m"] >= 0.25

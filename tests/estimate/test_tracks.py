@@ -222,3 +222,22 @@ def test_crossing_ten_drones_no_swaps_where_nearest_position_swaps() -> None:
         base.append([None if j is None else obs[j] for j in b.observation_for_drone])
     assert _swaps(truth, ours) == 0
     assert _swaps(truth, base) > 0
+
+
+def test_an_id_decoded_marker_is_never_ambiguous() -> None:
+    """Drone 0's marker shows its own id beside coasting drone 1: drone 0 keeps it."""
+    assoc = TrackAssociator(2, TrackerConfig(), marker_ids=[3, 7])
+    cov = np.eye(3) * 0.02**2
+    tracks = [_track(0, 0, cov=cov), _track(0.04, 0, cov=cov)]
+    a = assoc.associate(tracks, [[0.02, 0.0, 1.0]], _cov(1), observed_ids=[3])
+    assert a.assignment.observation_for_drone == (0, None)
+    assert a.ambiguous == ()
+
+
+def test_a_track_never_seen_is_live_at_its_start() -> None:
+    """At start-up (no camera fix yet) a track is not lost: it takes a marker at its start."""
+    a = _assoc(1).associate([_track(0, 0, since=np.inf)], [[0.01, 0.0, 1.0]], _cov(1))
+    assert a.assignment.observation_for_drone == (0,)
+    assert a.status == (TrackStatus.CONFIRMED,)
+    a = _assoc(1).associate([_track(0, 0, since=np.inf)], np.zeros((0, 3)), _cov(0))
+    assert a.status == (TrackStatus.COASTING,)

@@ -217,3 +217,11 @@ def test_formation_files_load_and_bad_ones_name_the_field(tmp_path: Path) -> Non
     bad.write_text("kind: formation\npattern: grid\nspacing: 0.5\n")
     with pytest.raises(InputError, match="spacing_m"):
         load_flight(bad)
+
+
+def test_seconds_count_from_the_end_of_the_first_glide() -> None:
+    spec = FormationSpec("grid", spacing_m=0.45, seconds=15.0)
+    plan = spec.plan(_starts(4))
+    flown = [s.hold_s for s in plan.steps] + [s.move_s for s in plan.steps[1:]]
+    assert sum(flown) >= 15.0
+    assert sum(flown) - plan.steps[-1].hold_s - plan.steps[-1].move_s < 15.0

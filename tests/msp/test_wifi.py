@@ -111,3 +111,54 @@ def test_cli_wifi_json_and_exit_codes(server: PlutoServer, navlab_main: Callable
     ran = navlab_main("drone", "wifi", _address(server), "--ssid", "a b", "--password", "secret123")
     assert ran.code == 2
     assert "spaces" in ran.err
+
+
+def _fake_bridge(answers: dict[str, bytes | None]) -> tuple[socket.socket, threading.Thread]:
+    """A one-connection bridge: each command's answer, or None to reset the connection."""
+    listener = socket.create_server(("127.0.0.1", 0))
+
+    def serve() -> None:
+        conn, _ = listener.accept()
+        with conn:
+            while True:
+                data = conn.recv(256)
+                if not data:
+                    return
+                answer = answers.get(data.decode().strip().removeprefix("+++AT").strip())
+                if answer is None:
+                    conn.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, b"\x01\0\0\0\0\0\0\0")
+                    return  # closed with RST
+                conn.sendall(answer)
+
+    thread = threading.Thread(target=serve, daemon=True)
+    thread.start()
+    return listener, thread
+
+
+def test_a_bridge_that_restarts_before_its_ok_still_counts() -> None:
+    """MODE 3 restarts the bridge; its OK may never make it out: that is success."""
+    listener, thread = _fake_bridge(
+        {"": b"OK\r\n", "MODE": b"MODE=2\r\nOK\r\n", "STA labnet secret123": b"OK\r\n"}
+    )
+    with listener:
+        port = listener.getsockname()[1]
+        result = set_station_mode(parse_address(f"127.0.0.1:{port}"), "labnet", "secret123")
+    thread.join(2.0)
+    assert result.restarted
+
+
+def test_a_reset_mid_command_is_one_message_not_a_traceback(
+    navlab_main: Callable[..., Ran],
+) -> None:
+    listener, thread = _fake_bridge({"": b"OK\r\n"})  # resets on MODE
+    with listener:
+        port = listener.getsockname()[1]
+        ran = navlab_main(
+            "drone", "wifi", f"127.0.0.1:{port}", "--ssid", "labnet", "--password", "secret123"
+        )
+    thread.join(2.0)
+    assert ran.code == 1, ran.err
+    errors = [line for line in ran.err.splitlines() if line.startswith("error: ")]
+    assert len(errors) == 1
+    assert "+++AT MODE" in errors[0]
+    assert "Traceback" not in ran.err

@@ -187,7 +187,7 @@ def run_formation_demo(
         One of :data:`~navlab.missions.PATTERNS`.
     drones : int, optional
         Default: the pattern's own (3 for the paper's rotation and square, 1 for its
-        circle, 10 for crossing, ...); ignored when ``arena`` is given.
+        circle, 10 for crossing, ...). With ``arena``, it must match the arena's drones.
     seconds : float, optional
         How long the formation flies once formed, s (default 60).
     seed : int

@@ -71,21 +71,21 @@ def demo(
     ] = None,
     seed: Annotated[int, typer.Option("--seed", help="Random seed (lockstep demos).")] = 0,
     pattern: Annotated[
-        str,
+        str | None,
         typer.Option(
             "--pattern",
             help="Formation: rotation (the paper's 3 drones, default), circle, square, "
             "line, grid, v or crossing.",
         ),
-    ] = "rotation",
+    ] = None,
     dropout: Annotated[
-        float,
+        float | None,
         typer.Option(
             "--dropout",
             help="Formation: probability that a marker is hidden in a frame (0..0.5), to "
             "stress the identities.",
         ),
-    ] = 0.0,
+    ] = None,
     config: ConfigOption = None,
     out: Annotated[
         Path, typer.Option("--out", help="Directory for figures, logs and metrics.json.")
@@ -102,6 +102,7 @@ def demo(
     """
     from navlab.apps import run_drift_demo, run_flight_demo, run_formation_demo, run_link_demo
     from navlab.config import load_arena
+    from navlab.errors import InputError
 
     started = time.perf_counter()
     written: list[Path] = []
@@ -109,6 +110,10 @@ def demo(
     n_drones = drones or 1
 
     def go() -> dict[str, Any]:
+        if name != DemoName.formation:
+            for flag, value in (("--pattern", pattern), ("--dropout", dropout)):
+                if value is not None:
+                    raise InputError(f"{flag} is for `navlab demo formation`, not {name.value}")
         arena = None if config is None else load_arena(config)
         results: dict[str, Any] = {}
         if name == DemoName.link:
@@ -124,11 +129,11 @@ def demo(
                     tick(e.t_s, 0.0, event_phase(e))
 
                 formation = run_formation_demo(
-                    pattern,
+                    pattern or "rotation",
                     drones=drones if drones_given else None,
                     seconds=seconds,
                     seed=seed,
-                    dropout=dropout,
+                    dropout=dropout or 0.0,
                     out=out / "formation",
                     arena=arena,
                     progress=tick,

@@ -23,9 +23,12 @@ observations to the tracks:
    same altitude into :math:`z`; counting it again as independent makes the gate a
    little tighter than the exact joint test.)
 4. **Assign.** :class:`~navlab.estimate.identity.Identifier` solves the optimal
-   assignment of the normalised distances :math:`d^2/\chi^2` (WhyCode ids, where both
-   sides carry one, are a hard constraint). Tracks seen within ``lost_after_s``
-   (*confirmed* or *coasting*) are assigned first; *lost* tracks may then take what
+   assignment of the pairs inside the gates, minimising the total negative
+   log-likelihood :math:`\tfrac12 (d^2 + \ln\det S)` (so a coasting track's wide gate
+   does not make it the cheaper owner of a marker); WhyCode ids, where both sides carry
+   one, are a hard constraint. Tracks seen within ``lost_after_s``, or not seen yet
+   (still at their configured start, where their gate is ``max_gate_m``), are live
+   (*confirmed* or *coasting*) and assigned first; *lost* tracks may then take what
    is left, inside their (capped) gate: that is re-acquisition.
 5. **Merged markers.** An observation inside the gate of the track it was given to
    and of another live track that got nothing this frame, and at least a tenth as
@@ -155,7 +158,8 @@ class TrackPrediction:
     covariance_m2 : ndarray of shape (3, 3)
         Its covariance, m².
     since_seen_s : float
-        Time since the track was last given an observation, s (``inf``: never).
+        Time since the track's filter last took an observation, s (``inf``: never, a
+        track still at its configured start position, which counts as live).
     altitude_z_m : float or None
         The height the drone's own recent altitude telemetry implies (altitude minus
         the filter's bias), m; None without a recent sample.
@@ -297,7 +301,8 @@ class TrackAssociator:
         obs = np.ascontiguousarray(observed_m, dtype=np.float64).reshape(-1, 3)
         m = obs.shape[0]
         cov = np.ascontiguousarray(observed_cov_m2, dtype=np.float64).reshape(m, 3, 3)
-        lost = since_seen_s > cfg.lost_after_s
+        # a track never seen yet stands at its configured start: live, not lost
+        lost = np.isfinite(since_seen_s) & (since_seen_s > cfg.lost_after_s)
         if m == 0:
             status = tuple(TrackStatus.LOST if lost[i] else TrackStatus.COASTING for i in range(n))
             return Association(Assignment((), (None,) * n), status, ())
@@ -331,7 +336,13 @@ class TrackAssociator:
             for i, j in enumerate(a.observation_for_drone):
                 if group[i] and j is not None:
                     obs_for[i] = j
-        ambiguous = self._ambiguous(obs_for, inside, loglik, live)
+        carried = {v for v in self._identifier.marker_ids if v is not None}
+        identified = (
+            np.zeros(m, dtype=bool)
+            if observed_ids is None or not carried
+            else np.array([v in carried for v in observed_ids], dtype=bool)
+        )
+        ambiguous = self._ambiguous(obs_for, inside, loglik, live, identified)
         for j in ambiguous:
             for i in range(n):
                 if obs_for[i] == j:
@@ -356,9 +367,14 @@ class TrackAssociator:
         inside: NDArray[np.bool_],
         loglik: FloatArray,
         live: NDArray[np.bool_],
+        identified: NDArray[np.bool_],
     ) -> tuple[int, ...]:
-        """Observations that a live track left without one could have made as well."""
-        pairs = [(i, j) for i, j in enumerate(obs_for) if j is not None]
+        """Observations that a live track left without one could have made as well.
+
+        An observation whose decoded WhyCode id a drone carries is never ambiguous: the
+        id already says whose it is.
+        """
+        pairs = [(i, j) for i, j in enumerate(obs_for) if j is not None and not identified[j]]
         idle = live & np.array([j is None for j in obs_for])
         if not pairs or not idle.any():
             return ()

@@ -358,8 +358,9 @@ class FormationSpec:
             self._check_transition(prev, slots, k)
             move = self._move_time(prev, slots)
             steps.append(FormationStep(slots, move, self.hold_s))
-            if k > 0:
-                elapsed += move + self.hold_s
+            # the formation flies from the end of the first glide: every hold counts,
+            # every glide after the first
+            elapsed += self.hold_s + (move if k > 0 else 0.0)
             prev = slots
             k += 1
             if elapsed >= self.seconds:

@@ -277,8 +277,9 @@ class MspSession:
         """Pop up to ``n`` queued one-shots; while identifying, only the identification request.
 
         A take-off or a query queued on a connection whose firmware has not answered yet
-        waits for the answer (or is dropped with the connection): nothing but
-        MSP_FC_VARIANT reaches a peer before it has said what it is.
+        waits for the answer (or is dropped with the connection): of the queued one-shots
+        only MSP_FC_VARIANT reaches a peer before it has said what it is (the telemetry
+        polls go on; they only read).
         """
         if not self._identifying:
             n = min(n, len(self._oneshots))

@@ -24,6 +24,7 @@ restarts and joins the network, where its address comes from the network's DHCP.
 
 from __future__ import annotations
 
+import contextlib
 import socket
 import time
 from dataclasses import dataclass
@@ -32,7 +33,13 @@ from navlab.errors import InputError
 from navlab.msp.errors import LinkError, LinkUnreachableError
 from navlab.msp.transport import DroneAddress
 
-__all__ = ["STATION_AND_AP", "StationMode", "bridge_command", "set_station_mode"]
+__all__ = [
+    "STATION_AND_AP",
+    "BridgeClosedError",
+    "StationMode",
+    "bridge_command",
+    "set_station_mode",
+]
 
 STATION_AND_AP = 3
 """Opmode of both station and soft access point (``+++AT MODE 3``)."""
@@ -77,10 +84,16 @@ def bridge_command(sock: socket.socket, command: str, timeout_s: float) -> list[
 
     Raises
     ------
+    BridgeClosedError
+        The bridge closed (or reset) the connection before its answer was complete.
     LinkError
-        No complete reply within ``timeout_s``, or the connection closed first.
+        No complete reply within ``timeout_s``, or the socket failed.
     """
-    sock.sendall(f"+++AT{(' ' + command) if command else ''}\r\n".encode())
+    try:
+        sock.settimeout(timeout_s)
+        sock.sendall(f"+++AT{(' ' + command) if command else ''}\r\n".encode())
+    except OSError as err:
+        raise BridgeClosedError(f"+++AT {command}: {err.strerror or err}") from err
     buf = b""
     deadline = time.monotonic() + timeout_s
     while not buf.endswith(_ENDINGS):
@@ -92,10 +105,16 @@ def bridge_command(sock: socket.socket, command: str, timeout_s: float) -> list[
             chunk = sock.recv(256)
         except TimeoutError:
             continue
+        except OSError as err:  # reset by the bridge
+            raise BridgeClosedError(f"+++AT {command}: {err.strerror or err}") from err
         if not chunk:
-            raise LinkError(f"the bridge closed the connection after +++AT {command}")
+            raise BridgeClosedError(f"the bridge closed the connection after +++AT {command}")
         buf += chunk
     return buf.decode(errors="replace").strip().split("\r\n")
+
+
+class BridgeClosedError(LinkError):
+    """The bridge closed or reset the connection during a command."""
 
 
 def _ok(lines: list[str], command: str) -> list[str]:
@@ -117,7 +136,8 @@ def set_station_mode(
         The bridge cannot be reached, or does not answer ``+++AT`` (not a Pluto's
         ESP8266 bridge, or dynamic configuration is off).
     LinkError
-        A command was refused.
+        A command was refused, unanswered, or the connection failed (one message, no
+        traceback: ``navlab drone wifi`` exits 1).
     """
     _check_word("ssid", ssid, 32)
     _check_word("password", password, 64, shortest=8)
@@ -134,10 +154,15 @@ def set_station_mode(
                 f"{address} does not answer +++AT ({err}): is it a Pluto's Wi-Fi bridge?"
             ) from err
         lines = _ok(bridge_command(sock, "MODE", timeout_s), "MODE")
-        mode = next((int(v.split("=", 1)[1]) for v in lines if v.startswith("MODE=")), 0)
+        values = [v.split("=", 1)[1].strip() for v in lines if v.startswith("MODE=")]
+        if not values or not values[0].isdigit():
+            raise LinkError(f"{address}: +++AT MODE gave no mode: {lines!r}")
+        mode = int(values[0])
         _ok(bridge_command(sock, f"STA {ssid} {password}", timeout_s), "STA")
         restarted = False
         if mode != STATION_AND_AP:
-            _ok(bridge_command(sock, f"MODE {STATION_AND_AP}", timeout_s), "MODE")
+            # a mode change restarts the bridge: its OK may not make it out first
+            with contextlib.suppress(BridgeClosedError):
+                _ok(bridge_command(sock, f"MODE {STATION_AND_AP}", timeout_s), "MODE")
             restarted = True
     return StationMode(str(address), mode, ssid, restarted)

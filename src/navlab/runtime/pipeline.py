@@ -328,6 +328,7 @@ class Pipeline:
             else:
                 est.predict(t_s)
                 observed_m.append(None)
+                self._rejected[i] = 0  # only consecutive rejections restart the filter
             states.append(est.state())
             control_states.append(est.predicted(t_s + self._act_delay_s[i]))
         t3 = time.perf_counter()
