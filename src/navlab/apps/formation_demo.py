@@ -29,9 +29,15 @@ from navlab.missions import (
     FormationSpec,
     MissionEvent,
 )
-from navlab.missions.formation import DEFAULT_DRONES, formation_json
+from navlab.missions.formation import DEFAULT_DRONES, formation_json, grid_layout
 from navlab.runtime.flight import FlightLog, fly_lockstep
-from navlab.runtime.swarm_metrics import collisions, id_swaps, min_separation, replay_nearest
+from navlab.runtime.swarm_metrics import (
+    collisions,
+    formation_rms,
+    id_swaps,
+    min_separation,
+    replay_nearest,
+)
 from navlab.viz.figures import formation_error_figure, formation_top_figure, save_figure
 
 __all__ = [
@@ -65,11 +71,7 @@ def formation_arena(drones: int) -> ArenaConfig:
     base = paper_arena(1)
     big = drones > 10
     swarm = drones > 3
-    cols = max(1, math.ceil(math.sqrt(drones)))
-    spacing = 0.45 if big else 0.6
-    k = np.arange(drones)
-    xy = np.column_stack([(k % cols) * spacing, (k // cols) * spacing])
-    xy -= 0.5 * (xy.min(axis=0) + xy.max(axis=0))
+    xy = grid_layout(drones, 0.45 if big else 0.6)
     update: dict[str, Any] = {
         "name": "formation",
         "drones": tuple(
@@ -242,9 +244,8 @@ def run_formation_demo(
     base, base_s = replay_nearest(starts, log.observations)
     base_swaps = id_swaps(log.truth_m, base)
     window = _formation_window(log, plan)
+    rms = formation_rms(log.truth_m, log.setpoint_m, window)
     slot_err = log.truth_m - log.setpoint_m
-    dist = np.linalg.norm(slot_err, axis=2)[window]
-    rms = float(np.sqrt(np.mean(dist**2))) if dist.size else None
     xy = np.hypot(slot_err[..., 0], slot_err[..., 1])
     hold_xy = tuple(
         float(np.sqrt(np.mean(xy[window, i] ** 2))) if window.any() else None for i in range(n)

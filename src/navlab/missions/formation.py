@@ -67,6 +67,7 @@ __all__ = [
     "FormationSpec",
     "FormationStep",
     "Pattern",
+    "grid_layout",
     "load_flight",
     "min_pairwise_separation",
     "transition_separation",
@@ -407,7 +408,7 @@ class FormationSpec:
             there = np.vstack([row_a, row_b])
             back = there * np.array([1.0, -1.0])
             return [there, back], False
-        base = {"line": _line, "grid": _grid, "v": _vee}[p](n, self.spacing_m)
+        base = {"line": _line, "grid": grid_layout, "v": _vee}[p](n, self.spacing_m)
         base = base - 0.5 * (base.min(axis=0) + base.max(axis=0))  # centre its bounding box
         c, s_ = math.cos(math.pi / 4), math.sin(math.pi / 4)
         turned = base @ np.array([[c, s_], [-s_, c]])
@@ -564,10 +565,17 @@ def _line(n: int, s: float) -> FloatArray:
     return np.column_stack([np.arange(n) * s, np.zeros(n)])
 
 
-def _grid(n: int, s: float) -> FloatArray:
-    cols = math.ceil(math.sqrt(n))
+def grid_layout(n: int, spacing_m: float) -> FloatArray:
+    """``n`` points on a square grid ``spacing_m`` apart, rows filled in turn, shape (n, 2), m.
+
+    ``ceil(√n)`` columns; the grid's bounding box is centred on the origin (a partly
+    filled last row does not pull the others off centre).
+    """
+    cols = max(1, math.ceil(math.sqrt(n)))
     k = np.arange(n)
-    return np.column_stack([(k % cols) * s, (k // cols) * s])
+    xy = np.column_stack([(k % cols) * spacing_m, (k // cols) * spacing_m])
+    centred: FloatArray = xy - 0.5 * (xy.min(axis=0) + xy.max(axis=0))
+    return centred
 
 
 def _vee(n: int, s: float) -> FloatArray:

@@ -13,7 +13,7 @@ from navlab.missions import MissionEvent
 from navlab.msp import LinkHealth
 from navlab.runtime.flight_metrics import hold_mask
 from navlab.runtime.pipeline import COMPUTE_STAGES
-from navlab.runtime.swarm_metrics import min_separation
+from navlab.runtime.swarm_metrics import formation_rms, min_separation
 
 __all__ = ["RealtimeResult", "Record"]
 
@@ -93,9 +93,7 @@ class RealtimeResult:
             return None
         window = flying & (self.t_s >= self.t_s[np.argmax(flying)] + settle_s)
         pos = self.truth_m if self.truth_m is not None else self.estimate_m
-        d = np.linalg.norm(pos[window] - self.setpoint_m[window], axis=2)
-        d = d[np.isfinite(d)]
-        return float(np.sqrt(np.mean(d * d))) if d.size else None
+        return formation_rms(pos, self.setpoint_m, window)
 
     def hold_rms_m(self, drone: int = 0, settle_s: float = 3.0) -> tuple[float, float]:
         """RMS hold error (horizontal, vertical), m.

@@ -24,6 +24,7 @@ from navlab.estimate import NearestIdentifier
 
 __all__ = [
     "collisions",
+    "formation_rms",
     "id_swaps",
     "min_separation",
     "replay_nearest",
@@ -89,6 +90,20 @@ def replay_nearest(
             if j is not None:
                 out[k, i] = obs[j]
     return out, float(np.median(times)) if times else 0.0
+
+
+def formation_rms(position_m: ArrayLike, setpoint_m: ArrayLike, window: ArrayLike) -> float | None:
+    """RMS distance of every drone from its setpoint over the frames of ``window``, m.
+
+    ``position_m`` and ``setpoint_m`` have shape (F, N, 3), ``window`` (F,) bool; pairs
+    without a setpoint (NaN) are left out. None when nothing is left.
+    """
+    mask = np.asarray(window, dtype=bool)
+    pos = np.asarray(position_m, dtype=np.float64)[mask]
+    sp = np.asarray(setpoint_m, dtype=np.float64)[mask]
+    d = np.linalg.norm(pos - sp, axis=2)
+    d = d[np.isfinite(d)]
+    return float(np.sqrt(np.mean(d * d))) if d.size else None
 
 
 def _pair_distances(truth: FloatArray) -> list[FloatArray]:
