@@ -40,10 +40,11 @@ from navlab.sim.world import (
     ObstacleSpec,
     ReferenceMarkerSpec,
     RobotSpec,
+    SpeedProfile,
     WorldSpec,
 )
 from navlab.vision.calibration import read_camera_info, read_extrinsics
-from navlab.vision.camera import CameraModel, DistortionModel
+from navlab.vision.camera import CameraModel, DistortionModel, project_points
 
 __all__ = [
     "DRONE_MARKER",
@@ -58,6 +59,7 @@ __all__ = [
 
 _MARKER = MarkerSpec()
 _ROBOT = RobotSpec()
+_SPEED = SpeedProfile()
 _HOOP = HoopSpec((0.0, 0.0, 1.0))
 _REFERENCE = ReferenceMarkerSpec((0.0, 0.0))
 
@@ -216,45 +218,160 @@ class CameraConfig(_Model):
 
 
 class PathConfig(_Model):
-    """The robot's printed line: a circle, a rounded rectangle or explicit points."""
+    """The robot's printed line: a circle, an ellipse, a figure-8, a rounded rectangle or points.
+
+    Exactly one shape may be given (none: the default circle); ``centre_m`` moves it.
+    ``points_m`` are joined by straight segments, or by a closed spline through them
+    with ``spline: true``.
+    """
 
     circle_radius_m: float | None = Field(default=None, gt=0.0)
+    ellipse_m: tuple[float, float] | None = Field(
+        default=None, description="semi-axes along x and y, m"
+    )
+    figure8_m: tuple[float, float] | None = Field(
+        default=None, description="half length along x and half width along y, m"
+    )
     rectangle_m: tuple[float, float] | None = None
     corner_radius_m: float = Field(default=0.3, gt=0.0)
     points_m: tuple[tuple[float, float], ...] | None = None
+    spline: bool = False
+    centre_m: tuple[float, float] = (0.0, 0.0)
+
+    @model_validator(mode="after")
+    def _one_shape(self) -> PathConfig:
+        given = [
+            k
+            for k in ("circle_radius_m", "ellipse_m", "figure8_m", "rectangle_m", "points_m")
+            if getattr(self, k) is not None
+        ]
+        if len(given) > 1:
+            raise ValueError(f"give one shape of line, not {' and '.join(given)}")
+        for key in ("ellipse_m", "figure8_m", "rectangle_m"):
+            value = getattr(self, key)
+            if value is not None and min(value) <= 0.0:
+                raise ValueError(f"{key} must be positive, got {list(value)}")
+        if self.points_m is not None and len(self.points_m) < 3:
+            raise ValueError("points_m needs at least 3 points")
+        return self
 
     def path(self) -> ClosedPath:
         """As a :class:`ClosedPath` (default: the robot default's circle)."""
+        c = self.centre_m
         if self.points_m is not None:
-            if len(self.points_m) < 3:
-                raise ValueError("points_m needs at least 3 points")
-            return ClosedPath(self.points_m)
+            pts = tuple((x + c[0], y + c[1]) for x, y in self.points_m)
+            return ClosedPath.spline(pts) if self.spline else ClosedPath(pts)
+        if self.ellipse_m is not None:
+            return ClosedPath.ellipse(*self.ellipse_m, centre=c)
+        if self.figure8_m is not None:
+            return ClosedPath.figure8(*self.figure8_m, centre=c)
         if self.rectangle_m is not None:
-            return ClosedPath.rounded_rectangle(*self.rectangle_m, self.corner_radius_m)
+            rect = ClosedPath.rounded_rectangle(*self.rectangle_m, self.corner_radius_m)
+            return ClosedPath(tuple((x + c[0], y + c[1]) for x, y in rect.points_m))
         if self.circle_radius_m is not None:
-            return ClosedPath.circle(self.circle_radius_m)
-        return _ROBOT.path
+            return ClosedPath.circle(self.circle_radius_m, c)
+        return ClosedPath(tuple((x + c[0], y + c[1]) for x, y in _ROBOT.path.points_m))
+
+
+class SpeedConfig(_Model):
+    """The robot's speed along its line over time (see :class:`SpeedProfile`)."""
+
+    kind: Literal["constant", "varying", "stop_and_go"] = "constant"
+    speed_m_s: float = Field(default=_SPEED.speed_m_s, ge=0.0)
+    min_m_s: float = Field(default=_SPEED.min_m_s, ge=0.0)
+    max_m_s: float = Field(default=_SPEED.max_m_s, ge=0.0)
+    period_s: float = Field(default=_SPEED.period_s, gt=0.0)
+    stop_s: float = Field(default=_SPEED.stop_s, ge=0.0)
+    ramp_s: float = Field(default=_SPEED.ramp_s, ge=0.0)
+    phase_deg: float = 0.0
+
+    @model_validator(mode="after")
+    def _consistent(self) -> SpeedConfig:
+        if self.max_m_s < self.min_m_s:
+            raise ValueError(f"max_m_s ({self.max_m_s}) is below min_m_s ({self.min_m_s})")
+        if self.stop_s >= self.period_s:
+            raise ValueError(f"stop_s ({self.stop_s}) must be shorter than period_s")
+        return self
+
+    def profile(self) -> SpeedProfile:
+        """As a :class:`SpeedProfile`."""
+        return SpeedProfile(
+            self.kind,
+            self.speed_m_s,
+            self.min_m_s,
+            self.max_m_s,
+            self.period_s,
+            self.stop_s,
+            self.ramp_s,
+            math.radians(self.phase_deg),
+        )
+
+
+PLUTO_TOP_SPEED_M_S = 3.0
+"""About the fastest a Pluto flies level, m/s: a robot faster than this cannot be followed."""
 
 
 class RobotConfig(_Model):
-    """The ground robot that carries a landing deck along its line."""
+    """The ground robot that carries a landing deck along its line.
+
+    ``speed_m_s`` is the short form of a constant ``speed:``; give one or the other.
+    """
 
     path: PathConfig = Field(default_factory=PathConfig)
-    speed_m_s: float = Field(default=_ROBOT.speed_m_s, ge=0.0, le=3.0)
+    speed_m_s: float | None = Field(default=None, ge=0.0)
+    speed: SpeedConfig | None = None
     deck_size_m: tuple[float, float] = _ROBOT.deck_size_m
     deck_height_m: float = Field(default=_ROBOT.deck_height_m, ge=0.0)
-    marker: MarkerConfig = Field(default_factory=lambda: MarkerConfig.of(_ROBOT.marker))
+    marker: MarkerConfig | None = Field(
+        default=None,
+        description="the robot's marker (default: 122 mm across, the drones' diameter ratio)",
+    )
     start_s_m: float = 0.0
+    marker_offset_m: float = Field(
+        default=0.0,
+        description="the marker ahead of the deck's centre along the heading, m (negative: "
+        "behind); off the centre a drone landing there does not hide it",
+    )
 
-    def spec(self) -> RobotSpec:
-        """As a :class:`RobotSpec`."""
+    @model_validator(mode="after")
+    def _one_speed(self) -> RobotConfig:
+        if self.speed_m_s is not None and self.speed is not None:
+            raise ValueError("give speed_m_s (constant) or speed:, not both")
+        top = self.profile().max_speed_m_s
+        if top > PLUTO_TOP_SPEED_M_S:
+            raise ValueError(
+                f"the robot drives up to {top:g} m/s, faster than a Pluto can follow "
+                f"(about {PLUTO_TOP_SPEED_M_S:g} m/s)"
+            )
+        if min(self.deck_size_m) <= 0.0:
+            raise ValueError(f"deck_size_m must be positive, got {list(self.deck_size_m)}")
+        return self
+
+    def profile(self) -> SpeedProfile:
+        """The speed profile (default: the robot default's constant speed)."""
+        if self.speed is not None:
+            return self.speed.profile()
+        if self.speed_m_s is not None:
+            return SpeedProfile.constant(self.speed_m_s)
+        return _ROBOT.speed
+
+    def marker_for(self, drones: MarkerConfig) -> MarkerConfig:
+        """The robot's marker: as configured, or 122 mm with the drones' diameter ratio."""
+        if self.marker is not None:
+            return self.marker
+        outer = _ROBOT.marker.outer_m
+        return MarkerConfig(outer_m=outer, inner_m=outer * drones.inner_m / drones.outer_m)
+
+    def spec(self, drones: MarkerConfig) -> RobotSpec:
+        """As a :class:`RobotSpec` (``drones``: the drones' marker, for the default marker)."""
         return RobotSpec(
             self.path.path(),
-            self.speed_m_s,
+            self.profile(),
             self.deck_size_m,
             self.deck_height_m,
-            self.marker.spec(),
+            self.marker_for(drones).spec(),
             self.start_s_m,
+            self.marker_offset_m,
         )
 
 
@@ -303,6 +420,12 @@ class ArenaConfig(_Model):
     tracking: dict[str, Any] = Field(default_factory=dict)
     cameras: tuple[CameraConfig, ...] = (CameraConfig(),)
     robot: RobotConfig | None = None
+    drone_body_m: float | None = Field(
+        default=None,
+        gt=0.0,
+        description="simulator: side of the dark body drawn under each drone's marker, m "
+        "(it hides what lies below, e.g. the robot's marker); null: the marker only",
+    )
     hoops: tuple[HoopConfig, ...] = ()
     obstacles: tuple[ObstacleConfig, ...] = ()
     reference_markers: tuple[ReferenceMarkerConfig, ...] = ()
@@ -325,7 +448,8 @@ class ArenaConfig(_Model):
             drone_starts_m=tuple(d.start_m for d in self.drones),
             drone_headings_rad=tuple(math.radians(d.heading_deg) for d in self.drones),
             drone_marker=self.marker.spec(),
-            robot=None if self.robot is None else self.robot.spec(),
+            drone_body_m=self.drone_body_m,
+            robot=None if self.robot is None else self.robot.spec(self.marker),
             hoops=tuple(
                 HoopSpec(
                     h.centre_m,
@@ -344,6 +468,58 @@ class ArenaConfig(_Model):
                 ReferenceMarkerSpec(r.position_m, r.marker.spec()) for r in self.reference_markers
             ),
         )
+
+    def check_robot(self, base_dir: Path | None = None, source: str = "arena") -> None:
+        """Check that a drone can land on the robot: the deck holds it, the camera sees the line.
+
+        Raises
+        ------
+        InputError
+            The deck is narrower than the drone, or part of the line (with the deck's
+            half diagonal around it, at deck height) leaves the first camera's image.
+        """
+        robot = self.robot
+        if robot is None:
+            return
+        marker = robot.marker_for(self.marker)
+        ratio, ours = marker.inner_m / marker.outer_m, self.marker.inner_m / self.marker.outer_m
+        if abs(ratio / ours - 1.0) > 0.03:
+            raise InputError(
+                f"{source}: robot.marker: its diameter ratio {ratio:.3f} differs from the "
+                f"drones' {ours:.3f}; one detector finds both only with the same ratio: "
+                f"print it with inner_m = {marker.outer_m * ours:.4f} (or leave it out)"
+            )
+        drone_m = 2.0 * self.sim_params(source).drone.radius_m
+        if min(robot.deck_size_m) < drone_m:
+            raise InputError(
+                f"{source}: robot.deck_size_m {list(robot.deck_size_m)} is smaller than the "
+                f"drone ({drone_m:.2f} m across): it cannot land on it"
+            )
+        half = 0.5 * robot.deck_size_m[0]
+        if abs(robot.marker_offset_m) + 0.5 * marker.outer_m > half + 1e-9:
+            raise InputError(
+                f"{source}: robot.marker_offset_m {robot.marker_offset_m:g} m puts the "
+                f"{marker.outer_m * 1000:.0f} mm marker off the {robot.deck_size_m[0]:g} m deck"
+            )
+        camera = self.camera_models(base_dir)[0]
+        line = robot.path.path().geometry()
+        margin = 0.5 * math.hypot(*robot.deck_size_m)
+        centres = np.array(
+            [line.position(float(sk)) for sk in np.linspace(0.0, line.length_m, 400)]
+        )
+        pts = np.vstack(
+            [centres + np.array(d) for d in ((margin, 0), (-margin, 0), (0, margin), (0, -margin))]
+        )
+        px = project_points(camera, np.column_stack((pts, np.full(len(pts), robot.deck_height_m))))
+        u, v = px[:, 0], px[:, 1]
+        inside = np.isfinite(u) & (u >= 0) & (u < camera.width) & (v >= 0) & (v < camera.height)
+        if not inside.all():
+            x, y = centres[int(np.argmin(inside)) % len(centres)]
+            raise InputError(
+                f"{source}: robot.path leaves the camera's view near ({x:.2f}, {y:.2f}) m "
+                "(the whole deck must stay in the image): make the line smaller or move it "
+                "under the camera (path.centre_m)"
+            )
 
     def sim_params(self, source: str = "arena") -> SimParams:
         """The :class:`SimParams` of the ``sim:`` section."""
@@ -440,4 +616,5 @@ def load_arena(path: str | Path) -> ArenaConfig:
             raise InputError(f"{p}: field 'cameras.{i}.{field}': {err}") from err
         except ValueError as err:
             raise InputError(f"{p}: field 'cameras.{i}': {err}") from err
+    config.check_robot(p.parent, str(p))
     return config

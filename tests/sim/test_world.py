@@ -7,7 +7,7 @@ import pytest
 
 from navlab.msp.ids import PlutoCommand
 from navlab.sim import SimParams
-from navlab.sim.world import ClosedPath, RobotSpec, World, WorldSpec
+from navlab.sim.world import ClosedPath, RobotSpec, SpeedProfile, World, WorldSpec
 
 NEUTRAL = (1500, 1500, 1500, 1500, 1800, 1000, 1500, 1500)
 DISARMED = (1500, 1500, 1000, 1500, 1800, 1000, 1500, 1000)
@@ -117,7 +117,9 @@ def test_drones_flying_into_each_other_crash() -> None:
 
 def test_drone_on_robot_deck_rides_along() -> None:
     """A drone landed on the moving robot's deck stands at deck height and moves with it."""
-    robot = RobotSpec(path=ClosedPath.circle(1.0), speed_m_s=0.2, deck_height_m=0.12)
+    robot = RobotSpec(
+        path=ClosedPath.circle(1.0), speed=SpeedProfile.constant(0.2), deck_height_m=0.12
+    )
     world = World(WorldSpec(drone_starts_m=((1.0, 0.0, 0.3),), robot=robot), params=QUIET)
     world.step(1.0)  # disarmed: falls onto the deck
     assert world.fleet.pos[0, 2] == pytest.approx(0.12, abs=1e-9)
@@ -193,3 +195,31 @@ def test_run_until_a_hair_ahead_terminates() -> None:
         assert world.run_until(world.time_s + eps) == 0
     assert world.time_s == pytest.approx(39.2, abs=1e-9)
     assert world.run_until(world.time_s + 1e-9) == 1  # beyond it: the next physics step
+
+
+def test_speed_profiles() -> None:
+    from navlab.sim.world import SpeedProfile
+
+    varying = SpeedProfile("varying", min_m_s=0.1, max_m_s=0.3, period_s=8.0)
+    speeds = [varying.speed_at(t) for t in np.linspace(0, 8, 81)]
+    assert min(speeds) == pytest.approx(0.1, abs=1e-3)
+    assert max(speeds) == pytest.approx(0.3, abs=1e-3)
+    stop = SpeedProfile("stop_and_go", speed_m_s=0.2, period_s=6.0, stop_s=2.0, ramp_s=0.5)
+    assert stop.speed_at(2.0) == pytest.approx(0.2)
+    assert stop.speed_at(5.0) == 0.0
+    assert 0.0 < stop.speed_at(0.25) < 0.2
+    with pytest.raises(ValueError, match="min_m_s"):
+        SpeedProfile("varying", min_m_s=0.3, max_m_s=0.1)
+
+
+def test_drone_body_hides_the_robot_marker_below_it() -> None:
+    from navlab.sim.scene import TexturedPatch
+
+    spec = WorldSpec(drone_body_m=0.12, robot=RobotSpec())
+    world = World(spec)
+    bodies = [
+        p for p in world.scene().patches if isinstance(p, TexturedPatch) and p.name == "drone body"
+    ]
+    assert len(bodies) == 1
+    assert bodies[0].size_m == (0.12, 0.12)
+    assert World(WorldSpec()).scene().patches == ()

@@ -39,6 +39,7 @@ class DemoName(StrEnum):
     drift = "drift"
     link = "link"
     formation = "formation"
+    landing = "landing"
     all = "all"
 
 
@@ -86,6 +87,28 @@ def demo(
             "stress the identities.",
         ),
     ] = None,
+    trials: Annotated[
+        int | None,
+        typer.Option("--trials", help="Landing: number of trials (default 10)."),
+    ] = None,
+    speed: Annotated[
+        float | None,
+        typer.Option("--speed", help="Landing: a constant robot speed, m/s (the paper's case)."),
+    ] = None,
+    speed_range: Annotated[
+        str | None,
+        typer.Option(
+            "--speed-range",
+            help="Landing: A,B m/s; each trial's speed varies within it (default 0.1,0.3).",
+        ),
+    ] = None,
+    path: Annotated[
+        str | None,
+        typer.Option(
+            "--path",
+            help="Landing: circle, ellipse or figure8 (default: ellipse, figure8 in turn).",
+        ),
+    ] = None,
     config: ConfigOption = None,
     out: Annotated[
         Path, typer.Option("--out", help="Directory for figures, logs and metrics.json.")
@@ -97,7 +120,8 @@ def demo(
     hover: take off, hold 1 m for 20 s, land. waypoints: the A/B/C 1 m steps. drift:
     neutral sticks without external control. link: virtual Plutos over TCP. formation:
     many drones in a pattern (--pattern, --drones), identities counted against the
-    truth beside the paper's nearest-position method. Writes
+    truth beside the paper's nearest-position method. landing: land on a ground robot
+    driving its line (--trials, --speed | --speed-range, --path). Writes
     OUT/metrics.json and, per demo, OUT/<demo>/ with figures and the flight log.
     """
     from navlab.apps import run_drift_demo, run_flight_demo, run_formation_demo, run_link_demo
@@ -114,8 +138,48 @@ def demo(
             for flag, value in (("--pattern", pattern), ("--dropout", dropout)):
                 if value is not None:
                     raise InputError(f"{flag} is for `navlab demo formation`, not {name.value}")
+        landing_flags = (
+            ("--trials", trials), ("--speed", speed), ("--speed-range", speed_range),
+            ("--path", path),
+        )  # fmt: skip
+        if name != DemoName.landing:
+            for flag, value in landing_flags:
+                if value is not None:
+                    raise InputError(f"{flag} is for `navlab demo landing`, not {name.value}")
         arena = None if config is None else load_arena(config)
         results: dict[str, Any] = {}
+        if name == DemoName.landing:
+            from navlab.apps.landing_demo import PATHS, run_landing_demo
+
+            if speed is not None and speed_range is not None:
+                raise InputError("give --speed or --speed-range, not both")
+            bounds = (0.1, 0.3)
+            if speed_range is not None:
+                try:
+                    a, b = (float(v) for v in speed_range.split(","))
+                except ValueError:
+                    raise InputError(
+                        f"--speed-range: expected A,B in m/s (e.g. 0.1,0.3), got {speed_range!r}"
+                    ) from None
+                bounds = (a, b)
+            if path is not None and path not in PATHS:
+                raise InputError(f"--path must be one of {', '.join(PATHS)}, got {path!r}")
+            ensure_kernels()
+            with progress("landing demo", enabled=True, clock="trials") as tick:
+                landing = run_landing_demo(
+                    trials=10 if trials is None else trials,
+                    speed=speed,
+                    speed_range=bounds,
+                    path=path,
+                    seed=seed,
+                    out=out / "landing",
+                    base=arena,
+                    progress=lambda k, n: tick(float(k), float(n), f"trial {k}/{n}"),
+                )
+            results["landing"] = landing.to_json()
+            written.extend(landing.figures)
+            if not as_json:
+                _print_landing_table(results["landing"])
         if name == DemoName.link:
             link = run_link_demo(n_drones, progress=lambda msg: say("link demo", msg))
             results["link"] = link.to_json()
@@ -196,6 +260,19 @@ def demo(
         emit(results if len(results) > 1 else next(iter(results.values())))
     if not all(r.get("ok", True) for r in results.values()):
         raise typer.Exit(1)
+
+
+def _print_landing_table(r: dict[str, Any]) -> None:
+    def cm(v: float | None) -> str:
+        return "-" if v is None else f"{100.0 * v:.1f} cm"
+
+    say(
+        "landing",
+        f"{r['trials']} trials: success {100.0 * r['success_rate']:.0f} %, touchdown error "
+        f"mean {cm(r['touchdown_err_mean_m'])}, p95 {cm(r['touchdown_err_p95_m'])}, "
+        f"time to land {r['time_to_land_s']} s (median), aborts {r['aborts']}, "
+        f"crashes {r['crashes']}",
+    )
 
 
 def _print_formation_table(r: dict[str, Any]) -> None:

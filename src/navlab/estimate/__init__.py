@@ -17,6 +17,12 @@ from navlab.estimate.measurement import (
     camera_measurement,
     measurement_covariances,
 )
+from navlab.estimate.platform import (
+    PlatformConfig,
+    PlatformState,
+    PlatformTracker,
+    locate_on_plane,
+)
 from navlab.estimate.tracks import (
     Association,
     IdentityMethod,
@@ -37,12 +43,16 @@ __all__ = [
     "Identifier",
     "IdentityMethod",
     "NearestIdentifier",
+    "PlatformConfig",
+    "PlatformState",
+    "PlatformTracker",
     "TrackAssociator",
     "TrackPrediction",
     "TrackStatus",
     "TrackerConfig",
     "bearing_sigma_rad",
     "camera_measurement",
+    "locate_on_plane",
     "measurement_covariances",
     "predict_positions",
 ]

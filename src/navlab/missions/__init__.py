@@ -24,6 +24,7 @@ from navlab.missions.formation import (
     min_pairwise_separation,
     transition_separation,
 )
+from navlab.missions.landing import LandingGuide, LandingSpec, LandingStage, LandingStep
 from navlab.missions.runner import (
     Action,
     EventKind,
@@ -43,6 +44,10 @@ __all__ = [
     "FormationPlan",
     "FormationSpec",
     "FormationStep",
+    "LandingGuide",
+    "LandingSpec",
+    "LandingStage",
+    "LandingStep",
     "MissionEvent",
     "MissionKind",
     "MissionOutput",

@@ -36,6 +36,8 @@ from enum import StrEnum
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from navlab.estimate.platform import PlatformState
+from navlab.missions.landing import LandingGuide, LandingSpec, LandingStage
 from navlab.missions.safety import SafetyConfig, SafetyMonitor, SafetyStatus, Verdict
 from navlab.missions.spec import MissionSpec, smoothstep
 
@@ -82,6 +84,8 @@ class Action(StrEnum):
     """Armed, centred sticks, altitude hold."""
     LAND = "land"
     """Send the land command (given once); neutral sticks follow."""
+    CUT = "cut"
+    """Disarm at once (ARM box off): the touchdown on a landing platform."""
 
 
 class EventKind(StrEnum):
@@ -116,6 +120,14 @@ class EventKind(StrEnum):
     """Emergency stop: the motors were cut (disarm) wherever the drone was."""
     SEPARATION = "separation"
     """The separation guard sent the drone away from another one that came too close."""
+    DESCEND = "descend"
+    """Landing on the platform: aligned above it, the descent starts."""
+    TOUCHDOWN = "touchdown"
+    """Landing on the platform: the touchdown was made (motors cut or land command)."""
+    LANDING_ABORT = "landing_abort"
+    """Landing on the platform: the attempt was aborted, the drone climbs back."""
+    GIVE_UP = "give_up"
+    """Landing on the platform: abandoned; the drone lands at its waypoint instead."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -207,6 +219,12 @@ class MissionRunner:
         self._timed_started = False
         self._plan_done = False
         self._land_reason: str | None = None
+        self._guide: LandingGuide | None = None
+        self._cut = False
+        self._velocity: NDArray[np.float64] | None = None
+        self._lead_s = 0.0
+        self._landing_failed: str | None = None
+        self._platform: PlatformState | None = None
         self._events: list[MissionEvent] = []
         self._new: list[MissionEvent] = []
 
@@ -236,6 +254,11 @@ class MissionRunner:
         return tuple(self._events)
 
     @property
+    def landing(self) -> LandingGuide | None:
+        """The landing guide once a ``landing`` mission has started it (else None)."""
+        return self._guide
+
+    @property
     def land_reason(self) -> str | None:
         """Why the drone landed or the mission ended early ("mission complete", ...)."""
         return self._land_reason
@@ -251,6 +274,9 @@ class MissionRunner:
         battery_v: float | None = None,
         link_ok: bool = True,
         link_latency_s: float | None = None,
+        platform: PlatformState | None = None,
+        velocity_m_s: ArrayLike | None = None,
+        lead_s: float = 0.0,
     ) -> MissionOutput:
         """Advance the mission to time ``t_s``.
 
@@ -272,6 +298,13 @@ class MissionRunner:
             False when the command link to the drone is down.
         link_latency_s : float or None
             Measured one-way latency of the command link, s (None: not measured).
+        platform : PlatformState or None
+            The landing platform's estimate at ``t_s`` (``landing`` missions; None:
+            not seen yet or no platform).
+        velocity_m_s : array_like of shape (3,) or None
+            Estimated velocity, m/s (``landing`` missions judge the touchdown with it).
+        lead_s : float
+            From the frame's capture to the moment a command acts, s.
 
         Returns
         -------
@@ -279,6 +312,9 @@ class MissionRunner:
             Phase, action, setpoint and the events of this update.
         """
         self._tick(t_s)
+        self._platform = platform
+        self._velocity = None if velocity_m_s is None else _vector("velocity_m_s", velocity_m_s)
+        self._lead_s = lead_s
         position = None if position_m is None else _vector("position_m", position_m)
         if self._phase is Phase.WAIT:
             status = self._monitor.preflight(
@@ -393,12 +429,20 @@ class MissionRunner:
                 self._hold_from_s = t_s
         if self._spec.kind == "timed":
             return self._fly_timed(t_s, position)
+        if self._guide is not None and self._landing_failed is None:
+            return self._fly_landing(t_s, position)
         self._check_reached(t_s, position)
         if self._reached and not self._complete and self._hold_done(t_s):
             self._event(t_s, EventKind.HELD, f"waypoint {self._index}")
             if self._index + 1 < len(self._waypoints):
                 self._goto(t_s, self._index + 1)
                 self._check_reached(t_s, position)
+            elif self._spec.kind == "landing" and self._landing_failed is not None:
+                self._begin_land(t_s, self._landing_failed)
+                return None
+            elif self._spec.kind == "landing":
+                self._guide = LandingGuide(self._spec.landing or LandingSpec())
+                return self._fly_landing(t_s, position)
             elif self._spec.land_at_end:
                 self._plan_done = True
                 self._begin_land(t_s, "mission complete")
@@ -446,6 +490,46 @@ class MissionRunner:
         self._complete = True
         return self._output(Action.CONTROL, self._waypoints[-1], len(self._waypoints) - 1)
 
+    def _fly_landing(
+        self, t_s: float, position: NDArray[np.float64] | None
+    ) -> MissionOutput | None:
+        """Follow the platform down (:class:`LandingGuide`); None when it hands over to LAND."""
+        guide = self._guide
+        assert guide is not None
+        step = guide.update(
+            t_s, position, self._platform, velocity_m_s=self._velocity, lead_s=self._lead_s
+        )
+        kinds = {
+            "descend": EventKind.DESCEND,
+            "touchdown": EventKind.TOUCHDOWN,
+            "abort": EventKind.LANDING_ABORT,
+            "give_up": EventKind.GIVE_UP,
+        }
+        for kind, detail in step.events:
+            self._event(t_s, kinds[kind], detail)
+        if step.touchdown:
+            self._plan_done = True
+            spec = self._spec.landing or LandingSpec()
+            self._begin_land(t_s, "landed on the platform")
+            if spec.touchdown == "cut":
+                self._command_sent = True
+                self._cut = True
+                return self._output(Action.CUT)
+            return None
+        if step.stage is LandingStage.GIVE_UP:
+            reason = next((d for k, d in step.events if k == "give_up"), "landing abandoned")
+            self._landing_failed = f"landing on the platform abandoned: {reason}"
+            self._goto(t_s, self._index)
+            return self._output(Action.CONTROL, self._waypoints[self._index], self._index)
+        if step.setpoint_m is None:
+            return self._output(Action.CONTROL, self._waypoints[self._index], self._index)
+        return self._output(
+            Action.CONTROL,
+            _frozen(step.setpoint_m),
+            self._index,
+            None if step.velocity_m_s is None else _frozen(step.velocity_m_s),
+        )
+
     def _land(self, t_s: float, landed: bool) -> MissionOutput:
         if not self._command_sent:
             self._command_sent = True
@@ -455,7 +539,8 @@ class MissionRunner:
         if t_s - self._phase_t0_s >= self._spec.land_timeout_s:
             limit = self._spec.land_timeout_s
             return self._finish(t_s, f"landing not confirmed within {limit:.1f} s")
-        return self._output(Action.NEUTRAL)
+        # after a touchdown by cutting the motors, the disarmed frame is streamed
+        return self._output(Action.CUT if self._cut else Action.NEUTRAL)
 
     # helpers -----------------------------------------------------------------------------
 

@@ -21,7 +21,7 @@ fails with one :class:`~navlab.errors.InputError` naming the file and the field:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Any, Literal
 
@@ -31,13 +31,15 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from navlab.errors import InputError
 from navlab.files import read_yaml, validate_file
+from navlab.missions.landing import LandingSpec
 
 __all__ = ["MissionKind", "MissionSpec", "Waypoint", "load_mission", "smoothstep"]
 
-MissionKind = Literal["hover", "waypoints", "timed"]
+MissionKind = Literal["hover", "waypoints", "timed", "landing"]
 """What a mission does: hold one point (``hover``), visit points in order, each held once
-reached (``waypoints``), or fly its points on a fixed clock shared with other drones
-(``timed``: formations)."""
+reached (``waypoints``), fly its points on a fixed clock shared with other drones
+(``timed``: formations), or visit its points and then land on the moving platform
+(``landing``, :mod:`navlab.missions.landing`)."""
 
 
 def smoothstep(tau: float) -> float:
@@ -125,6 +127,10 @@ class MissionSpec:
     schedule_start_s : float
         ``timed`` missions: when the first point's move starts, from the mission's
         start, s; until then the drone holds its take-off point.
+    landing : LandingSpec or None
+        ``landing`` missions: how to land on the platform (None: the defaults). The
+        waypoints are flown first; after the last one's hold the drone follows the
+        platform and lands on it, or, if it gives up, lands at the last waypoint.
     """
 
     name: str
@@ -138,13 +144,20 @@ class MissionSpec:
     land_timeout_s: float = 35.0
     takeoff_delay_s: float = 0.0
     schedule_start_s: float = 0.0
+    landing: LandingSpec | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "waypoints", tuple(self.waypoints))
         if not self.name:
             raise ValueError("name must not be empty")
-        if self.kind not in ("hover", "waypoints", "timed"):
-            raise ValueError(f"kind must be 'hover', 'waypoints' or 'timed', got {self.kind!r}")
+        if self.kind not in ("hover", "waypoints", "timed", "landing"):
+            raise ValueError(
+                f"kind must be 'hover', 'waypoints', 'timed' or 'landing', got {self.kind!r}"
+            )
+        if self.landing is not None and self.kind != "landing":
+            raise ValueError(
+                f"landing: only a 'landing' mission lands on the platform, not {self.kind!r}"
+            )
         if not self.waypoints:
             raise ValueError("a mission needs at least one waypoint")
         for name in ("takeoff_height_m", "hover_s", "max_duration_s"):
@@ -299,6 +312,13 @@ class MissionSpec:
             "land_timeout_s": self.land_timeout_s,
             "takeoff_delay_s": self.takeoff_delay_s,
             "schedule_start_s": self.schedule_start_s,
+            **(
+                {}
+                if self.landing is None
+                else {
+                    "landing": {f.name: getattr(self.landing, f.name) for f in fields(self.landing)}
+                }
+            ),
         }
 
     @classmethod
@@ -347,6 +367,25 @@ class _WaypointModel(_Model):
     move_s: float = Field(default=0.0, ge=0.0)
 
 
+_LANDING = LandingSpec()
+
+
+class _LandingModel(_Model):
+    follow_height_m: float = Field(default=_LANDING.follow_height_m, gt=0.0)
+    align_tolerance_m: float = Field(default=_LANDING.align_tolerance_m, gt=0.0)
+    settle_s: float = Field(default=_LANDING.settle_s, ge=0.0)
+    descent_speed_m_s: float = Field(default=_LANDING.descent_speed_m_s, gt=0.0, le=0.8)
+    cone_slope: float = Field(default=_LANDING.cone_slope, ge=0.0)
+    flare_height_m: float = Field(default=_LANDING.flare_height_m, gt=0.0)
+    touchdown_tolerance_m: float = Field(default=_LANDING.touchdown_tolerance_m, gt=0.0)
+    touchdown: Literal["cut", "land"] = _LANDING.touchdown
+    abort_after_s: float = Field(default=_LANDING.abort_after_s, gt=0.0)
+    max_sigma_m: float = Field(default=_LANDING.max_sigma_m, gt=0.0)
+    retries: int = Field(default=_LANDING.retries, ge=0)
+    marker_height_m: float = Field(default=_LANDING.marker_height_m, ge=0.0)
+    search_timeout_s: float = Field(default=_LANDING.search_timeout_s, gt=0.0)
+
+
 class _MissionModel(_Model):
     name: str | None = Field(default=None, min_length=1)
     kind: MissionKind
@@ -359,6 +398,7 @@ class _MissionModel(_Model):
     land_timeout_s: float = Field(default=_DEFAULT.land_timeout_s, gt=0.0)
     takeoff_delay_s: float = Field(default=0.0, ge=0.0)
     schedule_start_s: float = Field(default=0.0, ge=0.0)
+    landing: _LandingModel | None = None
 
     def spec(self, source: str, default_name: str) -> MissionSpec:
         """The :class:`MissionSpec`, after the checks that span several fields."""
@@ -394,6 +434,9 @@ class _MissionModel(_Model):
                 land_timeout_s=self.land_timeout_s,
                 takeoff_delay_s=self.takeoff_delay_s,
                 schedule_start_s=self.schedule_start_s,
+                landing=(
+                    None if self.landing is None else LandingSpec(**self.landing.model_dump())
+                ),
             )
         except ValueError as err:
             raise InputError(f"{source}: {err}") from err

@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from navlab.control import ControllerConfig
-from navlab.estimate import EstimatorConfig, TrackerConfig
+from navlab.estimate import EstimatorConfig, PlatformConfig, TrackerConfig
 from navlab.missions import SafetyConfig
 from navlab.msp.rc import HeadingMode
 from navlab.vision.camera import CameraModel
@@ -38,6 +38,11 @@ class FlightConfig:
     act_delay_s : float
         Latency compensation horizon: from the frame's capture to the moment its command
         acts on the drone (capture, compute, waiting for the RC writer, Wi-Fi), s.
+    capture_latency_s : float
+        The capture latency (exposure midpoint to frame in memory) included in
+        ``act_delay_s``, s. In real time, a frame processed later than that after its
+        capture (``now_s`` − ``t_s``, measured per frame) lengthens the horizon by the
+        difference.
     link_latency_s : float
         The one-way Wi-Fi latency included in ``act_delay_s``, s. A runtime that measures
         a drone's link (half its round trip) replaces it with the measurement for that
@@ -55,6 +60,9 @@ class FlightConfig:
         firmware must see the switch off before it arms).
     heading : HeadingMode
         AUX1 heading mode streamed with every command.
+    platform : PlatformConfig or None
+        The landing platform (ground robot) whose marker is tracked beside the drones'
+        (None: no platform; every marker is a drone candidate).
     """
 
     camera: CameraModel
@@ -67,12 +75,14 @@ class FlightConfig:
     safety: SafetyConfig = field(default_factory=SafetyConfig)
     act_delay_s: float = 0.06
     link_latency_s: float = 0.0
+    capture_latency_s: float = 0.0
     center_sigma_px: float = 0.05
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
     marker_ids: tuple[int | None, ...] | None = None
     telemetry_timeout_s: float = 1.0
     mission_start_s: float = 0.3
     heading: HeadingMode = HeadingMode.FREE
+    platform: PlatformConfig | None = None
 
     def __post_init__(self) -> None:
         if len(self.starts_m) == 0:

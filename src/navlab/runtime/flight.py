@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from navlab.config import ArenaConfig
+from navlab.estimate import PlatformConfig
 from navlab.missions import MissionEvent, MissionSpec
 from navlab.msp import LinkConfig, MspId
 from navlab.runtime.lockstep import SimTimeLink
@@ -39,7 +40,7 @@ from navlab.runtime.pipeline import (
 )
 from navlab.sim.params import SimParams
 from navlab.sim.render import Renderer, RenderOptions
-from navlab.sim.world import World
+from navlab.sim.world import ROBOT_MARKER_LIFT_M, World
 from navlab.vision.sources import Frame
 
 __all__ = [
@@ -51,6 +52,7 @@ __all__ = [
     "flight_config",
     "flight_link_config",
     "fly_lockstep",
+    "platform_config",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -133,6 +135,18 @@ class FlightLog:
     observations : tuple of ndarray, length F
         Every marker located in each frame, each of shape (M, 3), m: another identity
         method can be replayed on them.
+    body_m : ndarray of shape (F, N, 3)
+        True positions of the drones' bodies (their feet), m.
+    on_deck : ndarray of shape (F, N), bool
+        Each drone resting on the robot's deck (truth).
+    platform_truth : ndarray of shape (F, 3)
+        The robot's true deck centre x, y (m) and heading (rad); NaN without a robot.
+    platform_estimate_m : ndarray of shape (F, 3)
+        The loop's estimate of the platform's marker, m (NaN: none yet).
+    platform_sigma_m : ndarray of shape (F,)
+        Its 1σ along the worst direction, m.
+    platform_observed_m : ndarray of shape (F, 3)
+        The platform's marker as located in the frame, m (NaN: not seen).
     """
 
     t_s: FloatArray
@@ -152,6 +166,12 @@ class FlightLog:
     crashed: tuple[bool, ...]
     seconds: float
     observations: tuple[FloatArray, ...] = ()
+    body_m: FloatArray = field(default_factory=lambda: np.zeros((0, 0, 3)))
+    on_deck: NDArray[np.bool_] = field(default_factory=lambda: np.zeros((0, 0), bool))
+    platform_truth: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
+    platform_estimate_m: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
+    platform_sigma_m: FloatArray = field(default_factory=lambda: np.zeros(0))
+    platform_observed_m: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
 
     @property
     def n(self) -> int:
@@ -229,7 +249,22 @@ def flight_config(
         marker_ids=arena.marker_ids,
         act_delay_s=act,
         link_latency_s=link_latency_s,
+        capture_latency_s=capture_latency_s(camera.fps, exposure_s),
         heading=link.heading,
+        platform=platform_config(arena),
+    )
+
+
+def platform_config(arena: ArenaConfig) -> PlatformConfig | None:
+    """The landing platform the loop tracks: the arena's robot, its marker and its line."""
+    robot = arena.robot
+    if robot is None:
+        return None
+    return PlatformConfig(
+        marker_outer_m=robot.marker_for(arena.marker).outer_m,
+        marker_height_m=robot.deck_height_m + ROBOT_MARKER_LIFT_M,
+        line=robot.path.path(),
+        marker_offset_m=robot.marker_offset_m,
     )
 
 
@@ -247,6 +282,12 @@ class _Recorder:
     compute: list[list[float]] = field(default_factory=list)
     events: list[tuple[int, MissionEvent]] = field(default_factory=list)
     observations: list[FloatArray] = field(default_factory=list)
+    body: list[FloatArray] = field(default_factory=list)
+    on_deck: list[NDArray[np.bool_]] = field(default_factory=list)
+    platform_truth: list[tuple[float, float, float]] = field(default_factory=list)
+    platform_est: list[FloatArray] = field(default_factory=list)
+    platform_sigma: list[float] = field(default_factory=list)
+    platform_obs: list[FloatArray] = field(default_factory=list)
 
 
 def fly_lockstep(
@@ -263,6 +304,7 @@ def fly_lockstep(
     controllers: Sequence[DroneController] | None = None,
     on_event: Callable[[int, MissionEvent], None] | None = None,
     dropout: float = 0.0,
+    linger_s: float = 0.0,
 ) -> FlightLog:
     """Fly ``missions`` (one per drone) in the simulated arena until they end.
 
@@ -289,6 +331,9 @@ def fly_lockstep(
     dropout : float
         Probability that a drone's marker is hidden from the camera in a frame, each
         drone and frame drawn apart (seeded): occlusions and missed detections.
+    linger_s : float
+        Keep filming and recording this long after every mission has ended, s (a
+        drone landed on the robot rides its deck meanwhile).
     """
     params = params or arena.sim_params()
     render = render or arena.render_options()
@@ -341,6 +386,7 @@ def fly_lockstep(
                 return
 
     k = 0
+    done_at: float | None = None
     while True:
         t_frame = k * period
         if t_frame > max_seconds:
@@ -355,6 +401,7 @@ def fly_lockstep(
                 scene, markers=tuple(m for m in scene.markers if m.id not in hidden)
             )
         truth = world.marker_positions().copy()
+        _record_world(rec, world)
         image = renderer.render(scene, rng).image
         result = pipeline.process(
             Frame(image, k, t_frame, "sim"), [link.telemetry for link in links]
@@ -371,8 +418,11 @@ def fly_lockstep(
             progress(t_frame)
         k += 1
         if pipeline.done:
-            advance_to(t_frame + 0.5)
-            break
+            if done_at is None:
+                done_at = t_frame
+            if t_frame >= done_at + linger_s:
+                advance_to(t_frame + 0.5)
+                break
     readouts = [world.readout(i) for i in range(cfg.n)]
     return FlightLog(
         t_s=np.asarray(rec.t),
@@ -392,6 +442,12 @@ def fly_lockstep(
         crashed=tuple(r.crashed for r in readouts),
         seconds=world.time_s,
         observations=tuple(rec.observations),
+        body_m=np.asarray(rec.body).reshape(-1, cfg.n, 3),
+        on_deck=np.asarray(rec.on_deck, dtype=bool).reshape(-1, cfg.n),
+        platform_truth=np.asarray(rec.platform_truth, dtype=np.float64).reshape(-1, 3),
+        platform_estimate_m=np.asarray(rec.platform_est).reshape(-1, 3),
+        platform_sigma_m=np.asarray(rec.platform_sigma, dtype=np.float64),
+        platform_observed_m=np.asarray(rec.platform_obs).reshape(-1, 3),
     )
 
 
@@ -402,8 +458,26 @@ def _push(world: World, fault: Fault) -> Callable[[], None]:
     return action
 
 
+def _record_world(rec: _Recorder, world: World) -> None:
+    """The truth a landing is judged by: bodies, who rests on the deck, the robot."""
+    rec.body.append(world.fleet.pos.copy())
+    robot = world.robot
+    if robot is None:
+        rec.on_deck.append(np.zeros(world.n, bool))
+        rec.platform_truth.append((math.nan, math.nan, math.nan))
+        return
+    deck = robot.spec.deck_height_m
+    rec.on_deck.append(world.fleet.on_ground & (np.abs(world.fleet.pos[:, 2] - deck) < 1e-3))
+    rec.platform_truth.append(robot.pose())
+
+
 def _record(rec: _Recorder, t_s: float, truth: FloatArray, result: FrameResult) -> None:
     nan3 = np.full(3, np.nan)
+    platform = result.platform
+    rec.platform_est.append(nan3 if platform is None else platform.position_m)
+    rec.platform_sigma.append(math.nan if platform is None else platform.sigma_m)
+    seen = result.platform_observed_m
+    rec.platform_obs.append(nan3 if seen is None else seen)
     rec.t.append(t_s)
     rec.truth.append(truth)
     rec.observations.append(result.observations_m)

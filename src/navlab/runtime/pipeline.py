@@ -29,10 +29,13 @@ from navlab.estimate import (
     DroneEstimator,
     DroneState,
     NearestIdentifier,
+    PlatformState,
+    PlatformTracker,
     TrackAssociator,
     TrackStatus,
     bearing_sigma_rad,
     camera_measurement,
+    locate_on_plane,
     measurement_covariances,
     predict_positions,
 )
@@ -79,6 +82,10 @@ COMMAND_RETRIES = 10
 RESEED_AFTER = 5
 """Consecutive observations given to a drone by the tracker and rejected by its filter
 after which the filter restarts at the observation."""
+
+DRONE_CLAIM_M = 0.15
+"""A marker located this close to a drone's predicted position is that drone's, never the
+landing platform's, m."""
 
 #: Stages timed on every frame (wall clock), in pipeline order.
 COMPUTE_STAGES = ("detect", "identify", "estimate", "control", "encode")
@@ -135,6 +142,10 @@ class FrameResult:
         another identity method can be replayed on.
     ambiguous : int
         Observations given to no drone because two tracks could explain them.
+    platform : PlatformState or None
+        The landing platform's estimate at ``t_s`` (None: no platform, or not seen yet).
+    platform_observed_m : ndarray of shape (3,) or None
+        Its marker as located in this frame on the deck's plane, m (None: not seen).
     """
 
     seq: int
@@ -144,6 +155,8 @@ class FrameResult:
     timing_s: dict[str, float]
     observations_m: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
     ambiguous: int = 0
+    platform: PlatformState | None = None
+    platform_observed_m: FloatArray | None = None
 
 
 class Pipeline:
@@ -180,6 +193,8 @@ class Pipeline:
         self._world_R_camera = cam.world_T_camera[:3, :3].copy()
         self._bearing_sigma = bearing_sigma_rad(cam.fx, config.center_sigma_px)
         self.tracks = TrackAssociator(config.n, config.tracker, marker_ids=config.marker_ids)
+        self.platform = None if config.platform is None else PlatformTracker(config.platform)
+        self._camera_position = cam.world_T_camera[:3, 3].copy()
         self.nearest = (
             NearestIdentifier(config.starts_m) if config.tracker.method == "nearest" else None
         )
@@ -298,17 +313,22 @@ class Pipeline:
         observations = self.localizer.locate_all(detections)
         t1 = time.perf_counter()
 
-        observed = (
+        every = (
             np.array([o.position_world_m for o in observations])
             if observations
             else np.zeros((0, 3))
         )
+        platform, platform_seen, k_platform = self._track_platform(t_s, observations)
+        if k_platform is not None:
+            observations = [o for k, o in enumerate(observations) if k != k_platform]
+        observed = np.delete(every, k_platform, axis=0) if k_platform is not None else every
         chosen, status, ambiguous = self._identify(t_s, observations, observed, telemetry)
         t2 = time.perf_counter()
 
         states: list[DroneState] = []
         control_states: list[DroneState] = []
         observed_m: list[FloatArray | None] = []
+        age = 0.0 if now_s is None else max(now - t_s - cfg.capture_latency_s, 0.0)
         for i, est in enumerate(self.estimators):
             tel = telemetry[i] if i < len(telemetry) else None
             if tel is not None and tel.altitude is not None and cfg.estimator.use_altitude:
@@ -330,7 +350,7 @@ class Pipeline:
                 observed_m.append(None)
                 self._rejected[i] = 0  # only consecutive rejections restart the filter
             states.append(est.state())
-            control_states.append(est.predicted(t_s + self._act_delay_s[i]))
+            control_states.append(est.predicted(t_s + self._act_delay_s[i] + age))
         t3 = time.perf_counter()
 
         drones: list[DroneFrame] = []
@@ -346,6 +366,8 @@ class Pipeline:
                 control_state=control_states[i],
                 tel=tel,
                 away_m=away[i],
+                platform=platform,
+                lead_s=self._act_delay_s[i] + age,
             )
             commands.append(command)
             drones.append(
@@ -371,9 +393,68 @@ class Pipeline:
             "control": t4 - t3,
             "encode": t5 - t4,
         }
-        return FrameResult(seq, t_s, tuple(drones), len(detections), timing, observed, ambiguous)
+        return FrameResult(
+            seq,
+            t_s,
+            tuple(drones),
+            len(detections),
+            timing,
+            every,
+            ambiguous,
+            platform,
+            platform_seen,
+        )
 
     # -- internals ---------------------------------------------------------------------
+    def _track_platform(
+        self, t_s: float, observations: Sequence[MarkerObservation]
+    ) -> tuple[PlatformState | None, FloatArray | None, int | None]:
+        """Pick the platform's marker out of the frame and update its track.
+
+        Every located marker is put on the deck's plane (its bearing meets the plane);
+        the diameter it would have there tells the platform's marker (of its own size)
+        from the drones'. Returns the estimate at ``t_s``, the marker's position on the
+        plane (None: not seen) and its index among ``observations``.
+        """
+        tracker = self.platform
+        if tracker is None:
+            return None, None, None
+        pc = tracker.config
+        cam = self.config.camera
+        candidates: list[tuple[FloatArray, float, FloatArray]] = []
+        index: list[int] = []
+        for k, o in enumerate(observations):
+            bearing = self._world_R_camera @ o.bearing_cam
+            hit = locate_on_plane(self._camera_position, bearing, pc.marker_height_m)
+            if hit is None or o.range_m <= 0.0:
+                continue
+            point, dist = hit
+            diameter = self.config.marker_outer_m * dist / o.range_m
+            # the bearing's error on the plane, stretched along the ray's slant
+            sigma = max(dist * self.config.center_sigma_px / cam.fx, 0.001)
+            slant = 1.0 / max(abs(float(bearing[2])), 0.2)
+            cov = np.diag([sigma * slant, sigma * slant]) ** 2
+            candidates.append((point[:2], diameter, cov))
+            index.append(k)
+        # a marker a drone's track explains is that drone's, whatever its size says
+        drones = predict_positions(self.estimators, t_s)[0] if self.estimators else None
+        if drones is not None and candidates:
+            keep = [
+                j
+                for j, k in enumerate(index)
+                if float(np.min(np.linalg.norm(drones - observations[k].position_world_m, axis=1)))
+                > DRONE_CLAIM_M
+            ]
+            candidates = [candidates[j] for j in keep]
+            index = [index[j] for j in keep]
+        pick = tracker.claim(t_s, candidates)
+        if pick is None:
+            return tracker.predict(t_s), None, None
+        xy, _, cov = candidates[pick]
+        tracker.update(t_s, xy, cov)
+        seen = np.array([xy[0], xy[1], pc.marker_height_m])
+        return tracker.predicted(t_s), seen, index[pick]
+
     def _identify(
         self,
         t_s: float,
@@ -532,6 +613,8 @@ class Pipeline:
         control_state: DroneState,
         tel: Telemetry | None,
         away_m: FloatArray | None = None,
+        platform: PlatformState | None = None,
+        lead_s: float | None = None,
     ) -> tuple[DroneCommand, MissionOutput | None]:
         cfg = self.config
         controller = self.controllers[i]
@@ -584,6 +667,9 @@ class Pipeline:
             battery_v=battery,
             link_ok=link_ok,
             link_latency_s=self._link_latency_s[i],
+            platform=platform,
+            velocity_m_s=state.velocity_m_s,
+            lead_s=self._act_delay_s[i] if lead_s is None else lead_s,
         )
         action = out.action
         phase = out.phase
@@ -616,7 +702,7 @@ class Pipeline:
             if ffv is not None and target is not None:
                 # the controller sees the state predicted to the moment its command acts:
                 # lead a moving setpoint by the same horizon
-                target = target + ffv * self._act_delay_s[i]
+                target = target + ffv * (self._act_delay_s[i] if lead_s is None else lead_s)
             if away_m is not None and action == Action.CONTROL:
                 target, ffv = away_m, None
             assert target is not None
@@ -631,7 +717,7 @@ class Pipeline:
             if hold_xy:
                 rc = rc.with_sticks(throttle=controller.neutral().throttle)
             self._controlling[i] = True
-        elif action == Action.IDLE:
+        elif action in (Action.IDLE, Action.CUT):
             rc = RcCommand.disarmed(heading=cfg.heading)
             self._controlling[i] = False
         else:
@@ -639,7 +725,7 @@ class Pipeline:
             self._controlling[i] = False
         if action == Action.TAKEOFF:
             self._takeoff_sent_t[i] = now
-        if action == Action.LAND:
+        if action == Action.LAND or (action == Action.CUT and self._last_action[i] != Action.CUT):
             self._land_sent_t[i] = now
         if action in (Action.TAKEOFF, Action.LAND) and resend is None:
             self._retries[i] = 0

@@ -15,10 +15,12 @@ import itertools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
+from navlab.lines import ClosedPath
 from navlab.sim.backend import DroneReadout
 from navlab.sim.fleet import Fleet
 from navlab.sim.params import SimParams
@@ -36,6 +38,7 @@ from navlab.sim.scene import (
 __all__ = [
     "REFERENCE_MARKER_ID0",
     "ROBOT_MARKER_ID",
+    "ROBOT_MARKER_LIFT_M",
     "ClosedPath",
     "GroundRobot",
     "HoopSpec",
@@ -43,6 +46,7 @@ __all__ = [
     "ObstacleSpec",
     "ReferenceMarkerSpec",
     "RobotSpec",
+    "SpeedProfile",
     "World",
     "WorldSpec",
 ]
@@ -50,6 +54,8 @@ __all__ = [
 
 ROBOT_MARKER_ID = 100
 """Marker id of the ground robot's deck marker in scenes and render truth."""
+ROBOT_MARKER_LIFT_M = 0.001
+"""Height of the robot's marker above its deck (the print's thickness), m."""
 REFERENCE_MARKER_ID0 = 200
 """Marker id of the first floor reference marker."""
 
@@ -59,6 +65,10 @@ def _deck_texture() -> NDArray[np.uint8]:
     tex = np.full((64, 64), 150, np.uint8)
     tex[:4, :] = tex[-4:, :] = tex[:, :4] = tex[:, -4:] = 60
     return tex
+
+
+_BODY_TEXTURE = np.full((8, 8), 70, np.uint8)
+"""A drone's frame and props from above: uniform dark grey."""
 
 
 def _disc_texture() -> NDArray[np.uint8]:
@@ -80,63 +90,85 @@ class MarkerSpec:
 
 
 @dataclass(frozen=True, slots=True)
-class ClosedPath:
-    """A closed line printed on the floor, as a polyline in the world xy plane.
+class SpeedProfile:
+    """How fast a ground robot drives along its line over time.
 
     Attributes
     ----------
-    points_m : tuple of (x, y)
-        Vertices, m; the last connects back to the first.
+    kind : {"constant", "varying", "stop_and_go"}
+        ``constant``: ``speed_m_s`` throughout; ``varying``: a sinusoid between
+        ``min_m_s`` and ``max_m_s`` with period ``period_s`` starting at phase
+        ``phase_rad``; ``stop_and_go``: ``speed_m_s`` for ``period_s − stop_s``, then
+        stopped for ``stop_s``, each change of speed eased over ``ramp_s``.
+    speed_m_s : float
+        Cruising speed, m/s.
+    min_m_s, max_m_s : float
+        Bounds of a ``varying`` speed, m/s.
+    period_s : float
+        Period of the variation or of one drive-and-stop cycle, s.
+    stop_s : float
+        Time stopped per cycle (``stop_and_go``), s.
+    ramp_s : float
+        Time to speed up or slow down (``stop_and_go``), s.
+    phase_rad : float
+        Phase of the ``varying`` sinusoid at t = 0, rad.
     """
 
-    points_m: tuple[tuple[float, float], ...]
+    kind: Literal["constant", "varying", "stop_and_go"] = "constant"
+    speed_m_s: float = 0.1
+    min_m_s: float = 0.1
+    max_m_s: float = 0.3
+    period_s: float = 10.0
+    stop_s: float = 2.0
+    ramp_s: float = 0.5
+    phase_rad: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("constant", "varying", "stop_and_go"):
+            raise ValueError(f"kind must be constant, varying or stop_and_go, got {self.kind!r}")
+        if min(self.speed_m_s, self.min_m_s) < 0.0 or self.max_m_s < self.min_m_s:
+            raise ValueError("speeds must be >= 0 with min_m_s <= max_m_s")
+        if self.period_s <= 0.0 or self.ramp_s < 0.0 or not 0.0 <= self.stop_s < self.period_s:
+            raise ValueError("need period_s > 0, ramp_s >= 0 and 0 <= stop_s < period_s")
 
     @classmethod
-    def circle(
-        cls, radius_m: float, centre: tuple[float, float] = (0.0, 0.0), n: int = 180
-    ) -> ClosedPath:
-        """A circle of ``radius_m`` around ``centre`` (counter-clockwise)."""
-        a = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
-        pts = np.column_stack((centre[0] + radius_m * np.cos(a), centre[1] + radius_m * np.sin(a)))
-        return cls(tuple((float(x), float(y)) for x, y in pts))
-
-    @classmethod
-    def rounded_rectangle(
-        cls, width_m: float, height_m: float, radius_m: float, n_arc: int = 24
-    ) -> ClosedPath:
-        """A rounded rectangle centred on the origin (a typical printed track)."""
-        hx, hy, r = width_m / 2 - radius_m, height_m / 2 - radius_m, radius_m
-        pts: list[tuple[float, float]] = []
-        for cx, cy, a0 in (
-            (hx, hy, 0.0),
-            (-hx, hy, 0.5 * np.pi),
-            (-hx, -hy, np.pi),
-            (hx, -hy, 1.5 * np.pi),
-        ):
-            for a in np.linspace(a0, a0 + 0.5 * np.pi, n_arc):
-                pts.append((float(cx + r * np.cos(a)), float(cy + r * np.sin(a))))
-        return cls(tuple(pts))
-
-    def _arrays(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        pts = np.asarray(self.points_m, dtype=np.float64)
-        seg = np.diff(np.vstack((pts, pts[:1])), axis=0)
-        cum = np.concatenate(([0.0], np.cumsum(np.hypot(seg[:, 0], seg[:, 1]))))
-        return pts, cum
+    def constant(cls, speed_m_s: float) -> SpeedProfile:
+        """``speed_m_s`` throughout."""
+        return cls("constant", speed_m_s=speed_m_s)
 
     @property
-    def length_m(self) -> float:
-        """Total length, m."""
-        return float(self._arrays()[1][-1])
+    def max_speed_m_s(self) -> float:
+        """The fastest the robot ever drives, m/s."""
+        return self.max_m_s if self.kind == "varying" else self.speed_m_s
 
-    def pose_at(self, s_m: float) -> tuple[float, float, float]:
-        """Position (x, y) and heading (rad) at arc length ``s_m`` (wraps around)."""
-        pts, cum = self._arrays()
-        s = s_m % cum[-1]
-        k = int(np.searchsorted(cum, s, side="right") - 1)
-        a, b = pts[k], pts[(k + 1) % len(pts)]
-        f = (s - cum[k]) / max(cum[k + 1] - cum[k], 1e-12)
-        p = a + f * (b - a)
-        return float(p[0]), float(p[1]), float(math.atan2(b[1] - a[1], b[0] - a[0]))
+    @property
+    def mean_speed_m_s(self) -> float:
+        """Average speed over a period, m/s."""
+        if self.kind == "varying":
+            return 0.5 * (self.min_m_s + self.max_m_s)
+        if self.kind == "stop_and_go":
+            return self.speed_m_s * (self.period_s - self.stop_s - self.ramp_s) / self.period_s
+        return self.speed_m_s
+
+    def speed_at(self, t_s: float) -> float:
+        """Speed along the line at time ``t_s``, m/s."""
+        if self.kind == "varying":
+            mid = 0.5 * (self.min_m_s + self.max_m_s)
+            amp = 0.5 * (self.max_m_s - self.min_m_s)
+            return mid + amp * math.sin(2.0 * math.pi * t_s / self.period_s + self.phase_rad)
+        if self.kind == "stop_and_go":
+            tau = t_s % self.period_s
+            drive = self.period_s - self.stop_s
+            if tau >= drive:
+                return 0.0
+            ramp = min(self.ramp_s, 0.5 * drive)
+            if ramp <= 0.0:
+                return self.speed_m_s
+            up = min(tau / ramp, 1.0)
+            down = min((drive - tau) / ramp, 1.0)
+            u = min(up, down)
+            return self.speed_m_s * u * u * (3.0 - 2.0 * u)
+        return self.speed_m_s
 
 
 @dataclass(frozen=True, slots=True)
@@ -146,24 +178,29 @@ class RobotSpec:
     Attributes
     ----------
     path : ClosedPath
-    speed_m_s : float
-        Speed along the line, m/s.
+    speed : SpeedProfile
+        Speed along the line over time.
     deck_size_m : tuple of float
         Deck length and width, m.
     deck_height_m : float
         Deck height above the floor, m.
     marker : MarkerSpec
-        The robot's own marker, centred on the deck.
+        The robot's own marker, on the deck's centre line.
     start_s_m : float
         Start position along the line, m.
+    marker_offset_m : float
+        Where the marker sits ahead of the deck's centre along the robot's heading, m
+        (negative: behind; 0: on the centre, as in the paper). The deck's centre, the
+        landing spot, is what follows the line.
     """
 
     path: ClosedPath = field(default_factory=lambda: ClosedPath.circle(0.8))
-    speed_m_s: float = 0.1
+    speed: SpeedProfile = field(default_factory=SpeedProfile)
     deck_size_m: tuple[float, float] = (0.30, 0.25)
     deck_height_m: float = 0.12
     marker: MarkerSpec = field(default_factory=lambda: MarkerSpec(0.122, 0.050))
     start_s_m: float = 0.0
+    marker_offset_m: float = 0.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -223,6 +260,10 @@ class WorldSpec:
         Start headings (default: all facing world +x).
     drone_marker : MarkerSpec
         The marker every drone carries.
+    drone_body_m : float or None
+        Side of the square body drawn under each drone's marker (frame and props seen
+        from above, dark grey), m: it hides what lies below, like the ground robot's
+        marker under a drone about to land on it. None: only the marker is drawn.
     robot : RobotSpec or None
     hoops, obstacles, reference_markers : tuples
     """
@@ -230,6 +271,7 @@ class WorldSpec:
     drone_starts_m: tuple[tuple[float, float, float], ...] = ((0.0, 0.0, 0.0),)
     drone_headings_rad: tuple[float, ...] | None = None
     drone_marker: MarkerSpec = field(default_factory=MarkerSpec)
+    drone_body_m: float | None = None
     robot: RobotSpec | None = None
     hoops: tuple[HoopSpec, ...] = ()
     obstacles: tuple[ObstacleSpec, ...] = ()
@@ -237,24 +279,37 @@ class WorldSpec:
 
 
 class GroundRobot:
-    """A robot moving at constant speed along its closed line."""
+    """A robot following its closed line with its speed profile (it is not commanded).
+
+    ``s_m`` is the distance driven since the start (from ``start_s_m``), ``t_s`` the
+    time since the start.
+    """
 
     def __init__(self, spec: RobotSpec) -> None:
         self.spec = spec
+        self.line = spec.path.geometry()
         self.s_m = spec.start_s_m
+        self.t_s = 0.0
+
+    @property
+    def speed_m_s(self) -> float:
+        """Current speed along the line, m/s."""
+        return self.spec.speed.speed_at(self.t_s)
 
     def pose(self) -> tuple[float, float, float]:
         """Current (x, y, heading) on the line, m and rad."""
-        return self.spec.path.pose_at(self.s_m)
+        return self.line.pose(self.s_m)
 
     def velocity(self) -> tuple[float, float]:
         """Current velocity (vx, vy), m/s."""
         _, _, yaw = self.pose()
-        return self.spec.speed_m_s * math.cos(yaw), self.spec.speed_m_s * math.sin(yaw)
+        v = self.speed_m_s
+        return v * math.cos(yaw), v * math.sin(yaw)
 
     def advance(self, dt_s: float) -> None:
-        """Move along the line by ``speed × dt``."""
-        self.s_m += self.spec.speed_m_s * dt_s
+        """Drive for ``dt_s`` seconds (midpoint rule on the speed profile)."""
+        self.s_m += self.spec.speed.speed_at(self.t_s + 0.5 * dt_s) * dt_s
+        self.t_s += dt_s
 
     def deck_row(self) -> list[float]:
         """The deck as a fleet surface row: x, y, vx, vy, yaw, half_x, half_y, z."""
@@ -385,6 +440,19 @@ class World:
             for i in range(self.n)
         ]
         patches: list[TexturedPatch] = []
+        if spec.drone_body_m is not None:
+            below = self.fleet.pos + 0.5 * self.params.marker_height_m * rot[:, :, 2]
+            patches.extend(
+                TexturedPatch(
+                    texture=_BODY_TEXTURE,
+                    centre_m=below[i],
+                    size_m=(spec.drone_body_m, spec.drone_body_m),
+                    world_R_patch=rot[i],
+                    velocity_m_s=vel[i],
+                    name="drone body",
+                )
+                for i in range(self.n)
+            )
         if self.robot is not None:
             x, y, yaw = self.robot.pose()
             vx, vy = self.robot.velocity()
@@ -403,7 +471,13 @@ class World:
             markers.append(
                 DiscMarker(
                     id=ROBOT_MARKER_ID,
-                    position_m=np.array([x, y, r.deck_height_m + 0.001]),
+                    position_m=np.array(
+                        [
+                            x + r.marker_offset_m * math.cos(yaw),
+                            y + r.marker_offset_m * math.sin(yaw),
+                            r.deck_height_m + ROBOT_MARKER_LIFT_M,
+                        ]
+                    ),
                     world_R_marker=up,
                     outer_m=r.marker.outer_m,
                     inner_m=r.marker.inner_m,

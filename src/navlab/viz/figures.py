@@ -514,6 +514,102 @@ def figure_spec(fig: Figure) -> dict[str, Any]:
     return {"title": fig.get_suptitle(), "axes": panels}
 
 
+def landing_top_figure(
+    drone_xy_m: ArrayLike,
+    platform_xy_m: ArrayLike,
+    *,
+    estimate_xy_m: ArrayLike | None = None,
+    touchdown_xy_m: ArrayLike | None = None,
+    title: str = "Landing on the moving robot: top view",
+) -> Figure:
+    """Top view of the drone's and the platform's paths (the paper's Fig. 10 style).
+
+    Parameters
+    ----------
+    drone_xy_m : array_like of shape (T, 2)
+        The drone's true path, m.
+    platform_xy_m : array_like of shape (T, 2)
+        The deck centre's true path, m.
+    estimate_xy_m : array_like of shape (T, 2), optional
+        The loop's estimate of the platform (NaN where none), m.
+    touchdown_xy_m : array_like of shape (2,), optional
+        Where the drone came to rest, m.
+    title : str
+    """
+    d = np.asarray(drone_xy_m, dtype=np.float64).reshape(-1, 2)
+    p = np.asarray(platform_xy_m, dtype=np.float64).reshape(-1, 2)
+    fig = Figure(figsize=(7.5, 6.5), layout="constrained")
+    ax = fig.subplots()
+    ax.plot(p[:, 0], p[:, 1], color="C1", linewidth=2.0, alpha=0.6, label="robot (truth)")
+    if estimate_xy_m is not None:
+        e = np.asarray(estimate_xy_m, dtype=np.float64).reshape(-1, 2)
+        ax.plot(
+            e[:, 0], e[:, 1], color="C3", linewidth=0.8, linestyle="--", label="robot (estimate)"
+        )
+    ax.plot(d[:, 0], d[:, 1], color="C0", linewidth=1.0, label="drone (truth)")
+    if len(d):
+        ax.plot(*d[0], marker="o", color="C0", linestyle="none", label="drone start")
+    if touchdown_xy_m is not None:
+        ax.plot(*np.asarray(touchdown_xy_m), marker="x", markersize=10, color="black",
+                linestyle="none", label="touchdown")  # fmt: skip
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.grid(True, alpha=0.3)
+    _legend(ax)
+    fig.suptitle(title)
+    return fig
+
+
+def landing_profile_figure(
+    t_s: ArrayLike,
+    height_m: ArrayLike,
+    error_m: ArrayLike,
+    *,
+    seen: ArrayLike | None = None,
+    touchdown_s: float | None = None,
+    title: str = "Landing on the moving robot: height and horizontal error",
+) -> Figure:
+    """Height above the deck and horizontal error to the deck centre against time.
+
+    Parameters
+    ----------
+    t_s : array_like of shape (T,)
+        Frame times, s.
+    height_m : array_like of shape (T,)
+        The drone's feet above the deck (truth), m.
+    error_m : array_like of shape (T,)
+        Horizontal distance drone − deck centre (truth), m.
+    seen : array_like of shape (T,), bool, optional
+        Frames where the camera found the robot's marker (the rest: hidden by the drone).
+    touchdown_s : float, optional
+        Time of the touchdown, s.
+    title : str
+    """
+    t = np.asarray(t_s, dtype=np.float64)
+    fig = Figure(figsize=(10.0, 6.0), layout="constrained")
+    ax_h, ax_e = fig.subplots(2, 1, sharex=True)
+    ax_h.plot(t, 100.0 * np.asarray(height_m), color="C0", linewidth=1.0)
+    ax_h.set_ylabel("height above deck (cm)")
+    ax_e.plot(t, 100.0 * np.asarray(error_m), color="C2", linewidth=1.0)
+    ax_e.set_ylabel("horizontal error (cm)")
+    ax_e.set_xlabel("time (s)")
+    if seen is not None:
+        hidden = ~np.asarray(seen, dtype=bool)
+        for ax in (ax_h, ax_e):
+            lo, hi = ax.get_ylim()
+            ax.fill_between(t, lo, hi, where=hidden, color="grey", alpha=0.2, step="mid",
+                            label="robot's marker hidden")  # fmt: skip
+            ax.set_ylim(lo, hi)
+    for ax in (ax_h, ax_e):
+        if touchdown_s is not None:
+            ax.axvline(touchdown_s, color="black", linewidth=0.8, label="touchdown")
+        ax.grid(True, alpha=0.3)
+        _legend(ax)
+    fig.suptitle(title)
+    return fig
+
+
 def save_figure(fig: Figure, path: str | os.PathLike[str], *, dpi: int = 110) -> Path:
     """Write ``fig`` to ``path`` (format from the suffix) atomically; returns the path."""
     target = Path(path)

@@ -1,0 +1,304 @@
+"""Landing on a moving platform: follow, descend on a glide cone, touch down, or abort.
+
+:class:`LandingGuide` turns the drone's estimate and the platform's estimate
+(:class:`~navlab.estimate.platform.PlatformState`) into a moving setpoint, frame by frame:
+
+``follow``
+    Hold ``follow_height_m`` above the deck, over its centre; the setpoint moves with
+    the platform's estimated velocity (the runtime feeds that velocity forward and
+    leads the setpoint by the loop's latency). Once the horizontal error has stayed
+    within ``align_tolerance_m`` for ``settle_s``, descend.
+``descend``
+    The height setpoint comes down at ``descent_speed_m_s`` as long as the drone is
+    inside the glide cone: horizontal error ≤ ``touchdown_tolerance_m`` +
+    ``cone_slope`` × height above the deck. Outside it the setpoint stops coming
+    down; outside it for ``abort_after_s``, or with the platform's prediction worse
+    than ``max_sigma_m`` (its marker hidden too long), the attempt is aborted.
+``flare``
+    At ``flare_height_m`` above the deck: the moment the error is within
+    ``touchdown_tolerance_m`` the guide asks for the touchdown (``CUT``: the motors
+    stop and the drone drops onto the deck; or the firmware's ``LAND``).
+``climb``
+    After an abort: back up to ``follow_height_m`` over the platform, then follow
+    again; after ``retries`` aborts the guide gives up and the mission lands at its
+    waypoint instead.
+
+Why the motors are cut rather than the firmware's land command: MagisV2's LAND
+(``command/command.cpp``) descends at (1200 − 1500)/4 = −75 cm/s, ignores every
+SET_COMMAND while it runs (no abort), and disarms only once the descent has stopped
+*and* at least 2 s have passed, so the drone would sit armed and skidding on a moving
+deck for two seconds. Dropping the ARM box (AUX4 below 1300) disarms at once
+(``processRcStickPositions``: ``disarm_kill_switch``) from a few centimetres up, where
+a nano drone lands unhurt. Both are available (``touchdown``).
+
+Units: m, s; heights are of the drone's marker above the deck's plane minus
+``marker_height_m`` (the marker's height above the drone's feet).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import StrEnum
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from navlab.estimate.platform import PlatformState
+
+__all__ = ["LandingGuide", "LandingSpec", "LandingStage", "LandingStep"]
+
+FloatArray = NDArray[np.float64]
+
+
+MAX_TOUCHDOWN_SPEED_M_S = 0.15
+"""Drone's speed relative to the deck above which no touchdown is made, m/s."""
+
+
+class LandingStage(StrEnum):
+    """Where a landing attempt is."""
+
+    SEARCH = "search"
+    """The platform has not been seen yet: hold the waypoint."""
+    FOLLOW = "follow"
+    CLIMB = "climb"
+    DESCEND = "descend"
+    FLARE = "flare"
+    TOUCHDOWN = "touchdown"
+    """Touchdown asked; the mission waits for the drone to report it disarmed."""
+    GIVE_UP = "give_up"
+    """Too many aborts: the mission lands at its waypoint."""
+
+
+@dataclass(frozen=True, slots=True)
+class LandingSpec:
+    """How to land on the platform.
+
+    Attributes
+    ----------
+    follow_height_m : float
+        Height above the deck while following, m.
+    align_tolerance_m : float
+        Horizontal error below which the descent may start, m.
+    settle_s : float
+        How long the error must stay below ``align_tolerance_m`` first, s.
+    descent_speed_m_s : float
+        Speed of the height setpoint coming down, m/s.
+    cone_slope : float
+        Glide cone: allowed horizontal error grows by this much per metre of height.
+    flare_height_m : float
+        Height above the deck where the touchdown is made, m.
+    touchdown_tolerance_m : float
+        Horizontal error (estimated) within which the touchdown is made, m.
+    touchdown : {"cut", "land"}
+        ``cut``: disarm (AUX4 low) at the flare height; ``land``: the firmware's land
+        command (see the module notes).
+    abort_after_s : float
+        Outside the glide cone (or unable to touch down at the flare height) this
+        long aborts the attempt, s.
+    max_sigma_m : float
+        The platform's position 1σ above which the attempt is aborted, m.
+    retries : int
+        Aborted attempts allowed before giving up.
+    marker_height_m : float
+        The drone's marker above its feet, m.
+    search_timeout_s : float
+        Give up when the platform was not seen within this time, s.
+    """
+
+    follow_height_m: float = 0.4
+    align_tolerance_m: float = 0.04
+    settle_s: float = 0.5
+    descent_speed_m_s: float = 0.5
+    cone_slope: float = 0.3
+    flare_height_m: float = 0.04
+    touchdown_tolerance_m: float = 0.012
+    touchdown: Literal["cut", "land"] = "cut"
+    abort_after_s: float = 1.5
+    max_sigma_m: float = 0.05
+    retries: int = 3
+    marker_height_m: float = 0.02
+    search_timeout_s: float = 20.0
+
+    def __post_init__(self) -> None:
+        for name in (
+            "follow_height_m",
+            "align_tolerance_m",
+            "descent_speed_m_s",
+            "flare_height_m",
+            "touchdown_tolerance_m",
+            "abort_after_s",
+            "max_sigma_m",
+            "search_timeout_s",
+        ):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f"{name} must be > 0, got {value}")
+        if self.flare_height_m >= self.follow_height_m:
+            raise ValueError("flare_height_m must be below follow_height_m")
+        if self.cone_slope < 0.0 or self.settle_s < 0.0 or self.retries < 0:
+            raise ValueError("cone_slope, settle_s and retries must be >= 0")
+        if self.touchdown not in ("cut", "land"):
+            raise ValueError(f"touchdown must be 'cut' or 'land', got {self.touchdown!r}")
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class LandingStep:
+    """What the guide asks for on one update.
+
+    Attributes
+    ----------
+    stage : LandingStage
+    setpoint_m, velocity_m_s : ndarray of shape (3,) or None
+        Moving setpoint and its velocity (None in ``SEARCH``/``GIVE_UP``/``TOUCHDOWN``).
+    touchdown : bool
+        Make the touchdown now (once).
+    events : tuple of (kind, detail)
+        ``descend``, ``abort`` (with the reason), ``touchdown``, ``give_up``.
+    error_m : float or None
+        Horizontal error drone − platform, m.
+    """
+
+    stage: LandingStage
+    setpoint_m: FloatArray | None
+    velocity_m_s: FloatArray | None
+    touchdown: bool = False
+    events: tuple[tuple[str, str], ...] = ()
+    error_m: float | None = None
+
+
+class LandingGuide:
+    """The landing's state machine for one drone (see the module notes).
+
+    Parameters
+    ----------
+    spec : LandingSpec
+    """
+
+    def __init__(self, spec: LandingSpec) -> None:
+        self.spec = spec
+        self.stage = LandingStage.SEARCH
+        self.aborts = 0
+        self._t0: float | None = None
+        self._last_t: float | None = None
+        self._aligned_since: float | None = None
+        self._outside_since: float | None = None
+        self._h_cmd = spec.follow_height_m
+
+    def update(
+        self,
+        t_s: float,
+        position_m: FloatArray | None,
+        platform: PlatformState | None,
+        *,
+        velocity_m_s: FloatArray | None = None,
+        lead_s: float = 0.0,
+    ) -> LandingStep:
+        """One frame: the drone's and the platform's estimates at ``t_s``.
+
+        ``velocity_m_s`` (the drone's, m/s) and ``lead_s`` (from the frame's capture to
+        the moment a command acts, s) let the touchdown be judged where the drone will
+        meet the deck: the relative position is carried forward over the lead and the
+        fall from the flare height.
+        """
+        spec = self.spec
+        if self._t0 is None:
+            self._t0 = t_s
+        dt = 0.0 if self._last_t is None else max(t_s - self._last_t, 0.0)
+        self._last_t = t_s
+        if self.stage in (LandingStage.TOUCHDOWN, LandingStage.GIVE_UP):
+            return LandingStep(self.stage, None, None)
+        if platform is None or position_m is None:
+            if t_s - self._t0 >= spec.search_timeout_s and platform is None:
+                return self._give_up(f"platform not seen within {spec.search_timeout_s:.0f} s")
+            return LandingStep(self.stage, None, None)
+        if self.stage is LandingStage.SEARCH:
+            self.stage = LandingStage.FOLLOW
+        deck = platform.position_m
+        height = float(position_m[2]) - spec.marker_height_m - float(deck[2])
+        error = float(np.hypot(*(position_m[:2] - deck[:2])))
+        events: list[tuple[str, str]] = []
+        vz = 0.0
+        if self.stage is LandingStage.FOLLOW:
+            self._h_cmd = spec.follow_height_m
+            if error <= spec.align_tolerance_m and platform.sigma_m <= spec.max_sigma_m:
+                if self._aligned_since is None:
+                    self._aligned_since = t_s
+                if t_s - self._aligned_since >= spec.settle_s:
+                    self.stage = LandingStage.DESCEND
+                    self._outside_since = None
+                    events.append(("descend", f"aligned within {error * 100:.1f} cm"))
+            else:
+                self._aligned_since = None
+        elif self.stage is LandingStage.CLIMB:
+            self._h_cmd = spec.follow_height_m
+            if height >= spec.follow_height_m - 0.05:
+                self.stage = LandingStage.FOLLOW
+                self._aligned_since = None
+        elif self.stage in (LandingStage.DESCEND, LandingStage.FLARE):
+            cone = spec.touchdown_tolerance_m + spec.cone_slope * max(height, 0.0)
+            reason = None
+            if platform.sigma_m > spec.max_sigma_m:
+                reason = f"platform uncertain ({platform.sigma_m * 100:.1f} cm 1σ)"
+            if error > cone or (
+                self.stage is LandingStage.FLARE and error > spec.touchdown_tolerance_m
+            ):
+                if self._outside_since is None:
+                    self._outside_since = t_s
+                if t_s - self._outside_since >= spec.abort_after_s:
+                    reason = f"misaligned {error * 100:.1f} cm for {spec.abort_after_s:g} s"
+            else:
+                self._outside_since = None
+                if self.stage is LandingStage.DESCEND:
+                    self._h_cmd = max(
+                        self._h_cmd - spec.descent_speed_m_s * dt, spec.flare_height_m
+                    )
+                    vz = -spec.descent_speed_m_s if self._h_cmd > spec.flare_height_m else 0.0
+            if reason is not None:
+                return self._abort(t_s, reason, platform, error)
+            if self.stage is LandingStage.DESCEND and self._h_cmd <= spec.flare_height_m:
+                self.stage = LandingStage.FLARE
+            rel = position_m[:2] - deck[:2]
+            rel_v = (
+                np.zeros(2)
+                if velocity_m_s is None
+                else np.asarray(velocity_m_s)[:2] - platform.velocity_m_s[:2]
+            )
+            fall = lead_s + math.sqrt(2.0 * max(height, 0.0) / 9.81)
+            meet = float(np.hypot(*(rel + rel_v * fall)))
+            if (
+                self.stage is LandingStage.FLARE
+                and height <= spec.flare_height_m + 0.01
+                and error <= 2.0 * spec.touchdown_tolerance_m
+                and meet <= spec.touchdown_tolerance_m
+                and float(np.hypot(*rel_v)) <= MAX_TOUCHDOWN_SPEED_M_S
+            ):
+                self.stage = LandingStage.TOUCHDOWN
+                events.append(
+                    ("touchdown", f"{meet * 100:.1f} cm off at contact, {height * 100:.1f} cm up")
+                )
+                return LandingStep(self.stage, None, None, True, tuple(events), error)
+        setpoint = np.array([deck[0], deck[1], float(deck[2]) + spec.marker_height_m + self._h_cmd])
+        velocity = np.array([platform.velocity_m_s[0], platform.velocity_m_s[1], vz])
+        return LandingStep(self.stage, setpoint, velocity, False, tuple(events), error)
+
+    def _abort(self, t_s: float, reason: str, platform: PlatformState, error: float) -> LandingStep:
+        self.aborts += 1
+        if self.aborts > self.spec.retries:
+            return self._give_up(f"{reason}; {self.aborts} attempts failed")
+        self.stage = LandingStage.CLIMB
+        self._outside_since = None
+        self._aligned_since = None
+        self._h_cmd = self.spec.follow_height_m
+        deck = platform.position_m
+        setpoint = np.array(
+            [deck[0], deck[1], float(deck[2]) + self.spec.marker_height_m + self._h_cmd]
+        )
+        velocity = np.array([platform.velocity_m_s[0], platform.velocity_m_s[1], 0.0])
+        detail = f"{reason}: climbing back (retry {self.aborts}/{self.spec.retries})"
+        return LandingStep(self.stage, setpoint, velocity, False, (("abort", detail),), error)
+
+    def _give_up(self, reason: str) -> LandingStep:
+        self.stage = LandingStage.GIVE_UP
+        return LandingStep(self.stage, None, None, False, (("give_up", reason),))

@@ -1,0 +1,106 @@
+"""The landing guide: follow, descend in the cone, touch down; abort, retry, give up."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from navlab.estimate import PlatformState
+from navlab.missions import (
+    LandingGuide,
+    LandingSpec,
+    LandingStage,
+    LandingStep,
+    MissionSpec,
+    Waypoint,
+)
+
+DECK_Z = 0.121
+
+
+def _platform(t: float, x: float = 0.0, sigma: float = 0.002) -> PlatformState:
+    return PlatformState(
+        t_s=t,
+        position_m=np.array([x, 0.0, DECK_Z]),
+        velocity_m_s=np.array([0.2, 0.0, 0.0]),
+        covariance_m2=np.eye(2) * sigma**2,
+        since_seen_s=0.0,
+    )
+
+
+def _fly(
+    guide: LandingGuide, offset_m: float, seconds: float, sigma: float = 0.002
+) -> list[LandingStep]:
+    """A drone that follows its setpoint exactly, ``offset_m`` to the side of it."""
+    steps = []
+    z = DECK_Z + 0.02 + guide.spec.follow_height_m
+    for k in range(int(seconds * 30)):
+        t = k / 30
+        pos = np.array([0.2 * t, offset_m, z])
+        step = guide.update(
+            t, pos, _platform(t, 0.2 * t, sigma), velocity_m_s=np.array([0.2, 0.0, 0.0])
+        )
+        steps.append(step)
+        if step.touchdown or step.stage is LandingStage.GIVE_UP:
+            break
+        if step.setpoint_m is not None:
+            z = float(step.setpoint_m[2])
+    return steps
+
+
+def test_aligned_drone_descends_and_touches_down_once() -> None:
+    guide = LandingGuide(LandingSpec())
+    steps = _fly(guide, 0.005, 10.0)
+    kinds = [k for s in steps for k, _ in s.events]
+    assert kinds == ["descend", "touchdown"]
+    assert steps[-1].touchdown
+    # the setpoint leads with the platform's velocity and comes down at the descent speed
+    descending = [
+        s for s in steps if s.stage is LandingStage.DESCEND and s.velocity_m_s is not None
+    ]
+    first, second = descending[0].velocity_m_s, descending[1].velocity_m_s
+    assert first is not None
+    assert second is not None
+    assert first[0] == pytest.approx(0.2)
+    assert second[2] == pytest.approx(-0.5)
+
+
+def test_misaligned_drone_never_descends_below_its_cone_and_gives_up() -> None:
+    guide = LandingGuide(LandingSpec(retries=1, align_tolerance_m=0.05, settle_s=0.0))
+    steps = _fly(guide, 0.045, 30.0)
+    kinds = [k for s in steps for k, _ in s.events]
+    assert "touchdown" not in kinds
+    assert kinds.count("landing_abort") + kinds.count("abort") >= 1 or "give_up" in kinds
+    assert steps[-1].stage is LandingStage.GIVE_UP
+    lowest = min(s.setpoint_m[2] for s in steps if s.setpoint_m is not None)
+    # outside the cone at 4.5 cm off: 1.2 cm + 0.3 × h ≥ 4.5 cm needs h ≥ 11 cm
+    assert lowest - DECK_Z - 0.02 > 0.1
+
+
+def test_an_uncertain_platform_aborts_the_descent() -> None:
+    guide = LandingGuide(LandingSpec(max_sigma_m=0.01))
+    steps = _fly(guide, 0.0, 3.0, sigma=0.002)
+    assert guide.stage in (LandingStage.DESCEND, LandingStage.FLARE, LandingStage.TOUCHDOWN)
+    guide2 = LandingGuide(LandingSpec(max_sigma_m=0.01))
+    steps = _fly(guide2, 0.0, 3.0, sigma=0.02)  # never certain enough to start down
+    assert all(s.stage is LandingStage.FOLLOW for s in steps)
+
+
+def test_spec_is_validated() -> None:
+    with pytest.raises(ValueError, match="flare_height_m"):
+        LandingSpec(flare_height_m=0.5, follow_height_m=0.4)
+    with pytest.raises(ValueError, match="touchdown"):
+        LandingSpec(touchdown="drop")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="landing"):
+        MissionSpec("x", "hover", (Waypoint((0, 0, 1), hold_s=20.0),), landing=LandingSpec())
+
+
+def test_mission_file_round_trip(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    from navlab.missions import load_mission
+
+    spec = load_mission("examples/missions/landing.yaml")
+    assert spec.kind == "landing"
+    assert spec.landing is not None
+    assert spec.landing.touchdown == "cut"
+    again = MissionSpec.from_json(spec.to_json())
+    assert again == spec
