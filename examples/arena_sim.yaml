@@ -20,7 +20,6 @@ robot:
   path: {rectangle_m: [2.0, 1.4], corner_radius_m: 0.4}
   speed_m_s: 0.1
   deck_height_m: 0.12
-  marker: {outer_m: 0.122, inner_m: 0.050}
 hoops:
   - {centre_m: [1.0, -0.8, 1.0], yaw_deg: 30, aruco_id: 3}
 obstacles:

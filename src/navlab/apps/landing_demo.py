@@ -129,6 +129,9 @@ class LandingTrial:
         The drone crashed (tilt, collision) or struck the robot's side.
     rode_m : float
         How far the drone travelled on the deck after touchdown (it rides it), m.
+    deck_touches : int
+        Times the drone touched the deck before the touchdown (a descent that went
+        lower than its height estimate said, then climbed off again).
     """
 
     seed: int
@@ -141,6 +144,7 @@ class LandingTrial:
     aborts: int
     crashed: bool
     rode_m: float
+    deck_touches: int = 0
 
     def to_json(self) -> dict[str, Any]:
         """The trial's fields, rounded."""
@@ -157,6 +161,7 @@ class LandingTrial:
             "aborts": self.aborts,
             "crashed": self.crashed,
             "rode_m": round(self.rode_m, 3),
+            "deck_touches": self.deck_touches,
         }
 
 
@@ -184,6 +189,7 @@ class LandingDemoResult:
             "time_to_land_s": round(float(np.median(times)), 2) if times else None,
             "aborts": sum(r.aborts for r in runs),
             "crashes": sum(r.crashed for r in runs),
+            "deck_touches": sum(r.deck_touches for r in runs),
             "runs": [r.to_json() for r in runs],
             "figures": [str(p) for p in self.figures],
         }
@@ -208,7 +214,11 @@ def trial_outcome(
     aborts = sum(e.kind == "landing_abort" for e in events)
     err: float | None = None
     rode = 0.0
-    rest = np.nonzero(on_deck)[0]
+    after = log.t_s >= (math.inf if touch is None else touch)
+    rest = np.nonzero(on_deck & after)[0]
+    touches = int(np.sum(np.diff(on_deck[~after].astype(np.int8)) == 1)) + int(
+        bool(len(on_deck)) and bool(on_deck[0])
+    )
     if len(rest):
         k = int(rest[0])
         err = float(np.hypot(*(body[k, :2] - deck[k, :2])))
@@ -234,6 +244,7 @@ def trial_outcome(
         aborts=aborts,
         crashed=bool(log.crashed[0]) or strike,
         rode_m=rode,
+        deck_touches=touches,
     )
 
 
