@@ -81,3 +81,11 @@ def test_robot_defaults_take_the_drones_ratio() -> None:
     assert marker.inner_m / marker.outer_m == pytest.approx(
         arena.marker.inner_m / arena.marker.outer_m
     )
+
+
+def test_a_landing_mission_needs_a_robot() -> None:
+    r = CliRunner().invoke(
+        app, ["fly", "examples/sim.yaml", "--mission", "examples/missions/landing.yaml", "--sim"]
+    )
+    assert r.exit_code == 2, r.output
+    assert "needs a robot" in r.output

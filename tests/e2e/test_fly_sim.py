@@ -50,3 +50,22 @@ def test_fly_sim_hovers_twenty_seconds_over_tcp() -> None:
     # On a loaded machine the camera drops frames (counted), as a real one would; the loop
     # must still have run at a useful rate.
     assert result["frames"] > 20 * 20
+
+
+def test_fly_sim_lands_on_the_moving_robot_over_tcp() -> None:
+    """`navlab fly examples/landing.yaml --sim`: the same code lands on the moving virtual robot."""
+    proc = subprocess.run(
+        [sys.executable, "-m", "navlab", "fly", str(EXAMPLES / "landing.yaml"), "--sim", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=150,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stderr
+    result = json.loads(proc.stdout)
+    kinds = [e["kind"] for e in result["events"]]
+    assert "touchdown" in kinds, kinds
+    assert kinds.index("touchdown") > kinds.index("descend")
+    assert result["land_reason"] == ["landed on the platform"]
+    assert result["landed"] == [True]
+    assert result["completed"] == [True]

@@ -104,3 +104,38 @@ def test_mission_file_round_trip(tmp_path) -> None:  # type: ignore[no-untyped-d
     assert spec.landing.touchdown == "cut"
     again = MissionSpec.from_json(spec.to_json())
     assert again == spec
+
+
+def test_the_runner_streams_the_cut_until_the_drone_reports_it_disarmed() -> None:
+    from navlab.missions import Action, MissionRunner, Phase, SafetyConfig
+
+    spec = MissionSpec("land", "landing", (Waypoint((0.0, 0.0, 0.6), tolerance_m=0.1, hold_s=0.5),))
+    runner = MissionRunner(spec, SafetyConfig(), start_m=(0.0, 0.0, 0.0))
+    pos = np.array([0.0, 0.0, 0.02])
+    actions = []
+    landed = False
+    for k in range(30 * 30):
+        t = k / 30
+        deck = _platform(t, 0.2 * t)
+        out = runner.update(
+            t,
+            position_m=pos,
+            since_camera_s=0.0,
+            takeoff_done=k > 30,
+            landed=landed,
+            platform=deck,
+            velocity_m_s=np.array([0.2, 0.0, 0.0]) if runner.landing else np.zeros(3),
+        )
+        actions.append(out.action)
+        if out.setpoint_m is not None and out.action == Action.CONTROL:
+            pos = np.array(out.setpoint_m)  # a perfect follower
+        if actions.count(Action.CUT) >= 5:
+            landed = True
+        if runner.done:
+            break
+    assert runner.done
+    assert runner.completed
+    assert runner.land_reason == "landed on the platform"
+    first = actions.index(Action.CUT)
+    assert set(actions[first:-1]) == {Action.CUT}  # disarmed frames until confirmed
+    assert runner.phase is Phase.DONE

@@ -128,6 +128,15 @@ def _plan(
         expected = plan.duration_s + 8.0
         limit = min(seconds, missions[0].max_duration_s)
     else:
+        if spec.kind == "landing" and arena.robot is None:
+            raise InputError(
+                f"{mission}: a landing mission needs a robot to land on: {config} has no "
+                "robot: section (see examples/landing.yaml)"
+            )
+        if spec.kind == "landing" and len(starts) > 1:
+            raise InputError(
+                f"{mission}: one drone lands on the robot; {config} has {len(starts)} drones"
+            )
         missions = [spec.offset(s[0] - starts[0][0], s[1] - starts[0][1], 0.0) for s in starts]
         limit = min(seconds, spec.max_duration_s)
         expected = spec.expected_duration_s()
