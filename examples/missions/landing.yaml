@@ -10,9 +10,9 @@ landing:
   descent_speed_m_s: 0.5
   cone_slope: 0.3            # glide cone: allowed error grows 0.3 m per m of height
   flare_height_m: 0.04       # the touchdown is made from here
-  touchdown_tolerance_m: 0.012
+  touchdown_tolerance_m: 0.015
   touchdown: cut             # cut: AUX4 off (disarm at once); land: the firmware's land command
-  abort_after_s: 1.5
-  max_sigma_m: 0.05          # the robot's prediction worse than this → abort and climb
-  retries: 3
+  abort_after_s: 2.5
+  max_sigma_m: 0.08          # the robot's prediction worse than this → abort and climb
+  retries: 4
 max_duration_s: 90

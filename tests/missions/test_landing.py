@@ -73,8 +73,9 @@ def test_misaligned_drone_never_descends_below_its_cone_and_gives_up() -> None:
     assert kinds.count("landing_abort") + kinds.count("abort") >= 1 or "give_up" in kinds
     assert steps[-1].stage is LandingStage.GIVE_UP
     lowest = min(s.setpoint_m[2] for s in steps if s.setpoint_m is not None)
-    # outside the cone at 4.5 cm off: 1.2 cm + 0.3 × h ≥ 4.5 cm needs h ≥ 11 cm
-    assert lowest - DECK_Z - 0.02 > 0.1
+    # outside the cone at 4.5 cm off: 1.5 cm + 0.3 × h ≥ 4.5 cm needs h ≥ 10 cm (less one
+    # frame's step of the descent, 1.7 cm)
+    assert lowest - DECK_Z - 0.02 > 0.1 - 0.5 / 30 - 1e-9
 
 
 def test_an_uncertain_platform_aborts_the_descent() -> None:

@@ -9,7 +9,8 @@
     leads the setpoint by the loop's latency). Once the horizontal error has stayed
     within ``align_tolerance_m`` for ``settle_s``, descend.
 ``descend``
-    The height setpoint comes down at ``descent_speed_m_s`` as long as the drone is
+    The height setpoint comes down at ``descent_speed_m_s`` (easing into the flare
+    height, so the altitude hold does not dip onto the deck) as long as the drone is
     inside the glide cone: horizontal error ≤ ``touchdown_tolerance_m`` +
     ``cone_slope`` × height above the deck. Outside it the setpoint stops coming
     down; outside it for ``abort_after_s``, or with the platform's prediction worse
@@ -52,6 +53,9 @@ __all__ = ["LandingGuide", "LandingSpec", "LandingStage", "LandingStep"]
 FloatArray = NDArray[np.float64]
 
 
+FLARE_EASE_PER_S = 2.5
+"""Near the flare the descent slows to this rate times the height left (at least 0.1 m/s), 1/s."""
+
 MAX_TOUCHDOWN_SPEED_M_S = 0.15
 """Drone's speed relative to the deck above which no touchdown is made, m/s."""
 
@@ -90,7 +94,9 @@ class LandingSpec:
     flare_height_m : float
         Height above the deck where the touchdown is made, m.
     touchdown_tolerance_m : float
-        Horizontal error (estimated) within which the touchdown is made, m.
+        Horizontal error (estimated, carried to the moment of contact) within which the
+        touchdown is made, m; the platform's 1σ must be within it too (its marker seen
+        again after the drone's shadow passed).
     touchdown : {"cut", "land"}
         ``cut``: disarm (AUX4 low) at the flare height; ``land``: the firmware's land
         command (see the module notes).
@@ -113,11 +119,11 @@ class LandingSpec:
     descent_speed_m_s: float = 0.5
     cone_slope: float = 0.3
     flare_height_m: float = 0.04
-    touchdown_tolerance_m: float = 0.012
+    touchdown_tolerance_m: float = 0.015
     touchdown: Literal["cut", "land"] = "cut"
-    abort_after_s: float = 1.5
-    max_sigma_m: float = 0.05
-    retries: int = 3
+    abort_after_s: float = 2.5
+    max_sigma_m: float = 0.08
+    retries: int = 4
     marker_height_m: float = 0.02
     search_timeout_s: float = 20.0
 
@@ -251,10 +257,14 @@ class LandingGuide:
             else:
                 self._outside_since = None
                 if self.stage is LandingStage.DESCEND:
-                    self._h_cmd = max(
-                        self._h_cmd - spec.descent_speed_m_s * dt, spec.flare_height_m
+                    # ease into the flare: an altitude hold stopping from full descent
+                    # speed dips a few centimetres, onto the deck
+                    rate = min(
+                        spec.descent_speed_m_s,
+                        max(FLARE_EASE_PER_S * (self._h_cmd - spec.flare_height_m), 0.1),
                     )
-                    vz = -spec.descent_speed_m_s if self._h_cmd > spec.flare_height_m else 0.0
+                    self._h_cmd = max(self._h_cmd - rate * dt, spec.flare_height_m)
+                    vz = -rate if self._h_cmd > spec.flare_height_m else 0.0
             if reason is not None:
                 return self._abort(t_s, reason, platform, error)
             if self.stage is LandingStage.DESCEND and self._h_cmd <= spec.flare_height_m:
@@ -273,6 +283,7 @@ class LandingGuide:
                 and error <= 2.0 * spec.touchdown_tolerance_m
                 and meet <= spec.touchdown_tolerance_m
                 and float(np.hypot(*rel_v)) <= MAX_TOUCHDOWN_SPEED_M_S
+                and platform.sigma_m <= spec.touchdown_tolerance_m
             ):
                 self.stage = LandingStage.TOUCHDOWN
                 events.append(

@@ -67,8 +67,13 @@ def _deck_texture() -> NDArray[np.uint8]:
     return tex
 
 
-_BODY_TEXTURE = np.full((8, 8), 70, np.uint8)
-"""A drone's frame and props from above: uniform dark grey."""
+_BODY_TEXTURE = np.full((8, 8), 120, np.uint8)
+"""A drone's frame and props from above: uniform mid grey (albedo 0.43).
+
+Not darker: a dark body right around a marker printed with its 15 mm margin (1.5 px at
+3 m) merges with the black ring in the blur, and the ring's apparent size, hence its
+range, comes out about 3 % short (9 cm too high at 3 m in the landing demo); mount
+markers on a light plate."""
 
 
 def _disc_texture() -> NDArray[np.uint8]:
@@ -262,7 +267,7 @@ class WorldSpec:
         The marker every drone carries.
     drone_body_m : float or None
         Side of the square body drawn under each drone's marker (frame and props seen
-        from above, dark grey), m: it hides what lies below, like the ground robot's
+        from above, mid grey), m: it hides what lies below, like the ground robot's
         marker under a drone about to land on it. None: only the marker is drawn.
     robot : RobotSpec or None
     hoops, obstacles, reference_markers : tuples
