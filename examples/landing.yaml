@@ -32,4 +32,4 @@ sim:
     drop_probability: 0.01
 render:
   noise_sigma_dn: 2.0
-  exposure_s: 0.008
+  exposure_s: 0.002   # short: at 8 ms a drone moving with the robot blurs its 5.5 px marker, 4 % range

@@ -67,6 +67,12 @@ ROBOT_MARKER_OFFSET_M = -0.13
 """The robot's marker behind the deck's centre, m: a drone landing on the centre leaves
 it in view (but its parallax shadow may still pass over it on the way down)."""
 
+EXPOSURE_S = 0.002
+"""The camera's exposure in the landing demo, s (a bright lab; the renderer's default is
+8 ms). A drone following the robot moves at its speed, and over 8 ms at 0.3 m/s its
+55 mm marker, 5.5 px across from 3 m, is stretched by 0.24 px: its range comes out
+about 4 % short, 10 cm of height (the detector does not undo motion blur)."""
+
 DRONE_BODY_M = 0.12
 """Side of the Pluto's body drawn under its marker (it hides the robot's marker), m."""
 
@@ -88,8 +94,14 @@ def landing_arena(
         marker=MarkerConfig(outer_m=ROBOT_MARKER_M, inner_m=ROBOT_MARKER_M * ratio),
         marker_offset_m=ROBOT_MARKER_OFFSET_M,
     )
+    render = {"exposure_s": EXPOSURE_S, **arena.render}
     return arena.model_copy(
-        update={"drones": (drone,), "robot": robot, "drone_body_m": DRONE_BODY_M}
+        update={
+            "drones": (drone,),
+            "robot": robot,
+            "drone_body_m": DRONE_BODY_M,
+            "render": render,
+        }
     )
 
 
