@@ -56,6 +56,12 @@ FloatArray = NDArray[np.float64]
 FLARE_EASE_PER_S = 2.5
 """Near the flare the descent slows to this rate times the height left (at least 0.1 m/s), 1/s."""
 
+FLARE_SLACK_M = 0.06
+"""At the flare the touchdown is made with the drone estimated up to this much above the
+flare height, m: a 5 px marker's range is a few per cent uncertain (centimetres of
+height at 3 m), and a drone whose setpoint reached the flare may already sit on the deck
+while its estimate says it hovers above; a drop of 10 cm does a nano drone no harm."""
+
 MAX_TOUCHDOWN_SPEED_M_S = 0.15
 """Drone's speed relative to the deck above which no touchdown is made, m/s."""
 
@@ -279,7 +285,7 @@ class LandingGuide:
             meet = float(np.hypot(*(rel + rel_v * fall)))
             if (
                 self.stage is LandingStage.FLARE
-                and height <= spec.flare_height_m + 0.01
+                and height <= spec.flare_height_m + FLARE_SLACK_M
                 and error <= 2.0 * spec.touchdown_tolerance_m
                 and meet <= spec.touchdown_tolerance_m
                 and float(np.hypot(*rel_v)) <= MAX_TOUCHDOWN_SPEED_M_S
