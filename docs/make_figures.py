@@ -12,7 +12,9 @@ Every figure comes from the function the command line uses, with seed 0:
 - ``tune_relay_x.png``, ``tune_step_x_h2.png``: ``navlab tune --sim --axis x --seed 0
   --out DIR`` (its ``relay_x.png`` and ``step_x_h2.png``; only the h2 rule and the defaults
   are flown here, and every flight of a tune is seeded alike, so they are the same flights);
-- ``sim_frame.png``: ``navlab sim render --out sim_frame.png`` (the demo arena).
+- ``sim_frame.png``: ``navlab sim render --out sim_frame.png`` (the demo arena);
+- ``landing_top.png``, ``landing_profile.png``: ``navlab demo landing --trials 1 --seed 0``
+  (its first trial's figures).
 
 The manifest records, per figure, what it says (title, axis labels, legend entries, x
 range: :func:`navlab.viz.figures.figure_spec`), the SHA-256 of the PNG written, and the
@@ -40,6 +42,7 @@ from matplotlib.figure import Figure
 import navlab
 from navlab.apps.drift_demo import drift_demo_figure, run_drift_demo
 from navlab.apps.flight_demo import flight_figures, paper_arena, run_flight_demo
+from navlab.apps.landing_demo import landing_figures, run_landing_demo
 from navlab.apps.render import render_arena
 from navlab.apps.tune import run_tune, tune_figures
 from navlab.viz.figures import figure_spec, save_figure
@@ -98,6 +101,14 @@ FIGURES = (
         "navlab.apps.render",
         ("navlab.sim.render", "navlab.sim._render_kernels", "navlab.sim.scene"),
     ),
+    DocFigure(
+        "landing_top.png", "navlab demo landing --trials 1 --seed 0", "navlab.apps.landing_demo"
+    ),
+    DocFigure(
+        "landing_profile.png",
+        "navlab demo landing --trials 1 --seed 0",
+        "navlab.apps.landing_demo",
+    ),
 )
 """Every figure in docs/img."""
 
@@ -125,7 +136,20 @@ def tune_x() -> dict[str, Figure]:
     return {"tune_relay_x.png": made["relay_x.png"], "tune_step_x_h2.png": made["step_x_h2.png"]}
 
 
-BUILDERS: tuple[Callable[[], dict[str, Figure]], ...] = (drift, hover, waypoints, tune_x)
+def landing() -> dict[str, Figure]:
+    """``landing_top.png``, ``landing_profile.png``: the landing demo's first trial."""
+    result = run_landing_demo(trials=1, seed=SEED)
+    assert result.log is not None
+    return landing_figures(result.log)
+
+
+BUILDERS: tuple[Callable[[], dict[str, Figure]], ...] = (
+    drift,
+    hover,
+    waypoints,
+    tune_x,
+    landing,
+)
 """The matplotlib figures, by the flights that make them (``sim_frame.png`` is rendered)."""
 
 

@@ -423,7 +423,7 @@ class ArenaConfig(_Model):
     drone_body_m: float | None = Field(
         default=None,
         gt=0.0,
-        description="simulator: side of the dark body drawn under each drone's marker, m "
+        description="simulator: side of the grey body drawn under each drone's marker, m "
         "(it hides what lies below, e.g. the robot's marker); null: the marker only",
     )
     hoops: tuple[HoopConfig, ...] = ()

@@ -16,14 +16,15 @@ def _run(line: ClosedPath | None, blind: tuple[float, float], seed: int = 0) -> 
     """Errors of the deck-centre estimate during a blackout, m."""
     rng = np.random.default_rng(seed)
     speed = SpeedProfile("varying", min_m_s=0.1, max_m_s=0.3, period_s=8.0)
-    robot = GroundRobot(RobotSpec(path=LINE, speed=speed, marker_offset_m=-0.13))
-    tracker = PlatformTracker(PlatformConfig(line=line, marker_offset_m=-0.13))
+    offset = -0.13 if line is not None else 0.0  # without the line, no heading: no offset
+    robot = GroundRobot(RobotSpec(path=LINE, speed=speed, marker_offset_m=offset))
+    tracker = PlatformTracker(PlatformConfig(line=line, marker_offset_m=offset))
     dt = 1.0 / 30.0
     errors = []
     for k in range(int(12.0 / dt)):
         t = k * dt
         x, y, yaw = robot.pose()
-        marker = np.array([x, y]) - 0.13 * np.array([np.cos(yaw), np.sin(yaw)])
+        marker = np.array([x, y]) + offset * np.array([np.cos(yaw), np.sin(yaw)])
         if blind[0] <= t < blind[1]:
             state = tracker.predict(t)
             assert state is not None
@@ -73,7 +74,12 @@ def test_an_outlier_is_rejected_and_a_jump_restarts_the_filter() -> None:
         assert tracker.update(k / 30, np.array([0.0, 0.0]), cov)
     assert not tracker.update(10 / 30, np.array([1.0, 0.0]), cov)
     assert not tracker.update(11 / 30, np.array([1.0, 0.0]), cov)
-    tracker.update(12 / 30, np.array([1.0, 0.0]), cov)  # third in a row: restart there
+    assert tracker.update(12 / 30, np.array([1.0, 0.0]), cov)  # third in a row: restart
     state = tracker.predicted(12 / 30)
     assert state is not None
     assert state.position_m[0] == pytest.approx(1.0, abs=1e-3)
+
+
+def test_an_offset_marker_needs_the_line() -> None:
+    with pytest.raises(ValueError, match="needs the line"):
+        PlatformConfig(marker_offset_m=-0.1)

@@ -70,7 +70,8 @@ def test_misaligned_drone_never_descends_below_its_cone_and_gives_up() -> None:
     steps = _fly(guide, 0.045, 30.0)
     kinds = [k for s in steps for k, _ in s.events]
     assert "touchdown" not in kinds
-    assert kinds.count("landing_abort") + kinds.count("abort") >= 1 or "give_up" in kinds
+    assert kinds.count("abort") == 2  # the retry, then the one that gives up
+    assert kinds[-1] == "give_up"
     assert steps[-1].stage is LandingStage.GIVE_UP
     lowest = min(s.setpoint_m[2] for s in steps if s.setpoint_m is not None)
     # outside the cone at 4.5 cm off: 1.5 cm + 0.3 × h ≥ 4.5 cm needs h ≥ 10 cm (less one
@@ -78,13 +79,59 @@ def test_misaligned_drone_never_descends_below_its_cone_and_gives_up() -> None:
     assert lowest - DECK_Z - 0.02 > 0.1 - 0.5 / 30 - 1e-9
 
 
-def test_an_uncertain_platform_aborts_the_descent() -> None:
-    guide = LandingGuide(LandingSpec(max_sigma_m=0.01))
-    steps = _fly(guide, 0.0, 3.0, sigma=0.002)
-    assert guide.stage in (LandingStage.DESCEND, LandingStage.FLARE, LandingStage.TOUCHDOWN)
-    guide2 = LandingGuide(LandingSpec(max_sigma_m=0.01))
-    steps = _fly(guide2, 0.0, 3.0, sigma=0.02)  # never certain enough to start down
-    assert all(s.stage is LandingStage.FOLLOW for s in steps)
+def test_an_uncertain_platform_aborts_the_descent_and_is_not_followed() -> None:
+    spec = LandingSpec(max_sigma_m=0.01)
+    guide = LandingGuide(spec)
+    z = DECK_Z + 0.02 + spec.follow_height_m
+    t = 0.0
+    for k in range(40):  # aligned and certain: the descent starts
+        t = k / 30
+        guide.update(t, np.array([0.2 * t, 0.0, z]), _platform(t, 0.2 * t))
+    assert guide.stage is LandingStage.DESCEND
+    step = guide.update(t + 0.03, np.array([0.2 * t, 0.0, z]), _platform(t, 0.2 * t, 0.05))
+    assert [k for k, _ in step.events] == ["abort"]
+    assert "uncertain" in step.events[0][1]
+    # while it stays uncertain the drone holds where the platform was last known
+    held = guide.update(t + 0.1, np.array([0.2 * t, 0.0, z]), _platform(t, 0.5, 0.05))
+    assert held.setpoint_m is not None
+    assert held.velocity_m_s is not None
+    assert held.setpoint_m[0] == pytest.approx(0.2 * t, abs=1e-9)
+    assert np.all(held.velocity_m_s == 0.0)
+
+
+def test_a_gap_between_updates_does_not_count_as_descent() -> None:
+    spec = LandingSpec()
+    guide = LandingGuide(spec)
+    z = DECK_Z + 0.02 + spec.follow_height_m
+    t = 0.0
+    for k in range(25):
+        t = k / 30
+        step = guide.update(t, np.array([0.0, 0.0, z]), _platform(t))
+    assert guide.stage is LandingStage.DESCEND
+    assert step.setpoint_m is not None
+    before = float(step.setpoint_m[2])
+    after = guide.update(t + 1.0, np.array([0.0, 0.0, z]), _platform(t + 1.0))
+    assert after.setpoint_m is not None
+    assert before - float(after.setpoint_m[2]) <= spec.descent_speed_m_s * 0.1 + 1e-9
+    assert guide.stage is LandingStage.DESCEND
+
+
+def test_a_flare_without_touchdown_times_out() -> None:
+    spec = LandingSpec(abort_after_s=1.0)
+    guide = LandingGuide(spec)
+    stuck_z = DECK_Z + 0.02 + 0.15  # its estimate stays 15 cm up: no touchdown
+    z = DECK_Z + 0.02 + spec.follow_height_m
+    kinds: list[str] = []
+    for k in range(30 * 8):
+        t = k / 30
+        step = guide.update(t, np.array([0.0, 0.0, z]), _platform(t))
+        kinds += [e for e, _ in step.events]
+        if guide.stage is LandingStage.FLARE:
+            z = stuck_z
+        if "abort" in kinds:
+            break
+    assert "abort" in kinds
+    assert "touchdown" not in kinds
 
 
 def test_spec_is_validated() -> None:

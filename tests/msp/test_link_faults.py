@@ -423,3 +423,12 @@ def test_safe_command_after_a_reconnect() -> None:
     session.emergency = True
     assert session.safe_rc() == RcCommand.disarmed()
     assert MspSession(LinkConfig()).safe_rc() == RcCommand.disarmed()
+
+
+def test_a_reconnection_after_a_motor_cut_resumes_disarmed() -> None:
+    """The streamed ARM box decides what a new connection resumes with (a touchdown cut)."""
+    session = MspSession(LinkConfig())
+    session.set_rc(RcCommand.armed_neutral())
+    assert session.safe_rc().arm_switch
+    session.set_rc(RcCommand.disarmed())  # the motors cut on the deck
+    assert not session.safe_rc().arm_switch

@@ -1,9 +1,10 @@
 """``navlab demo landing``: land on a ground robot driving its line, trial after trial.
 
-The paper's camera (640×480 at 120 fps, 3 m up, 95° lens, 55/20 mm drone markers); a
-robot carrying a 0.30 × 0.25 m deck 0.12 m up with its own 122/50 mm marker drives a
-printed ellipse or figure-8 (or circle) at a constant or varying speed; the drone
-takes off beside the line, follows the robot's marker and lands on the deck
+The paper's camera (640×480 at 120 fps, 3 m up, 95° lens, 55/20 mm drone markers; a
+2 ms exposure, see :data:`EXPOSURE_S`); a robot carrying a 0.36 × 0.26 m deck 0.12 m up,
+with its own 80 mm marker 13 cm behind the deck's centre, drives a printed ellipse or
+figure-8 (or circle) at a constant or varying speed; the drone takes off beside the
+line, follows the robot and lands on the deck's centre
 (:mod:`navlab.missions.landing`). Everything is judged from the simulator's truth:
 where the drone's body came to rest on the deck, relative to the deck's centre.
 """
@@ -179,10 +180,14 @@ class LandingTrial:
 
 @dataclass(frozen=True, slots=True)
 class LandingDemoResult:
-    """All trials and their summary (``to_json`` field names are a contract)."""
+    """All trials and their summary (``to_json`` field names are a contract).
+
+    ``log`` is the first trial's flight log (its figures are drawn from it).
+    """
 
     runs: tuple[LandingTrial, ...]
     figures: tuple[Path, ...]
+    log: FlightLog | None = None
 
     def to_json(self) -> dict[str, Any]:
         """``trials``, ``success_rate``, touchdown errors, ``time_to_land_s``, ``runs``..."""
@@ -264,9 +269,10 @@ def landing_figures(log: FlightLog) -> dict[str, Figure]:
     """The figures of one trial by file name: ``landing_top.png``, ``landing_profile.png``."""
     body = log.body_m[:, 0]
     deck = log.platform_truth
-    rest = np.nonzero(log.on_deck[:, 0])[0]
-    touch_xy = body[int(rest[0]), :2] if len(rest) else None
     touch_t = next((e.t_s for i, e in log.events if i == 0 and e.kind == "touchdown"), None)
+    after = log.t_s >= (math.inf if touch_t is None else touch_t)
+    rest = np.nonzero(log.on_deck[:, 0] & after)[0]
+    touch_xy = body[int(rest[0]), :2] if len(rest) else None
     deck_z = (
         np.nanmax(log.platform_estimate_m[:, 2])
         if np.isfinite(log.platform_estimate_m[:, 2]).any()
@@ -401,4 +407,4 @@ def run_landing_demo(
         out.mkdir(parents=True, exist_ok=True)
         for name, fig in landing_figures(first_log).items():
             figures.append(save_figure(fig, out / name))
-    return LandingDemoResult(tuple(runs), tuple(figures))
+    return LandingDemoResult(tuple(runs), tuple(figures), first_log)

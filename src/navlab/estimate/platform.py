@@ -61,8 +61,9 @@ class PlatformConfig:
         The printed line the robot follows (None: free planar motion).
     marker_offset_m : float
         The marker ahead of the deck's centre along the robot's heading, m (negative:
-        behind). The state, and :class:`PlatformState`, are of the deck's centre; the
-        heading is the line's direction (without a line: the direction of travel).
+        behind); only with a line. The state, and :class:`PlatformState`, are of the
+        deck's centre; the heading is the line's direction: its points run the way the
+        robot drives (reverse them for a robot driving the other way).
     jerk_sigma_m_s3 : float
         White jerk noise density of the motion model, m/s³/√Hz: how fast the
         robot's acceleration may change.
@@ -86,7 +87,7 @@ class PlatformConfig:
     jerk_sigma_m_s3: float = 0.1
     lateral_sigma_m_s: float = 0.01
     lateral_limit_m: float = 0.15
-    size_tolerance: float = 0.3
+    size_tolerance: float = 0.25
     gate_probability: float = 0.999
     restart_after: int = 5
 
@@ -94,6 +95,10 @@ class PlatformConfig:
         for name in ("marker_outer_m", "jerk_sigma_m_s3", "lateral_limit_m", "size_tolerance"):
             if getattr(self, name) <= 0.0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+        if self.line is None and self.marker_offset_m != 0.0:
+            raise ValueError(
+                "marker_offset_m needs the line: without it the robot's heading is unknown"
+            )
         if not 0.0 < self.gate_probability < 1.0:
             raise ValueError(f"gate_probability must be in (0, 1), got {self.gate_probability}")
 
@@ -224,9 +229,7 @@ class PlatformTracker:
         if line is None:
             h = np.zeros((2, 6))
             h[0, 0] = h[1, 1] = 1.0
-            speed = float(np.hypot(x[2], x[3]))
-            ahead = np.zeros(2) if speed < 0.05 else off * x[2:4] / speed
-            return x[:2] + ahead, h
+            return x[:2].copy(), h
         s, d = float(x[0]), float(x[3])
         t = line.tangent(s)
         n = np.array([-t[1], t[0]])
@@ -310,7 +313,8 @@ class PlatformTracker:
             self._rejected += 1
             self._x, self._p, self._t = x, p, max(self._t, t_s)
             if self._rejected >= self.config.restart_after:
-                self._start(t_s, z, r)
+                self._start(t_s, z, r, near_s_m=float(x[0]))
+                return True
             return False
         k = p @ jac.T @ np.linalg.inv(s)
         x = x + k @ innov
@@ -319,7 +323,7 @@ class PlatformTracker:
         if self._line is not None:
             x[0] = self._line.wrap(float(x[0]))
             if abs(float(x[3])) > self.config.lateral_limit_m:
-                self._start(t_s, z, r)
+                self._start(t_s, z, r, near_s_m=float(x[0]))
                 return True
         self._x, self._p = x, p
         self._t = max(self._t, t_s)
@@ -327,10 +331,13 @@ class PlatformTracker:
         self._rejected = 0
         return True
 
-    def _start(self, t_s: float, z: FloatArray, r: FloatArray) -> None:
+    def _start(
+        self, t_s: float, z: FloatArray, r: FloatArray, *, near_s_m: float | None = None
+    ) -> None:
+        """(Re)start at the observation ``z``; a restart stays on the branch near ``near_s_m``."""
         var_v, var_a = 0.5**2, 0.3**2
         if self._line is not None:
-            s, d = self._line.project(z)
+            s, d = self._line.project(z, near_s_m=near_s_m, window_m=0.5)
             s = self._line.wrap(s - self.config.marker_offset_m)  # the deck's centre
             x = np.array([s, 0.0, 0.0, d])
             var_s = float(np.trace(r)) / 2.0

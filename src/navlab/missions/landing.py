@@ -16,13 +16,18 @@
     down; outside it for ``abort_after_s``, or with the platform's prediction worse
     than ``max_sigma_m`` (its marker hidden too long), the attempt is aborted.
 ``flare``
-    At ``flare_height_m`` above the deck: the moment the error is within
-    ``touchdown_tolerance_m`` the guide asks for the touchdown (``CUT``: the motors
-    stop and the drone drops onto the deck; or the firmware's ``LAND``).
+    At ``flare_height_m`` above the deck: the moment the error carried to the moment of
+    contact is within ``touchdown_tolerance_m`` the guide asks for the touchdown
+    (``CUT``: the motors stop and the drone drops onto the deck; or the firmware's
+    ``LAND``); no touchdown within ``abort_after_s`` aborts.
 ``climb``
     After an abort: back up to ``follow_height_m`` over the platform, then follow
-    again; after ``retries`` aborts the guide gives up and the mission lands at its
-    waypoint instead.
+    again; the abort after ``retries`` retries climbs back too and then gives up, and the
+    mission lands at its waypoint instead.
+
+While following, a platform whose prediction is worse than ``max_sigma_m`` (its marker
+unseen too long) is not followed: the drone holds where it was last known, with nothing
+fed forward, and gives up after ``search_timeout_s``.
 
 Why the motors are cut rather than the firmware's land command: MagisV2's LAND
 (``command/command.cpp``) descends at (1200 − 1500)/4 = −75 cm/s, ignores every
@@ -52,6 +57,13 @@ __all__ = ["LandingGuide", "LandingSpec", "LandingStage", "LandingStep"]
 
 FloatArray = NDArray[np.float64]
 
+
+MAX_DESCENT_M_S = 0.8
+"""Fastest descent the firmware's altitude hold commands ((1100 − 1500)/4 cm/s), m/s."""
+
+MAX_STEP_S = 0.1
+"""Longest time one update may advance the descent, s: a longer gap between updates (the
+mission held the drone while its marker was lost) restarts the attempt's timers."""
 
 FLARE_EASE_PER_S = 2.5
 """Near the flare the descent slows to this rate times the height left (at least 0.1 m/s), 1/s."""
@@ -116,7 +128,8 @@ class LandingSpec:
     marker_height_m : float
         The drone's marker above its feet, m.
     search_timeout_s : float
-        Give up when the platform was not seen within this time, s.
+        Give up when the platform was not seen within this time, or its prediction
+        stayed too uncertain to follow this long, s.
     """
 
     follow_height_m: float = 0.4
@@ -149,6 +162,11 @@ class LandingSpec:
                 raise ValueError(f"{name} must be > 0, got {value}")
         if self.flare_height_m >= self.follow_height_m:
             raise ValueError("flare_height_m must be below follow_height_m")
+        if self.descent_speed_m_s > MAX_DESCENT_M_S:
+            raise ValueError(
+                f"descent_speed_m_s must be <= {MAX_DESCENT_M_S} (the altitude hold's fastest "
+                f"descent), got {self.descent_speed_m_s}"
+            )
         if self.cone_slope < 0.0 or self.settle_s < 0.0 or self.retries < 0:
             raise ValueError("cone_slope, settle_s and retries must be >= 0")
         if self.touchdown not in ("cut", "land"):
@@ -196,6 +214,10 @@ class LandingGuide:
         self._last_t: float | None = None
         self._aligned_since: float | None = None
         self._outside_since: float | None = None
+        self._flare_since: float | None = None
+        self._uncertain_since: float | None = None
+        self._last_good: FloatArray | None = None
+        self._giving_up: str | None = None
         self._h_cmd = spec.follow_height_m
 
     def update(
@@ -212,13 +234,19 @@ class LandingGuide:
         ``velocity_m_s`` (the drone's, m/s) and ``lead_s`` (from the frame's capture to
         the moment a command acts, s) let the touchdown be judged where the drone will
         meet the deck: the relative position is carried forward over the lead and the
-        fall from the flare height.
+        fall from the flare height. A gap between updates (the mission held the drone
+        while its marker was lost) restarts the attempt's timers and does not count as
+        descent.
         """
         spec = self.spec
         if self._t0 is None:
             self._t0 = t_s
-        dt = 0.0 if self._last_t is None else max(t_s - self._last_t, 0.0)
+        gap = 0.0 if self._last_t is None else max(t_s - self._last_t, 0.0)
         self._last_t = t_s
+        dt = min(gap, MAX_STEP_S)
+        if gap > MAX_STEP_S:
+            self._aligned_since = self._outside_since = None
+            self._flare_since = None if self._flare_since is None else t_s
         if self.stage in (LandingStage.TOUCHDOWN, LandingStage.GIVE_UP):
             return LandingStep(self.stage, None, None)
         if platform is None or position_m is None:
@@ -232,9 +260,14 @@ class LandingGuide:
         error = float(np.hypot(*(position_m[:2] - deck[:2])))
         events: list[tuple[str, str]] = []
         vz = 0.0
+        uncertain = platform.sigma_m > spec.max_sigma_m
+        if uncertain and self.stage in (LandingStage.FOLLOW, LandingStage.CLIMB):
+            return self._wait_for_platform(t_s, deck, error)
+        self._uncertain_since = None
+        self._last_good = deck.copy()
         if self.stage is LandingStage.FOLLOW:
             self._h_cmd = spec.follow_height_m
-            if error <= spec.align_tolerance_m and platform.sigma_m <= spec.max_sigma_m:
+            if error <= spec.align_tolerance_m:
                 if self._aligned_since is None:
                     self._aligned_since = t_s
                 if t_s - self._aligned_since >= spec.settle_s:
@@ -246,16 +279,16 @@ class LandingGuide:
         elif self.stage is LandingStage.CLIMB:
             self._h_cmd = spec.follow_height_m
             if height >= spec.follow_height_m - 0.05:
+                if self._giving_up is not None:
+                    return self._give_up(self._giving_up)
                 self.stage = LandingStage.FOLLOW
                 self._aligned_since = None
         elif self.stage in (LandingStage.DESCEND, LandingStage.FLARE):
             cone = spec.touchdown_tolerance_m + spec.cone_slope * max(height, 0.0)
             reason = None
-            if platform.sigma_m > spec.max_sigma_m:
+            if uncertain:
                 reason = f"platform uncertain ({platform.sigma_m * 100:.1f} cm 1σ)"
-            if error > cone or (
-                self.stage is LandingStage.FLARE and error > spec.touchdown_tolerance_m
-            ):
+            if error > cone:
                 if self._outside_since is None:
                     self._outside_since = t_s
                 if t_s - self._outside_since >= spec.abort_after_s:
@@ -271,10 +304,18 @@ class LandingGuide:
                     )
                     self._h_cmd = max(self._h_cmd - rate * dt, spec.flare_height_m)
                     vz = -rate if self._h_cmd > spec.flare_height_m else 0.0
-            if reason is not None:
-                return self._abort(t_s, reason, platform, error)
             if self.stage is LandingStage.DESCEND and self._h_cmd <= spec.flare_height_m:
                 self.stage = LandingStage.FLARE
+                self._flare_since = t_s
+            if (
+                reason is None
+                and self.stage is LandingStage.FLARE
+                and self._flare_since is not None
+                and t_s - self._flare_since >= spec.abort_after_s
+            ):
+                reason = f"no touchdown within {spec.abort_after_s:g} s at the flare"
+            if reason is not None:
+                return self._abort(t_s, reason, platform, error)
             rel = position_m[:2] - deck[:2]
             rel_v = (
                 np.zeros(2)
@@ -296,25 +337,55 @@ class LandingGuide:
                     ("touchdown", f"{meet * 100:.1f} cm off at contact, {height * 100:.1f} cm up")
                 )
                 return LandingStep(self.stage, None, None, True, tuple(events), error)
-        setpoint = np.array([deck[0], deck[1], float(deck[2]) + spec.marker_height_m + self._h_cmd])
-        velocity = np.array([platform.velocity_m_s[0], platform.velocity_m_s[1], vz])
-        return LandingStep(self.stage, setpoint, velocity, False, tuple(events), error)
+        return self._step(deck, platform.velocity_m_s, vz, tuple(events), error)
 
-    def _abort(self, t_s: float, reason: str, platform: PlatformState, error: float) -> LandingStep:
-        self.aborts += 1
-        if self.aborts > self.spec.retries:
-            return self._give_up(f"{reason}; {self.aborts} attempts failed")
-        self.stage = LandingStage.CLIMB
-        self._outside_since = None
-        self._aligned_since = None
-        self._h_cmd = self.spec.follow_height_m
-        deck = platform.position_m
+    def _step(
+        self,
+        deck: FloatArray,
+        deck_velocity: FloatArray,
+        vz: float,
+        events: tuple[tuple[str, str], ...],
+        error: float | None,
+    ) -> LandingStep:
         setpoint = np.array(
             [deck[0], deck[1], float(deck[2]) + self.spec.marker_height_m + self._h_cmd]
         )
-        velocity = np.array([platform.velocity_m_s[0], platform.velocity_m_s[1], 0.0])
-        detail = f"{reason}: climbing back (retry {self.aborts}/{self.spec.retries})"
-        return LandingStep(self.stage, setpoint, velocity, False, (("abort", detail),), error)
+        velocity = np.array([deck_velocity[0], deck_velocity[1], vz])
+        return LandingStep(self.stage, setpoint, velocity, False, events, error)
+
+    def _wait_for_platform(self, t_s: float, deck: FloatArray, error: float) -> LandingStep:
+        """The platform's prediction is too uncertain to follow: hold where it was last known.
+
+        No velocity is fed forward (a stale prediction would run away); after
+        ``search_timeout_s`` of this the guide gives up.
+        """
+        if self._uncertain_since is None:
+            self._uncertain_since = t_s
+        if t_s - self._uncertain_since >= self.spec.search_timeout_s:
+            return self._give_up(
+                f"platform lost for {self.spec.search_timeout_s:.0f} s (prediction too uncertain)"
+            )
+        self._aligned_since = None
+        self._h_cmd = self.spec.follow_height_m
+        last = self._last_good if self._last_good is not None else deck
+        return self._step(last, np.zeros(3), 0.0, (), error)
+
+    def _abort(self, t_s: float, reason: str, platform: PlatformState, error: float) -> LandingStep:
+        self.aborts += 1
+        self.stage = LandingStage.CLIMB
+        self._outside_since = None
+        self._aligned_since = None
+        self._flare_since = None
+        self._h_cmd = self.spec.follow_height_m
+        if self.aborts > self.spec.retries:
+            # climb clear of the deck first; the mission flies away from up there
+            self._giving_up = f"{reason}; {self.aborts} attempts failed"
+            detail = f"{reason}: climbing back to give up ({self.aborts} attempts)"
+        else:
+            detail = f"{reason}: climbing back (retry {self.aborts}/{self.spec.retries})"
+        return self._step(
+            platform.position_m, platform.velocity_m_s, 0.0, (("abort", detail),), error
+        )
 
     def _give_up(self, reason: str) -> LandingStep:
         self.stage = LandingStage.GIVE_UP

@@ -195,13 +195,16 @@ class MissionSpec:
         """A typical length of the whole mission, s: take-off, moves, holds and landing.
 
         About 8 s of take-off and settling, 4 s per move between waypoints, the holds,
-        and 5 s of landing (the figures of the simulated Pluto); capped at
-        ``max_duration_s``. For progress bars: a real flight may take longer or shorter.
+        and 5 s of landing (10 s to reach the robot and land on it), the figures of the
+        simulated Pluto; capped at ``max_duration_s``. For progress bars: a real flight
+        may take longer or shorter.
         """
         if self.kind == "timed":
             flown = self.schedule_start_s + sum(w.move_s + w.hold_s for w in self.waypoints)
             return min(flown + 5.0, self.max_duration_s)
         typical = 8.0 + sum(w.hold_s + 4.0 for w in self.waypoints)
+        if self.kind == "landing":  # reach the robot, follow, descend, touch down
+            return min(typical + 10.0, self.max_duration_s)
         return min(typical + (5.0 if self.land_at_end else 0.0), self.max_duration_s)
 
     @classmethod
@@ -374,7 +377,7 @@ class _LandingModel(_Model):
     follow_height_m: float = Field(default=_LANDING.follow_height_m, gt=0.0)
     align_tolerance_m: float = Field(default=_LANDING.align_tolerance_m, gt=0.0)
     settle_s: float = Field(default=_LANDING.settle_s, ge=0.0)
-    descent_speed_m_s: float = Field(default=_LANDING.descent_speed_m_s, gt=0.0, le=0.8)
+    descent_speed_m_s: float = Field(default=_LANDING.descent_speed_m_s, gt=0.0)
     cone_slope: float = Field(default=_LANDING.cone_slope, ge=0.0)
     flare_height_m: float = Field(default=_LANDING.flare_height_m, gt=0.0)
     touchdown_tolerance_m: float = Field(default=_LANDING.touchdown_tolerance_m, gt=0.0)

@@ -131,10 +131,14 @@ class MspSession:
 
     # -- what to send ---------------------------------------------------------------
     def set_rc(self, rc: RcCommand) -> None:
-        """Replace the streamed command."""
+        """Replace the streamed command.
+
+        The ARM box of the command is what a new connection resumes with: a drone whose
+        motors were cut by a disarmed frame (a touchdown on a moving deck) is not
+        re-armed by a reconnection.
+        """
         self.rc = rc
-        if rc.arm_switch:
-            self.arm_requested = True
+        self.arm_requested = rc.arm_switch
 
     def queue_message(self, message: Message) -> None:
         """Send ``message`` once, in the next free slot."""

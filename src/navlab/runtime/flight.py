@@ -142,7 +142,8 @@ class FlightLog:
     platform_truth : ndarray of shape (F, 3)
         The robot's true deck centre x, y (m) and heading (rad); NaN without a robot.
     platform_estimate_m : ndarray of shape (F, 3)
-        The loop's estimate of the platform's marker, m (NaN: none yet).
+        The loop's estimate of the platform's deck centre (z: the marker's plane), m
+        (NaN: none yet).
     platform_sigma_m : ndarray of shape (F,)
         Its 1σ along the worst direction, m.
     platform_observed_m : ndarray of shape (F, 3)

@@ -83,6 +83,10 @@ RESEED_AFTER = 5
 """Consecutive observations given to a drone by the tracker and rejected by its filter
 after which the filter restarts at the observation."""
 
+LAND_ON_DECK_M = 0.3
+"""A landing mission's drone landing within this of the platform's centre (horizontally)
+is held over the moving deck while it comes down, m."""
+
 DRONE_CLAIM_M = 0.15
 """A marker located this close to a drone's predicted position is that drone's, never the
 landing platform's, m."""
@@ -451,7 +455,8 @@ class Pipeline:
         if pick is None:
             return tracker.predict(t_s), None, None
         xy, _, cov = candidates[pick]
-        tracker.update(t_s, xy, cov)
+        if not tracker.update(t_s, xy, cov):  # not the platform after all: a drone's, maybe
+            return tracker.predicted(t_s), None, None
         seen = np.array([xy[0], xy[1], pc.marker_height_m])
         return tracker.predicted(t_s), seen, index[pick]
 
@@ -648,7 +653,14 @@ class Pipeline:
                     and cmd.value.command == PlutoCommand.LAND
                     and cmd.value.running
                 )
-                if st.value.armed and cmd is not None and cmd.t_s > sent + 0.3 and not landing:
+                cut = self._last_action[i] == Action.CUT  # the disarmed frame is the command
+                if (
+                    st.value.armed
+                    and cmd is not None
+                    and cmd.t_s > sent + 0.3
+                    and not landing
+                    and not cut
+                ):
                     resend = Action.LAND if now - sent > COMMAND_RETRY_S else None
             battery = tel.battery_v
             last = max(
@@ -684,6 +696,17 @@ class Pipeline:
             action = resend
         if out.setpoint_m is not None and phase in (Phase.TAKEOFF, Phase.FLY):
             self._spot[i] = np.asarray(out.setpoint_m, dtype=np.float64)
+        spot_now = self._spot[i]
+        if (
+            phase is Phase.LAND
+            and platform is not None
+            and spot_now is not None
+            and self.missions[i].landing is not None
+            and float(np.hypot(*(spot_now[:2] - platform.position_m[:2]))) < LAND_ON_DECK_M
+        ):
+            # a land decided over the moving deck (the firmware's land command, a safety
+            # or time-limit land) holds the drone over the deck, not where the deck was
+            self._spot[i] = np.array([*platform.position_m[:2], spot_now[2]])
         # While the firmware climbs or descends by itself (take-off, land command) the
         # camera still holds the drone over its spot: x/y stay under control, throttle
         # stays centred so the firmware's own vertical command rules.

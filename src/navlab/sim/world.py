@@ -152,7 +152,9 @@ class SpeedProfile:
         if self.kind == "varying":
             return 0.5 * (self.min_m_s + self.max_m_s)
         if self.kind == "stop_and_go":
-            return self.speed_m_s * (self.period_s - self.stop_s - self.ramp_s) / self.period_s
+            ramp = min(self.ramp_s, 0.5 * (self.period_s - self.stop_s))
+            # each smoothstep ramp covers half its time at full speed
+            return self.speed_m_s * (self.period_s - self.stop_s - ramp) / self.period_s
         return self.speed_m_s
 
     def speed_at(self, t_s: float) -> float:
