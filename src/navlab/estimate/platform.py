@@ -337,9 +337,14 @@ class PlatformTracker:
         """(Re)start at the observation ``z``; a restart stays on the branch near ``near_s_m``."""
         var_v, var_a = 0.5**2, 0.3**2
         if self._line is not None:
-            s, d = self._line.project(z, near_s_m=near_s_m, window_m=0.5)
-            s = self._line.wrap(s - self.config.marker_offset_m)  # the deck's centre
-            x = np.array([s, 0.0, 0.0, d])
+            s, _ = self._line.project(z, near_s_m=near_s_m, window_m=0.5)
+            x = np.array([s - self.config.marker_offset_m, 0.0, 0.0, 0.0])
+            for _ in range(4):  # solve h(s, d) = z: the marker is off the curve on a bend
+                h, jac = self._observe(x)
+                step = np.linalg.lstsq(jac[:, [0, 3]], z - h, rcond=None)[0]
+                x[0] += step[0]
+                x[3] += step[1]
+            x[0] = self._line.wrap(float(x[0]))
             var_s = float(np.trace(r)) / 2.0
             p = np.diag([var_s, var_v, var_a, var_s])
         else:
