@@ -1,4 +1,4 @@
-"""``navlab detect SOURCE``: WhyCon markers in camera frames, optionally located in 3D."""
+"""``navlab detect SOURCE``: WhyCon markers (and ArUco tags) in camera frames, optionally in 3D."""
 
 from __future__ import annotations
 
@@ -14,6 +14,7 @@ import numpy as np
 from navlab.config import marker_sizes
 from navlab.errors import InputError, NavlabError
 from navlab.files import write_atomic
+from navlab.vision.aruco import ArucoConfig, TagDetector, TagObservation
 from navlab.vision.calibration import read_camera_info
 from navlab.vision.localize import MarkerLocalizer
 from navlab.vision.sources import CameraSource, Frame, FrameGrabber, FrameSource, open_source
@@ -33,6 +34,10 @@ class DetectResult:
     def to_json(self) -> dict[str, Any]:
         """``{"frames": [{"seq", "t", "markers": [...]}], "dropped"}``, and ``"camera"``.
 
+        With ``--aruco`` each frame also has ``"tags"``: ``[{"id", "corners_px",
+        "position_m", "rotation"}]`` (:meth:`~navlab.vision.aruco.TagObservation.to_json`;
+        ``position_m`` and ``rotation``, ``camera_R_tag``, are null without ``--calib``).
+
         ``camera`` (live cameras only) is what the camera actually delivers: ``width``,
         ``height``, ``fps``, ``fourcc``, ``exposure``, ``auto_exposure`` and the
         ``warnings`` about settings it refused.
@@ -44,10 +49,22 @@ class DetectResult:
 
 
 def annotate(
-    image: np.ndarray, detections: tuple[MarkerDetection, ...] | list[MarkerDetection]
+    image: np.ndarray,
+    detections: tuple[MarkerDetection, ...] | list[MarkerDetection],
+    tags: tuple[TagObservation, ...] = (),
 ) -> np.ndarray:
-    """A BGR copy of ``image`` with each detection's outer ellipse, centre and id drawn."""
+    """A BGR copy of ``image`` with each detection's outer ellipse, centre and id drawn.
+
+    Each tag is drawn as its outline, with its top-left corner marked and its id.
+    """
     out = cv2.cvtColor(image, cv2.COLOR_GRAY2BGR) if image.ndim == 2 else image.copy()
+    for tag in tags:
+        quad = np.round(tag.corners_px * 16).astype(np.int32).reshape(-1, 1, 2)
+        cv2.polylines(out, [quad], True, (255, 128, 0), 1, cv2.LINE_AA, 4)
+        top_left = (int(quad[0, 0, 0]), int(quad[0, 0, 1]))
+        cv2.circle(out, top_left, 2 * 16, (0, 0, 255), -1, cv2.LINE_AA, 4)
+        org = (int(tag.corners_px[:, 0].max() + 3), int(tag.corners_px[:, 1].mean()))
+        cv2.putText(out, str(tag.id), org, cv2.FONT_HERSHEY_SIMPLEX, 0.4, (255, 128, 0), 1)
     for k, det in enumerate(detections):
         centre = (round(det.center_px[0] * 16), round(det.center_px[1] * 16))
         axes = (round(det.axes_px[0] * 16), round(det.axes_px[1] * 16))
@@ -71,11 +88,13 @@ def run_detect(
     annotate_path: Path | None = None,
     stall_timeout_s: float = 2.0,
     on_camera: Callable[[str], None] | None = None,
+    aruco: str | None = None,
+    tag_size_m: float | None = None,
 ) -> DetectResult:
-    """Detect markers in every frame of ``source``.
+    """Detect markers (and, with ``aruco``, ArUco tags) in every frame of ``source``.
 
-    ``position_m`` is the marker centre in the camera frame (m) when a calibration is
-    given, else None.
+    ``position_m`` is the marker or tag centre in the camera frame (m) when a
+    calibration is given, else None.
 
     Parameters
     ----------
@@ -97,11 +116,19 @@ def run_detect(
     on_camera : callable, optional
         Called once with what a camera actually delivers (resolution, rate, format,
         exposure, refused settings), before the first frame.
+    aruco : str, optional
+        Also detect the ArUco tags of this OpenCV dictionary (``--aruco``, e.g.
+        ``"4X4_50"``; see :class:`~navlab.vision.aruco.ArucoConfig`): each frame gets
+        ``"tags"``.
+    tag_size_m : float, optional
+        Side of the tags' black square, m (``--tag-size``; needs ``aruco``). Default
+        :class:`~navlab.vision.aruco.ArucoConfig`'s, 0.15 m.
 
     Raises
     ------
     InputError
-        Unreadable source or calibration, a bad marker size, bit count or frame count
+        Unreadable source or calibration, a bad marker size, bit count or frame count,
+        an unknown tag dictionary, a bad tag size or a tag size without a dictionary
         (the message names the option).
     NavlabError
         A camera stopped delivering frames.
@@ -111,15 +138,18 @@ def run_detect(
         raise InputError(f"--bits must be 0 (plain WhyCon) or 2..16, got {identity_bits}")
     if max_frames is not None and max_frames < 1:
         raise InputError(f"--frames must be at least 1, got {max_frames}")
+    tag_config = _aruco_config(aruco, tag_size_m)
     localizer = None
+    camera = None
     if calib is not None:
         camera, _ = read_camera_info(calib)
         localizer = MarkerLocalizer(camera, marker.outer_m)
+    tag_detector = None if tag_config is None else TagDetector(tag_config, camera)
     detector = WhyconDetector(
         WhyconConfig(outer_m=marker.outer_m, inner_m=marker.inner_m, identity_bits=identity_bits)
     )
     frames: list[dict[str, Any]] = []
-    last: tuple[Frame, tuple[MarkerDetection, ...]] | None = None
+    last: tuple[Frame, tuple[MarkerDetection, ...], tuple[TagObservation, ...]] | None = None
     camera_info: dict[str, Any] | None = None
     with contextlib.closing(open_source(source)) as opened:
         src: FrameSource | FrameGrabber = opened
@@ -156,17 +186,48 @@ def run_detect(
                         "id": det.id,
                     }
                 )
-            frames.append({"seq": frame.seq, "t": round(frame.t_s, 6), "markers": markers})
-            last = (frame, detections)
+            record: dict[str, Any] = {
+                "seq": frame.seq,
+                "t": round(frame.t_s, 6),
+                "markers": markers,
+            }
+            tags: tuple[TagObservation, ...] = ()
+            if tag_detector is not None:
+                tags = tag_detector.detect(frame.image)
+                record["tags"] = [tag.to_json() for tag in tags]
+            frames.append(record)
+            last = (frame, detections, tags)
             if max_frames is not None and len(frames) >= max_frames:
                 break
         dropped = src.dropped
     if annotate_path is not None and last is not None:
-        ok, data = cv2.imencode(annotate_path.suffix or ".png", annotate(last[0].image, last[1]))
+        frame, detections, tags = last
+        drawn = annotate(frame.image, detections, tags)
+        ok, data = cv2.imencode(annotate_path.suffix or ".png", drawn)
         if not ok:
             raise InputError(f"--annotate {annotate_path}: cannot write that image format")
         write_atomic(annotate_path, data.tobytes())
     return DetectResult(tuple(frames), dropped, camera_info)
+
+
+def _aruco_config(dictionary: str | None, tag_size_m: float | None) -> ArucoConfig | None:
+    """The tag settings of ``--aruco``/``--tag-size`` (None without ``--aruco``)."""
+    if dictionary is None:
+        if tag_size_m is not None:
+            raise InputError(
+                "--tag-size needs --aruco DICT, the tags' OpenCV dictionary (e.g. 4X4_50)"
+            )
+        return None
+    try:
+        default = ArucoConfig(dictionary)
+    except ValueError as err:
+        raise InputError(f"--aruco: {err}") from err
+    if tag_size_m is None:
+        return default
+    try:
+        return ArucoConfig(dictionary, tag_size_m)
+    except ValueError as err:
+        raise InputError(f"--tag-size: {err}") from err
 
 
 def _frames(src: FrameSource | FrameGrabber, stall_timeout_s: float) -> Iterator[Frame]:

@@ -1,4 +1,4 @@
-"""``navlab detect``: WhyCon markers in frames, optionally their 3D positions."""
+"""``navlab detect``: WhyCon markers (and ArUco tags) in frames, optionally their 3D positions."""
 
 from __future__ import annotations
 
@@ -45,9 +45,26 @@ def detect(
     annotate: Annotated[
         Path | None, typer.Option("--annotate", help="Write the last frame, annotated.")
     ] = None,
+    aruco: Annotated[
+        str | None,
+        typer.Option(
+            "--aruco",
+            help="Also detect ArUco tags of this OpenCV dictionary (4X4_50, 6X6_250, "
+            "APRILTAG_36H11, ...): adds tags to each frame.",
+        ),
+    ] = None,
+    tag_size: Annotated[
+        float | None,
+        size_option(
+            "--tag-size", "Side of the tags' black square, m (with --aruco; default 0.15)."
+        ),
+    ] = None,
     as_json: JsonFlag = False,
 ) -> None:
-    """Detect WhyCon markers in frames; with --calib, also their 3D position in the camera frame."""
+    """Detect WhyCon markers in frames; with --calib, also their 3D position in the camera frame.
+
+    With --aruco, ArUco tags too: corners, and with --calib their pose (camera frame).
+    """
     from navlab.apps.detect import run_detect
 
     def go() -> Any:
@@ -61,6 +78,8 @@ def detect(
             max_frames=frames,
             annotate_path=annotate,
             on_camera=lambda text: say("camera", text, quiet=as_json),
+            aruco=aruco,
+            tag_size_m=tag_size,
         )
 
     result = run(go)
@@ -68,8 +87,10 @@ def detect(
         emit(result.to_json())
         return
     for frame in result.frames:
+        tags = frame.get("tags")
+        counted = "" if tags is None else f", {len(tags)} tag(s)"
         err_console.print(
-            f"frame {frame['seq']} t={frame['t']:.3f} s: {len(frame['markers'])} marker(s)"
+            f"frame {frame['seq']} t={frame['t']:.3f} s: {len(frame['markers'])} marker(s){counted}"
         )
         for m in frame["markers"]:
             pos = (
@@ -81,3 +102,11 @@ def detect(
             err_console.print(
                 f"  ({m['center_px'][0]:.2f}, {m['center_px'][1]:.2f}) px{ident}{pos}"
             )
+        for tag in tags or ():
+            u, v = (sum(c[i] for c in tag["corners_px"]) / 4 for i in (0, 1))
+            pos = (
+                ""
+                if tag["position_m"] is None
+                else "  at " + ", ".join(f"{x:.3f}" for x in tag["position_m"]) + " m"
+            )
+            err_console.print(f"  tag {tag['id']} ({u:.2f}, {v:.2f}) px{pos}")

@@ -5,9 +5,19 @@ Layers: :mod:`~navlab.vision.camera` (intrinsics, distortion, projection),
 (identities), :mod:`~navlab.vision.geometry` (conic → circle pose),
 :mod:`~navlab.vision.localize` (detections → 3D), :mod:`~navlab.vision.calibration`
 (ROS camera_info, intrinsics, extrinsics, z correction), :mod:`~navlab.vision.sources`
-(cameras, videos, images) and :mod:`~navlab.vision.printing` (markers to print).
+(cameras, videos, images), :mod:`~navlab.vision.aruco` (ArUco tags: detection, pose,
+location on a plane) and :mod:`~navlab.vision.printing` (markers to print).
 """
 
+from navlab.vision.aruco import (
+    ArucoConfig,
+    CornerRefinement,
+    TagDetector,
+    TagObservation,
+    TagPose,
+    locate_on_plane,
+    tag_pose_world,
+)
 from navlab.vision.calibration import (
     BoardKind,
     BoardSpec,
@@ -67,11 +77,13 @@ __all__ = [
     "DEFAULT_HFOV_RAD",
     "WHYCODE_AREA_RATIO",
     "WHYCODE_RATIO",
+    "ArucoConfig",
     "BoardKind",
     "BoardSpec",
     "CameraModel",
     "CameraSource",
     "CirclePose",
+    "CornerRefinement",
     "DistortionModel",
     "Frame",
     "FrameSource",
@@ -82,6 +94,9 @@ __all__ = [
     "MarkerObservation",
     "NecklaceCode",
     "RigidFit",
+    "TagDetector",
+    "TagObservation",
+    "TagPose",
     "VideoFileSource",
     "VisionError",
     "VisionInputError",
@@ -98,12 +113,14 @@ __all__ = [
     "ellipse_points",
     "fit_conic",
     "fit_rigid",
+    "locate_on_plane",
     "necklace_code",
     "open_source",
     "pixel_rays",
     "project_points",
     "read_camera_info",
     "save_marker",
+    "tag_pose_world",
     "undistort_points",
     "valid_radius",
     "whycode_texture",
