@@ -217,3 +217,42 @@ def bench_pipeline(
         "paper (3)", "12", f"{PAPER_MS['identify']:g}", "", f"{PAPER_MS['control']:g}", "", ""
     )
     err_console.print(table)
+
+
+@app.command("plan")
+def bench_plan(
+    as_json: JsonFlag = False,
+    seeds: Annotated[int, typer.Option("--seeds", min=1, help="Seeds 0..N-1 (median).")] = 10,
+    long_budget: Annotated[
+        float, typer.Option("--long-budget", min=0.01, help="Reference run per leg, s.")
+    ] = 5.0,
+) -> None:
+    """RRT*, Informed RRT* and BIT* through three hoops: time to a solution, to 5 %, lengths."""
+    from navlab.bench.plan import bench_plan as measure
+
+    def go() -> Any:
+        return measure(
+            seeds=seeds,
+            long_budget_s=long_budget,
+            progress=None if as_json else lambda m: err_console.print(f"bench: {m}"),
+        )
+
+    result = run(go)
+    if as_json:
+        emit(result.to_json())
+        return
+    table = Table(title=f"planning, three hoops (medians of {result.seeds} seeds, legs summed)")
+    for col in ("planner", "first solution", "within 5 %", "length", "plan time"):
+        table.add_column(col)
+    for name, f in result.planners.items():
+        reach = "-" if f.within_5pct_s is None else f"{f.within_5pct_s:.3f} s"
+        first = "-" if f.first_solution_s is None else f"{f.first_solution_s:.3f} s"
+        table.add_row(name, first, reach, f"{f.length_m:.3f} m", f"{f.plan_s:.3f} s")
+    err_console.print(table)
+    s = result.scene
+    err_console.print(
+        f"plan_hoops (rrtstar): plan time median {s['plan_time_s']['median']} s, max "
+        f"{s['plan_time_s']['max']} s (target ≤ 1 s); length / long run median "
+        f"{s['length_ratio']['median']}, max {s['length_ratio']['max']} (target ≤ 1.05); "
+        f"min clearance {s['min_clearance_m']} m; every hoop passed: {s['through_inside']}"
+    )
