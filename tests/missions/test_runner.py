@@ -13,6 +13,8 @@ from numpy.typing import NDArray
 from navlab.missions import (
     Action,
     EventKind,
+    FlightPath,
+    Gate,
     MissionOutput,
     MissionRunner,
     MissionSpec,
@@ -454,3 +456,108 @@ def test_two_drones_fly_their_own_offset_missions() -> None:
         assert flight.kinds()[-1] == "done"
         goto = flight.detail("goto")
         assert goto == f"waypoint 0 at ({dx:.2f}, 0.00, 1.00) m"
+
+
+def _hoops_spec(**kwargs: float) -> MissionSpec:
+    """3 m along x at 1 m height through hoops 1 and 2 at x = -0.5 and x = 0.5."""
+    points = np.c_[np.linspace(-1.5, 1.5, 151), np.zeros(151), np.ones(151)]
+    gates = (Gate((-0.5, 0.0, 1.0), (1, 0, 0), 0.1, 1), Gate((0.5, 0.0, 1.0), (1, 0, 0), 0.1, 2))
+    return MissionSpec.along_path(FlightPath(points, gates), **kwargs)  # type: ignore[arg-type]
+
+
+def test_path_mission_flies_the_gates_in_order_then_lands() -> None:
+    """To the path's start, along it (gate events in order), hold its end, land."""
+    spec = _hoops_spec()
+    assert spec.path is not None
+    follow = spec.path.follow
+    assert runner_for(spec).path is None  # until it starts following
+    runner = runner_for(spec)
+    flight = fly(runner, FakeDrone())
+    assert flight.kinds() == [
+        "takeoff",
+        "airborne",
+        "goto",
+        "reached",
+        "held",
+        "goto",
+        "gate",
+        "gate",
+        "reached",
+        "held",
+        "land",
+        "done",
+    ]
+    gates = [d for _, k, d in flight.events if k == "gate"]
+    assert gates == ["gate 1: 0.0 cm from the centre", "gate 2: 0.0 cm from the centre"]
+    assert flight.when(
+        "goto", "waypoint 1 at (1.50, 0.00, 1.00) m along the path (3.00 m, 2 gates)"
+    )
+    assert flight.when("gate") < flight.when("reached", "waypoint 1")
+    assert flight.when("held", "waypoint 1") - flight.when("reached", "waypoint 1") == 3.0
+    assert flight.detail("land") == "mission complete"
+    assert runner.completed
+    assert runner.path is not None
+    assert runner.path.done
+    assert [c.gate.id for c in runner.path.crossings] == [1, 2]
+    following = [
+        out
+        for t, out in flight.log
+        if flight.when("held") < t < flight.when("reached", "waypoint 1")
+    ]
+    assert {(o.phase, o.action, o.waypoint_index) for o in following} == {
+        (Phase.FLY, Action.CONTROL, 1)
+    }
+    for out in following:
+        assert out.setpoint_m is not None
+        assert out.setpoint_velocity_m_s is not None
+        np.testing.assert_allclose(out.setpoint_m[1:], [0.0, 1.0])
+        assert out.setpoint_velocity_m_s[0] <= follow.speed_m_s
+    xs = [float(out.setpoint_m[0]) for out in following if out.setpoint_m is not None]
+    assert xs == sorted(xs)
+    assert xs[-1] == pytest.approx(1.5, abs=0.01)
+    # the path took about its nominal time
+    took = flight.when("reached", "waypoint 1") - flight.when("held")
+    assert took == pytest.approx(spec.path.duration_s(), abs=0.5)
+
+
+def test_marker_loss_on_the_path_holds_the_path_setpoint() -> None:
+    """Lost mid-path: HOLD at the setpoint on the path; back: the path goes on from there."""
+    spec = _hoops_spec()
+    start = fly(runner_for(spec), FakeDrone()).when("held")
+    hidden_from = start + 3.0
+    runner = runner_for(spec)
+    flight = fly(runner, FakeDrone(), hidden=lambda t: hidden_from <= t < hidden_from + 1.0)
+    lost, back = flight.when("lost"), flight.when("recovered")
+    held = [out for t, out in flight.log if lost <= t < back]
+    assert {(o.phase, o.action, o.waypoint_index) for o in held} == {
+        (Phase.HOLD, Action.NEUTRAL, 1)
+    }
+    before = next(out for t, out in reversed(flight.log) if t < lost)
+    assert before.setpoint_m is not None
+    for out in held:
+        assert out.setpoint_m is not None
+        np.testing.assert_array_equal(out.setpoint_m, before.setpoint_m)
+    after = next(out for t, out in flight.log if t > back)
+    assert after.setpoint_m is not None
+    assert 0.0 <= after.setpoint_m[0] - before.setpoint_m[0] <= 0.13
+    assert [d for _, k, d in flight.events if k == "gate"] == [
+        "gate 1: 0.0 cm from the centre",
+        "gate 2: 0.0 cm from the centre",
+    ]
+    assert flight.detail("land") == "mission complete"
+
+
+def test_time_limit_on_the_path_lands_there() -> None:
+    """Held back by a wall of wind at x = 0, the drone runs out of time and lands there."""
+    spec = _hoops_spec(max_duration_s=20.0)
+    flight = fly(
+        runner_for(spec), FakeDrone(), place=lambda t, p: np.array([min(p[0], 0.0), *p[1:]])
+    )
+    assert flight.detail("land") == "time limit of 20.0 s reached"
+    assert [d for _, k, d in flight.events if k == "gate"] == ["gate 1: 0.0 cm from the centre"]
+    last = next(out for t, out in reversed(flight.log) if out.phase is Phase.FLY)
+    assert last.setpoint_m is not None
+    assert spec.path is not None
+    assert last.setpoint_m[0] == pytest.approx(spec.path.follow.gate_lookahead_m)
+    assert last.setpoint_velocity_m_s is not None
+    np.testing.assert_array_equal(last.setpoint_velocity_m_s, np.zeros(3))  # waiting

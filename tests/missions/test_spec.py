@@ -10,7 +10,7 @@ import pytest
 import yaml
 
 from navlab.errors import InputError
-from navlab.missions import MissionSpec, Waypoint, load_mission
+from navlab.missions import FlightPath, FollowSpec, Gate, MissionSpec, Waypoint, load_mission
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "missions"
 
@@ -192,3 +192,144 @@ def test_an_arena_file_is_not_a_mission(tmp_path: Path) -> None:
     """An arena file passed as the mission says what it looks like."""
     with pytest.raises(InputError, match="not a mission file: looks like an arena file"):
         load_mission(EXAMPLES.parent / "sim.yaml")
+
+
+def _line_path(n: int = 61) -> FlightPath:
+    """3 m along x at 1 m height, through hoops 1 and 2 at x = 1 and x = 2."""
+    points = np.c_[np.linspace(0.0, 3.0, n), np.zeros(n), np.ones(n)]
+    hoops = (Gate((1.0, 0.0, 1.0), (1, 0, 0), 0.1, 1), Gate((2.0, 0.0, 1.0), (1, 0, 0), 0.1, 2))
+    return FlightPath(points, hoops, FollowSpec(speed_m_s=0.4))
+
+
+def test_a_path_mission_flies_from_the_path_start_to_its_end() -> None:
+    """along_path derives the two waypoints: the path's start and its end, held."""
+    path = _line_path()
+    spec = MissionSpec.along_path(path, hold_s=4.0)
+    assert spec.kind == "path"
+    start, end = spec.waypoints
+    assert start == Waypoint((0.0, 0.0, 1.0), 0.05, 1.0)
+    assert end == Waypoint((3.0, 0.0, 1.0), path.follow.end_tolerance_m, 4.0)
+    flown = 8.0 + (4.0 + 1.0) + path.duration_s() + 4.0 + 5.0
+    assert spec.expected_duration_s() == pytest.approx(flown)
+    moved = spec.offset(0.5, 0.0, 0.2)
+    assert moved.path is not None
+    assert moved.path.start_m == moved.waypoints[0].position_m == (0.5, 0.0, 1.2)
+    assert moved.path.gates[1].centre_m == (2.5, 0.0, 1.2)
+
+
+def test_bad_path_missions_raise() -> None:
+    """A path mission needs its path, matching waypoints and time for the path."""
+    path = _line_path()
+    a, b = Waypoint(path.start_m), Waypoint(path.end_m)
+    with pytest.raises(ValueError, match="path: a 'path' mission needs its path"):
+        MissionSpec("p", "path", (a, b))
+    with pytest.raises(ValueError, match="only a 'path' mission follows a path"):
+        MissionSpec("w", "waypoints", (a, b), path=path)
+    with pytest.raises(ValueError, match="exactly two"):
+        MissionSpec("p", "path", (a,), path=path)
+    with pytest.raises(ValueError, match=r"waypoints\.1\.position_m: .* the path's last point"):
+        MissionSpec("p", "path", (a, Waypoint((3.0, 0.1, 1.0))), path=path)
+    with pytest.raises(ValueError, match="beyond the holds and the path"):
+        MissionSpec("p", "path", (a, b), path=path, max_duration_s=8.0)
+
+
+def test_path_mission_json_round_trip(tmp_path: Path) -> None:
+    """A path mission survives to_json → JSON/YAML → load_mission."""
+    spec = MissionSpec.along_path(_line_path(), name="hoops", land_at_end=False)
+    data = json.loads(json.dumps(spec.to_json()))
+    assert MissionSpec.from_json(data) == spec
+    path = tmp_path / "hoops.yaml"
+    path.write_text(yaml.safe_dump(spec.to_json()))
+    assert load_mission(path) == spec
+
+
+def test_path_mission_file_loads(tmp_path: Path) -> None:
+    """kind: path with points, gates and follow; the waypoints are derived when left out."""
+    points = [[0.05 * i, 0.0, 1.0] for i in range(61)]
+    path = tmp_path / "hoops.yaml"
+    path.write_text(
+        yaml.safe_dump(
+            {
+                "kind": "path",
+                "path": {
+                    "points_m": points,
+                    "gates": [
+                        {"centre_m": [1.5, 0, 1], "normal": [2, 0, 0], "radius_m": 0.1, "id": 4}
+                    ],
+                    "follow": {"speed_m_s": 0.4, "gate_speed_m_s": 0.2},
+                },
+            }
+        )
+    )
+    spec = load_mission(path)
+    assert spec.name == "hoops"
+    assert spec.path is not None
+    assert spec.path.length_m == pytest.approx(3.0)
+    assert spec.path.gates == (Gate((1.5, 0.0, 1.0), (1.0, 0.0, 0.0), 0.1, 4),)
+    assert spec.path.follow == FollowSpec(speed_m_s=0.4, gate_speed_m_s=0.2)
+    assert spec.waypoints == MissionSpec.along_path(spec.path).waypoints
+
+
+_POINTS = "points_m: [[0, 0, 1], [1, 0, 1], [2, 0, 1]]"
+_GATE = "{centre_m: [1.5, 0, 1], normal: [1, 0, 0], radius_m: 0.1, id: 1}"
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("kind: path\n", "field 'path': a path mission needs its path"),
+        (
+            f"kind: waypoints\nwaypoints: [{{position_m: [0, 0, 1]}}]\npath: {{{_POINTS}}}\n",
+            "field 'path': only a 'path' mission follows a path",
+        ),
+        ("kind: path\npath: {points_m: [[0, 0, 1]]}\n", r"field 'path\.points_m'"),
+        ("kind: path\npath: {points_m: [[0, 0, 1], [1, 0]]}\n", r"field 'path\.points_m\.1'"),
+        (
+            "kind: path\npath: {points_m: [[0, 0, 1], [1, 0, 1], [1, 0, 1]]}\n",
+            r"field 'path': points_m\.1 and points_m\.2 coincide",
+        ),
+        (
+            f"kind: path\npath: {{{_POINTS}, gates: [{{centre_m: [1.5, 0, 1], normal: [0, 0, 0], "
+            "radius_m: 0.1, id: 1}]}\n",
+            r"field 'path\.gates\.0': normal must not be zero",
+        ),
+        (
+            f"kind: path\npath: {{{_POINTS}, gates: [{{centre_m: [1.5, 0.3, 1], normal: [1, 0, 0], "
+            "radius_m: 0.1, id: 1}]}\n",
+            r"field 'path': gates\.0 \(id 1\): the path passes 30\.0 cm from the centre",
+        ),
+        (
+            f"kind: path\npath: {{{_POINTS}, gates: [{{centre_m: [1.5, 0, 1], normal: [1, 0, 0], "
+            "radius_m: -1, id: 1}]}\n",
+            r"field 'path\.gates\.0\.radius_m'",
+        ),
+        (
+            f"kind: path\npath: {{{_POINTS}, gates: [{_GATE}], follow: {{gate_speed_m_s: 0.9}}}}\n",
+            r"field 'path\.follow': gate_speed_m_s \(0\.9\) must not exceed speed_m_s",
+        ),
+        (
+            f"kind: path\npath: {{{_POINTS}, follow: {{speed: 0.3}}}}\n",
+            r"unknown field 'path\.follow\.speed'",
+        ),
+        (
+            f"kind: path\npath: {{{_POINTS}}}\nwaypoints: [{{position_m: [0, 0, 1]}}]\n",
+            "exactly two",
+        ),
+        (
+            f"kind: path\npath: {{{_POINTS}}}\n"
+            "waypoints: [{position_m: [0, 0, 1]}, {position_m: [2, 0, 1.5]}]\n",
+            r"waypoints\.1\.position_m: .*last point",
+        ),
+        (
+            f"kind: path\nmax_duration_s: 5\npath: {{{_POINTS}}}\n",
+            "beyond the holds and the path",
+        ),
+    ],
+)
+def test_bad_path_files_name_the_field(tmp_path: Path, text: str, message: str) -> None:
+    """Every bad path mission file gives one InputError naming the file and the field."""
+    path = tmp_path / "bad.yaml"
+    path.write_text(text)
+    with pytest.raises(InputError, match=message) as info:
+        load_mission(path)
+    assert str(path) in str(info.value)

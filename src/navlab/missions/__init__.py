@@ -1,6 +1,7 @@
 """Missions: setpoint generators with events, and the safety supervisor they run under.
 
-A :class:`MissionSpec` describes what to fly (hover, waypoints; :func:`load_mission`
+A :class:`MissionSpec` describes what to fly (hover, waypoints, a planned path through
+hoops, a :class:`FlightPath` flown by a :class:`PathFollower`; :func:`load_mission`
 reads one from YAML). A :class:`MissionRunner` turns it, update by update, into a
 :class:`MissionOutput`: the phase, the :class:`Action` for the drone's link, the
 setpoint for the position controller and the events. Every update passes through a
@@ -13,6 +14,7 @@ One runner flies one drone; a fleet runs one runner per drone, each with its own
 Nothing here imports the simulator or the runtime.
 """
 
+from navlab.missions.course import CourseMission, load_course_mission
 from navlab.missions.formation import (
     PATTERNS,
     FormationError,
@@ -25,6 +27,14 @@ from navlab.missions.formation import (
     transition_separation,
 )
 from navlab.missions.landing import LandingGuide, LandingSpec, LandingStage, LandingStep
+from navlab.missions.path import (
+    FlightPath,
+    FollowSpec,
+    FollowStep,
+    Gate,
+    GateCrossing,
+    PathFollower,
+)
 from navlab.missions.runner import (
     Action,
     EventKind,
@@ -39,11 +49,17 @@ from navlab.missions.spec import MissionKind, MissionSpec, Waypoint, load_missio
 __all__ = [
     "PATTERNS",
     "Action",
+    "CourseMission",
     "EventKind",
+    "FlightPath",
+    "FollowSpec",
+    "FollowStep",
     "FormationError",
     "FormationPlan",
     "FormationSpec",
     "FormationStep",
+    "Gate",
+    "GateCrossing",
     "LandingGuide",
     "LandingSpec",
     "LandingStage",
@@ -53,6 +69,7 @@ __all__ = [
     "MissionOutput",
     "MissionRunner",
     "MissionSpec",
+    "PathFollower",
     "Pattern",
     "Phase",
     "SafetyConfig",
@@ -60,6 +77,7 @@ __all__ = [
     "SafetyStatus",
     "Verdict",
     "Waypoint",
+    "load_course_mission",
     "load_flight",
     "load_mission",
     "min_pairwise_separation",

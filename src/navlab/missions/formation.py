@@ -58,6 +58,7 @@ from scipy.optimize import linear_sum_assignment
 
 from navlab.errors import InputError
 from navlab.files import read_yaml, validate_file
+from navlab.missions.course import CourseMission, load_course_mission
 from navlab.missions.spec import MissionSpec, Waypoint, load_mission, smoothstep
 
 __all__ = [
@@ -492,8 +493,11 @@ class _FormationModel(BaseModel):
     centre_m: tuple[float, float] = (0.0, 0.0)
 
 
-def load_flight(path: str | Path) -> MissionSpec | FormationSpec:
-    """Read a mission file: a single-drone mission, or a formation (``kind: formation``).
+def load_flight(path: str | Path) -> MissionSpec | FormationSpec | CourseMission:
+    """Read a mission file: one drone's mission, a formation, or a course through hoops.
+
+    ``kind: formation`` is a :class:`FormationSpec`, ``kind: hoops`` a
+    :class:`~navlab.missions.course.CourseMission` (planned when flown).
 
     Raises
     ------
@@ -504,6 +508,8 @@ def load_flight(path: str | Path) -> MissionSpec | FormationSpec:
     data = read_yaml(p, "mission file")
     if isinstance(data, dict) and data.get("kind") == "formation":
         return FormationSpec.from_json(data, source=str(p), default_name=p.stem)
+    if isinstance(data, dict) and data.get("kind") == "hoops":
+        return load_course_mission(data, str(p), p.stem)
     return load_mission(p)
 
 

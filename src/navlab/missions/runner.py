@@ -20,6 +20,11 @@ Phases::
 - ``FLY``: the position controller flies to each waypoint in turn. The setpoint is the
   waypoint itself, a pure step (the paper measures step responses; no ramp). A waypoint
   is reached within its tolerance; its ``hold_s`` counts from then, then the next.
+- ``FLY`` of a ``path`` mission: its waypoint 0 is the path's start; once it is held
+  the :class:`~navlab.missions.path.PathFollower` (:attr:`MissionRunner.path`) moves the
+  setpoint along the path with its velocity fed forward (``setpoint_velocity_m_s``),
+  one ``gate`` event per gate crossed (or missed), until the drone is at the path's end,
+  waypoint 1, which is then held and landed at as any last waypoint.
 - ``HOLD``: marker lost (a ``HOLD`` verdict): neutral sticks with altitude hold. When
   the marker returns the mission goes back to ``FLY`` at the same waypoint. The hold
   timer *pauses* while lost: time spent blind does not count as holding the point.
@@ -38,6 +43,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from navlab.estimate.platform import PlatformState
 from navlab.missions.landing import LandingGuide, LandingSpec, LandingStage
+from navlab.missions.path import PathFollower
 from navlab.missions.safety import SafetyConfig, SafetyMonitor, SafetyStatus, Verdict
 from navlab.missions.spec import MissionSpec, smoothstep
 
@@ -128,6 +134,9 @@ class EventKind(StrEnum):
     """Landing on the platform: the attempt was aborted, the drone climbs back."""
     GIVE_UP = "give_up"
     """Landing on the platform: abandoned; the drone lands at its waypoint instead."""
+    GATE = "gate"
+    """Path missions: the estimate crossed a gate's plane ("gate 3: 1.2 cm from the
+    centre") or left it behind without crossing it ("gate 3: missed")."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -142,7 +151,8 @@ class MissionEvent:
         ``takeoff`` (command sent), ``airborne`` (take-off over), ``goto`` (new
         waypoint), ``reached``, ``held`` (its hold is over), ``complete`` (last hold
         over, no landing asked), ``lost``, ``recovered``, ``land`` (landing started),
-        ``abort`` (asked by the runtime), ``done``; in real time the runtime adds
+        ``abort`` (asked by the runtime), ``done``, ``gate`` (path missions: a gate
+        crossed, with its offset, or missed); in real time the runtime adds
         ``armed``, ``disarmed``, ``link_lost`` and ``link_back`` from the link.
     detail : str
         Short human detail: "waypoint 2", "outside the arena: x=2.31 m", ...
@@ -166,15 +176,16 @@ class MissionOutput:
         What to do with the drone's link now.
     setpoint_m : ndarray of shape (3,) or None
         Target position in the world frame, m: the take-off point during ``TAKEOFF``,
-        the current waypoint during ``FLY`` and ``HOLD``, else None. The controller runs
-        only when ``action`` is ``CONTROL``. Read-only.
+        the current waypoint during ``FLY`` and ``HOLD`` (a path mission: the point on
+        the path while following it), else None. The controller runs only when
+        ``action`` is ``CONTROL``. Read-only.
     waypoint_index : int or None
         Index of the current waypoint during ``FLY`` and ``HOLD``, else None.
     events : tuple of MissionEvent
         Events of this update only, in order.
     setpoint_velocity_m_s : ndarray of shape (3,) or None
-        Velocity of a moving setpoint (a ``timed`` mission's glide), m/s; None when the
-        setpoint stands still. Read-only.
+        Velocity of a moving setpoint (a ``timed`` mission's glide, the point running
+        along a path), m/s; None when the setpoint stands still. Read-only.
     """
 
     phase: Phase
@@ -220,6 +231,7 @@ class MissionRunner:
         self._plan_done = False
         self._land_reason: str | None = None
         self._guide: LandingGuide | None = None
+        self._follower: PathFollower | None = None
         self._cut = False
         self._velocity: NDArray[np.float64] | None = None
         self._lead_s = 0.0
@@ -257,6 +269,11 @@ class MissionRunner:
     def landing(self) -> LandingGuide | None:
         """The landing guide once a ``landing`` mission has started it (else None)."""
         return self._guide
+
+    @property
+    def path(self) -> PathFollower | None:
+        """The path follower once a ``path`` mission has started following (else None)."""
+        return self._follower
 
     @property
     def land_reason(self) -> str | None:
@@ -419,7 +436,7 @@ class MissionRunner:
                 self._lost_at_s = t_s
                 self._enter(Phase.HOLD, t_s)
                 self._event(t_s, EventKind.LOST, status.reason or "marker lost")
-            return self._output(Action.NEUTRAL, self._waypoints[self._index], self._index)
+            return self._output(Action.NEUTRAL, self._hold_point(), self._index)
         if self._phase is Phase.HOLD:
             self._enter(Phase.FLY, t_s)
             self._event(
@@ -431,11 +448,20 @@ class MissionRunner:
             return self._fly_timed(t_s, position)
         if self._guide is not None and self._landing_failed is None:
             return self._fly_landing(t_s, position)
+        if self._follower is not None and not self._follower.done:
+            out = self._fly_path(t_s, position)
+            if out is not None:
+                return out
         self._check_reached(t_s, position)
         if self._reached and not self._complete and self._hold_done(t_s):
             self._event(t_s, EventKind.HELD, f"waypoint {self._index}")
             if self._index + 1 < len(self._waypoints):
                 self._goto(t_s, self._index + 1)
+                if self._spec.path is not None:
+                    self._follower = PathFollower(self._spec.path)
+                    out = self._fly_path(t_s, position)
+                    if out is not None:
+                        return out
                 self._check_reached(t_s, position)
             elif self._spec.kind == "landing" and self._landing_failed is not None:
                 self._begin_land(t_s, self._landing_failed)
@@ -530,6 +556,29 @@ class MissionRunner:
             None if step.velocity_m_s is None else _frozen(step.velocity_m_s),
         )
 
+    def _fly_path(self, t_s: float, position: NDArray[np.float64] | None) -> MissionOutput | None:
+        """Follow the path (:class:`PathFollower`); None once it is done."""
+        follower = self._follower
+        assert follower is not None
+        step = follower.update(t_s, position)
+        for crossing in step.gate_passed:
+            offset_cm = crossing.offset_m * 100.0
+            inside = "" if crossing.inside else ", outside the opening"
+            detail = f"gate {crossing.gate.id}: {offset_cm:.1f} cm from the centre{inside}"
+            self._event(t_s, EventKind.GATE, detail)
+        for gate in step.gate_missed:
+            self._event(t_s, EventKind.GATE, f"gate {gate.id}: missed")
+        if step.done:
+            return None
+        return self._output(Action.CONTROL, step.setpoint_m, self._index, step.velocity_m_s)
+
+    def _hold_point(self) -> NDArray[np.float64]:
+        """Where the drone holds while its marker is lost: the setpoint it was flying to."""
+        follower = self._follower
+        if follower is not None and not follower.done:
+            return follower.setpoint_m
+        return self._waypoints[self._index]
+
     def _land(self, t_s: float, landed: bool) -> MissionOutput:
         if not self._command_sent:
             self._command_sent = True
@@ -562,7 +611,11 @@ class MissionRunner:
         self._held_s = 0.0
         self._hold_from_s = None
         x, y, z = self._spec.waypoints[index].position_m
-        self._event(t_s, EventKind.GOTO, f"waypoint {index} at ({x:.2f}, {y:.2f}, {z:.2f}) m")
+        detail = f"waypoint {index} at ({x:.2f}, {y:.2f}, {z:.2f}) m"
+        path = self._spec.path
+        if path is not None and index == 1:
+            detail += f" along the path ({path.length_m:.2f} m, {len(path.gates)} gates)"
+        self._event(t_s, EventKind.GOTO, detail)
 
     def _check_reached(self, t_s: float, position: NDArray[np.float64] | None) -> None:
         if self._reached or position is None:

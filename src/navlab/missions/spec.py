@@ -16,6 +16,19 @@ fails with one :class:`~navlab.errors.InputError` naming the file and the field:
       - {position_m: [1.0, 0.0, 1.0], hold_s: 5.0, tolerance_m: 0.05}
     land_at_end: true
     max_duration_s: 120.0
+
+A ``path`` mission flies a planned polyline through hoops
+(:mod:`navlab.missions.path`); its waypoints are the path's two ends and may be left
+out (then: reach the start within 5 cm, settle 1 s, hold the end 3 s)::
+
+    kind: path
+    path:
+      points_m: [[0.0, 0.0, 1.0], [0.02, 0.0, 1.0], ...]     # dense, >= 50 points a leg
+      gates: [{centre_m: [1.0, 0.0, 1.0], normal: [1, 0, 0], radius_m: 0.1, id: 1}]
+      follow: {speed_m_s: 0.5, gate_speed_m_s: 0.25}        # optional (FollowSpec)
+    waypoints:                  # optional: [start, end] with their tolerances and holds
+      - {position_m: [0.0, 0.0, 1.0], hold_s: 1.0}
+      - {position_m: [3.0, 0.0, 1.0], hold_s: 3.0, tolerance_m: 0.06}
 """
 
 from __future__ import annotations
@@ -32,14 +45,27 @@ from pydantic import BaseModel, ConfigDict, Field
 from navlab.errors import InputError
 from navlab.files import read_yaml, validate_file
 from navlab.missions.landing import LandingSpec
+from navlab.missions.path import FlightPath, FollowSpec, Gate
 
 __all__ = ["MissionKind", "MissionSpec", "Waypoint", "load_mission", "smoothstep"]
 
-MissionKind = Literal["hover", "waypoints", "timed", "landing"]
+MissionKind = Literal["hover", "waypoints", "timed", "landing", "path"]
 """What a mission does: hold one point (``hover``), visit points in order, each held once
 reached (``waypoints``), fly its points on a fixed clock shared with other drones
-(``timed``: formations), or visit its points and then land on the moving platform
-(``landing``, :mod:`navlab.missions.landing`)."""
+(``timed``: formations), visit its points and then land on the moving platform
+(``landing``, :mod:`navlab.missions.landing`), or fly a planned path through hoops
+(``path``, :mod:`navlab.missions.path`)."""
+
+_KINDS = ("hover", "waypoints", "timed", "landing", "path")
+
+PATH_START_HOLD_S = 1.0
+"""A path mission's default settling time at the path's start before following, s."""
+
+PATH_END_HOLD_S = 3.0
+"""A path mission's default hold at the path's end, s."""
+
+_MATCH_M = 1e-6
+"""A path mission's waypoints must lie this close to the path's ends, m."""
 
 
 def smoothstep(tau: float) -> float:
@@ -131,6 +157,13 @@ class MissionSpec:
         ``landing`` missions: how to land on the platform (None: the defaults). The
         waypoints are flown first; after the last one's hold the drone follows the
         platform and lands on it, or, if it gives up, lands at the last waypoint.
+    path : FlightPath or None
+        ``path`` missions (required there, rejected elsewhere): the path to follow.
+        Their waypoints are exactly the path's first and last points: the drone flies
+        to the first after take-off (reached within its tolerance, then held its
+        ``hold_s``), follows the path, then holds the last point (reached within its
+        tolerance) for its ``hold_s`` and lands if ``land_at_end``.
+        :meth:`along_path` derives them.
     """
 
     name: str
@@ -145,14 +178,15 @@ class MissionSpec:
     takeoff_delay_s: float = 0.0
     schedule_start_s: float = 0.0
     landing: LandingSpec | None = None
+    path: FlightPath | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "waypoints", tuple(self.waypoints))
         if not self.name:
             raise ValueError("name must not be empty")
-        if self.kind not in ("hover", "waypoints", "timed", "landing"):
+        if self.kind not in _KINDS:
             raise ValueError(
-                f"kind must be 'hover', 'waypoints', 'timed' or 'landing', got {self.kind!r}"
+                f"kind must be one of {', '.join(repr(k) for k in _KINDS)}, got {self.kind!r}"
             )
         if self.landing is not None and self.kind != "landing":
             raise ValueError(
@@ -160,6 +194,7 @@ class MissionSpec:
             )
         if not self.waypoints:
             raise ValueError("a mission needs at least one waypoint")
+        self._check_path()
         for name in ("takeoff_height_m", "hover_s", "max_duration_s"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
@@ -185,11 +220,36 @@ class MissionSpec:
         holds = sum(w.hold_s for w in self.waypoints)
         if self.kind == "timed":
             holds += self.schedule_start_s + sum(w.move_s for w in self.waypoints)
+        what = "the holds"
+        if self.path is not None:
+            holds += self.path.duration_s()
+            what = "the holds and the path"
         if holds >= self.max_duration_s:
             raise ValueError(
-                f"max_duration_s ({self.max_duration_s} s) leaves no time beyond the holds "
-                f"({holds} s)"
+                f"max_duration_s ({self.max_duration_s} s) leaves no time beyond {what} "
+                f"({holds:g} s)"
             )
+
+    def _check_path(self) -> None:
+        if self.path is not None and self.kind != "path":
+            raise ValueError(f"path: only a 'path' mission follows a path, not {self.kind!r}")
+        if self.kind != "path":
+            return
+        if not isinstance(self.path, FlightPath):
+            raise ValueError("path: a 'path' mission needs its path (a FlightPath)")
+        if len(self.waypoints) != 2:
+            raise ValueError(
+                "waypoints: a path mission has exactly two, the path's start and end, "
+                f"got {len(self.waypoints)}"
+            )
+        for i, end in ((0, self.path.start_m), (1, self.path.end_m)):
+            at = self.waypoints[i].position_m
+            if math.dist(at, end) > _MATCH_M:
+                which = "first" if i == 0 else "last"
+                raise ValueError(
+                    f"waypoints.{i}.position_m: a path mission's waypoint {i} is the path's "
+                    f"{which} point ({end[0]:g}, {end[1]:g}, {end[2]:g}) m, got {at}"
+                )
 
     def expected_duration_s(self) -> float:
         """A typical length of the whole mission, s: take-off, moves, holds and landing.
@@ -203,6 +263,8 @@ class MissionSpec:
             flown = self.schedule_start_s + sum(w.move_s + w.hold_s for w in self.waypoints)
             return min(flown + 5.0, self.max_duration_s)
         typical = 8.0 + sum(w.hold_s + 4.0 for w in self.waypoints)
+        if self.path is not None:  # the move to the end is the path at its speeds
+            typical += self.path.duration_s() - 4.0
         if self.kind == "landing":  # reach the robot, follow, descend, touch down
             return min(typical + 10.0, self.max_duration_s)
         return min(typical + (5.0 if self.land_at_end else 0.0), self.max_duration_s)
@@ -278,6 +340,45 @@ class MissionSpec:
             max_duration_s=max_duration_s,
         )
 
+    @classmethod
+    def along_path(
+        cls,
+        path: FlightPath,
+        *,
+        name: str = "path",
+        tolerance_m: float = 0.05,
+        start_hold_s: float = PATH_START_HOLD_S,
+        hold_s: float = PATH_END_HOLD_S,
+        land_at_end: bool = True,
+        max_duration_s: float = 120.0,
+        takeoff_height_m: float = 1.0,
+    ) -> MissionSpec:
+        """Fly a path: to its start, along it through its gates, hold its end, land.
+
+        Parameters
+        ----------
+        path : FlightPath
+            The path (from the planner), with its gates and follow settings.
+        tolerance_m : float
+            The start counts as reached within this distance, m; the end within the
+            path's ``follow.end_tolerance_m``.
+        start_hold_s : float
+            Settling time at the start before following, s.
+        hold_s : float
+            Hold at the end, s.
+        name, land_at_end, max_duration_s, takeoff_height_m
+            As the attributes of the same name (m, s).
+        """
+        return cls(
+            name=name,
+            kind="path",
+            waypoints=_path_waypoints(path, tolerance_m, start_hold_s, hold_s),
+            land_at_end=land_at_end,
+            max_duration_s=max_duration_s,
+            takeoff_height_m=takeoff_height_m,
+            path=path,
+        )
+
     @property
     def positions_m(self) -> NDArray[np.float64]:
         """The waypoint positions, shape (K, 3), m."""
@@ -291,7 +392,11 @@ class MissionSpec:
         dx_m, dy_m, dz_m : float
             Shift of every waypoint in the world frame, m.
         """
-        return replace(self, waypoints=tuple(w.shifted(dx_m, dy_m, dz_m) for w in self.waypoints))
+        return replace(
+            self,
+            waypoints=tuple(w.shifted(dx_m, dy_m, dz_m) for w in self.waypoints),
+            path=None if self.path is None else self.path.shifted(dx_m, dy_m, dz_m),
+        )
 
     def to_json(self) -> dict[str, Any]:
         """The mission as JSON-ready data (lists, numbers); :meth:`from_json` reads it back."""
@@ -322,6 +427,7 @@ class MissionSpec:
                     "landing": {f.name: getattr(self.landing, f.name) for f in fields(self.landing)}
                 }
             ),
+            **({} if self.path is None else {"path": self.path.to_json()}),
         }
 
     @classmethod
@@ -359,6 +465,16 @@ _DEFAULT = MissionSpec.hover()
 _DEFAULT_WAYPOINT = Waypoint((0.0, 0.0, 1.0))
 
 
+def _path_waypoints(
+    path: FlightPath, tolerance_m: float, start_hold_s: float, hold_s: float
+) -> tuple[Waypoint, Waypoint]:
+    """A path mission's waypoints: its start and its end."""
+    return (
+        Waypoint(path.start_m, tolerance_m, start_hold_s),
+        Waypoint(path.end_m, path.follow.end_tolerance_m, hold_s),
+    )
+
+
 class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
@@ -389,10 +505,55 @@ class _LandingModel(_Model):
     search_timeout_s: float = Field(default=_LANDING.search_timeout_s, gt=0.0)
 
 
+_FOLLOW = FollowSpec()
+
+
+class _FollowModel(_Model):
+    speed_m_s: float = Field(default=_FOLLOW.speed_m_s, gt=0.0)
+    gate_speed_m_s: float = Field(default=_FOLLOW.gate_speed_m_s, gt=0.0)
+    lookahead_m: float = Field(default=_FOLLOW.lookahead_m, gt=0.0)
+    gate_lookahead_m: float = Field(default=_FOLLOW.gate_lookahead_m, gt=0.0)
+    slow_from_m: float = Field(default=_FOLLOW.slow_from_m, ge=0.0)
+    gate_clear_m: float = Field(default=_FOLLOW.gate_clear_m, ge=0.0)
+    accel_m_s2: float = Field(default=_FOLLOW.accel_m_s2, gt=0.0)
+    end_tolerance_m: float = Field(default=_FOLLOW.end_tolerance_m, gt=0.0)
+    turn_accel_m_s2: float = Field(default=_FOLLOW.turn_accel_m_s2, gt=0.0)
+
+
+class _GateModel(_Model):
+    centre_m: tuple[float, float, float]
+    normal: tuple[float, float, float]
+    radius_m: float = Field(gt=0.0)
+    id: int
+
+
+class _PathModel(_Model):
+    points_m: tuple[tuple[float, float, float], ...] = Field(min_length=2)
+    gates: tuple[_GateModel, ...] = ()
+    follow: _FollowModel = _FollowModel()
+
+    def path(self, source: str) -> FlightPath:
+        """The :class:`FlightPath`; a bad value is an InputError naming its field."""
+        gates: list[Gate] = []
+        for k, g in enumerate(self.gates):
+            try:
+                gates.append(Gate(g.centre_m, g.normal, g.radius_m, g.id))
+            except ValueError as err:
+                raise InputError(f"{source}: field 'path.gates.{k}': {err}") from err
+        try:
+            follow = FollowSpec(**self.follow.model_dump())
+        except ValueError as err:
+            raise InputError(f"{source}: field 'path.follow': {err}") from err
+        try:
+            return FlightPath(np.array(self.points_m, dtype=np.float64), tuple(gates), follow)
+        except ValueError as err:
+            raise InputError(f"{source}: field 'path': {err}") from err
+
+
 class _MissionModel(_Model):
     name: str | None = Field(default=None, min_length=1)
     kind: MissionKind
-    waypoints: tuple[_WaypointModel, ...] = Field(min_length=1)
+    waypoints: tuple[_WaypointModel, ...] = ()
     takeoff_height_m: float = Field(default=_DEFAULT.takeoff_height_m, gt=0.0)
     land_at_end: bool = _DEFAULT.land_at_end
     hover_s: float = Field(default=_DEFAULT.hover_s, gt=0.0)
@@ -402,9 +563,21 @@ class _MissionModel(_Model):
     takeoff_delay_s: float = Field(default=0.0, ge=0.0)
     schedule_start_s: float = Field(default=0.0, ge=0.0)
     landing: _LandingModel | None = None
+    path: _PathModel | None = None
 
     def spec(self, source: str, default_name: str) -> MissionSpec:
         """The :class:`MissionSpec`, after the checks that span several fields."""
+        if self.path is not None and self.kind != "path":
+            raise InputError(
+                f"{source}: field 'path': only a 'path' mission follows a path, not {self.kind!r}"
+            )
+        if self.kind == "path" and self.path is None:
+            raise InputError(f"{source}: field 'path': a path mission needs its path")
+        if not self.waypoints and self.kind != "path":
+            raise InputError(
+                f"{source}: field 'waypoints': a {self.kind} mission needs at least one waypoint"
+            )
+        path = None if self.path is None else self.path.path(source)
         waypoints: list[Waypoint] = []
         for i, w in enumerate(self.waypoints):
             hold_s = w.hold_s
@@ -424,6 +597,12 @@ class _MissionModel(_Model):
                 waypoints.append(Waypoint(w.position_m, w.tolerance_m, hold_s, w.move_s))
             except ValueError as err:
                 raise InputError(f"{source}: field 'waypoints.{i}.position_m': {err}") from err
+        if path is not None and not waypoints:
+            waypoints.extend(
+                _path_waypoints(
+                    path, _DEFAULT_WAYPOINT.tolerance_m, PATH_START_HOLD_S, PATH_END_HOLD_S
+                )
+            )
         try:
             return MissionSpec(
                 name=self.name or default_name,
@@ -440,6 +619,7 @@ class _MissionModel(_Model):
                 landing=(
                     None if self.landing is None else LandingSpec(**self.landing.model_dump())
                 ),
+                path=path,
             )
         except ValueError as err:
             raise InputError(f"{source}: {err}") from err
