@@ -56,11 +56,15 @@ from navlab.vision.camera import (
 __all__ = ["MarkerTruth", "RenderOptions", "RenderedFrame", "Renderer"]
 
 FloatArray = NDArray[np.float64]
+Float32Array = NDArray[np.float32]
+_HoopMask = tuple[NDArray[np.uint8], int, int, float]
 Box = tuple[int, int, int, int]
 
 _NOISE_PAD_PX = 32
 _NOISE_SCALE = 32.0  # bank value = N(0, 1) × 32, stored as int8 (±3.97 σ)
 _HOOP_POINTS = 180
+_MEMO_SIZE = 64
+"""Static patches and hoops remembered per renderer (the memo is cleared when full)."""
 
 
 class Renderer(_PlaneGeometry):
@@ -94,6 +98,9 @@ class Renderer(_PlaneGeometry):
             raise ValueError(f"options must be RenderOptions, got {type(opts).__name__}")
         self._camera = camera
         self._options = opts
+        # Static objects redrawn over unchanged pixels give the same pixels: remembered.
+        self._patch_memo: dict[tuple[object, ...], tuple[Float32Array, Float32Array]] = {}
+        self._hoop_memo: dict[tuple[object, ...], _HoopMask | None] = {}
         h, w = camera.height, camera.width
         self._rays = pixel_rays(camera)
         self._rays.setflags(write=False)
@@ -232,24 +239,43 @@ class Renderer(_PlaneGeometry):
                 run = []
             elif kind == 1:
                 patch = scene.patches[index]
-                _k.render_patch(
-                    work,
-                    self._gain,
-                    self._rays,
-                    patch_boxes[index],
-                    patch_geo[index : index + 1],
+                box = _box(patch_boxes[index])
+                geo = patch_geo[index : index + 1]
+                bilinear = patch.texture_filter is TextureFilter.BILINEAR
+                key = (
+                    box,
+                    geo.tobytes(),
                     int(patch_steps[index]),
-                    opts.supersampling,
-                    opts.white_dn,
-                    opts.black_dn,
-                    patch.texture,
-                    patch.texture_filter is TextureFilter.BILINEAR,
+                    patch.texture.tobytes(),
+                    bilinear,
                 )
-                dirty.append(_box(patch_boxes[index]))
+                region = work[box[1] : box[3], box[0] : box[2]]
+                memo = self._patch_memo.get(key)
+                if memo is not None and np.array_equal(memo[0], region):
+                    region[...] = memo[1]  # same patch over the same pixels: same result
+                else:
+                    before = region.copy()
+                    _k.render_patch(
+                        work,
+                        self._gain,
+                        self._rays,
+                        patch_boxes[index],
+                        geo,
+                        int(patch_steps[index]),
+                        opts.supersampling,
+                        opts.white_dn,
+                        opts.black_dn,
+                        patch.texture,
+                        bilinear,
+                    )
+                    if len(self._patch_memo) >= _MEMO_SIZE:
+                        self._patch_memo.clear()
+                    self._patch_memo[key] = (before, region.copy())
+                dirty.append(box)
             else:
-                box = self._draw_hoop(scene.hoops[index])
-                if box is not None:
-                    dirty.append(box)
+                hoop_box = self._draw_hoop(scene.hoops[index])
+                if hoop_box is not None:
+                    dirty.append(hoop_box)
         return self._finish(rng)
 
     # -- construction helpers -------------------------------------------------------
@@ -332,7 +358,29 @@ class Renderer(_PlaneGeometry):
         return tuple(out)
 
     def _draw_hoop(self, hoop: Hoop) -> Box | None:
-        cam, opts = self._camera, self._options
+        opts = self._options
+        key = (
+            hoop.centre_m.tobytes(),
+            hoop.world_R_hoop.tobytes(),
+            hoop.inner_radius_m,
+            hoop.tube_m,
+        )
+        if key not in self._hoop_memo:
+            if len(self._hoop_memo) >= _MEMO_SIZE:
+                self._hoop_memo.clear()
+            self._hoop_memo[key] = self._hoop_mask(hoop)
+        drawn = self._hoop_memo[key]
+        if drawn is None:
+            return None
+        mask, x0, y0, alpha = drawn
+        _k.blend_mask(
+            self._work, self._gain, mask, x0, y0, alpha, hoop.albedo, opts.white_dn, opts.black_dn
+        )
+        return (x0, y0, x0 + mask.shape[1], y0 + mask.shape[0])
+
+    def _hoop_mask(self, hoop: Hoop) -> _HoopMask | None:
+        """The hoop's coverage mask, its corner (x0, y0) and opacity; None if out of view."""
+        cam = self._camera
         t = np.linspace(0.0, 2.0 * np.pi, _HOOP_POINTS + 1)
         rot = hoop.world_R_hoop
         radius = hoop.inner_radius_m + 0.5 * hoop.tube_m
@@ -398,10 +446,8 @@ class Renderer(_PlaneGeometry):
                 cv2.polylines(mask, [poly], False, 255, int(seg_thick[start]), cv2.LINE_AA, 4)
             start = i
         alpha = float(min(1.0, np.nanmedian(np.where(valid, width_px, np.nan))))
-        _k.blend_mask(
-            self._work, self._gain, mask, x0, y0, alpha, hoop.albedo, opts.white_dn, opts.black_dn
-        )
-        return (x0, y0, x1, y1)
+        mask.setflags(write=False)
+        return mask, x0, y0, alpha
 
     def _finish(self, rng: np.random.Generator) -> NDArray[np.uint8]:
         cam = self._camera
