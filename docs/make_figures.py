@@ -14,7 +14,8 @@ Every figure comes from the function the command line uses, with seed 0:
   are flown here, and every flight of a tune is seeded alike, so they are the same flights);
 - ``sim_frame.png``: ``navlab sim render --out sim_frame.png`` (the demo arena);
 - ``landing_top.png``, ``landing_profile.png``: ``navlab demo landing --trials 1 --seed 0``
-  (its first trial's figures).
+  (its first trial's figures);
+- ``hoops_top.png``: ``navlab demo hoops --seed 0`` (its ``hoops_top.png``).
 
 The manifest records, per figure, what it says (title, axis labels, legend entries, x
 range: :func:`navlab.viz.figures.figure_spec`), the SHA-256 of the PNG written, and the
@@ -40,8 +41,10 @@ from typing import Any
 from matplotlib.figure import Figure
 
 import navlab
+from navlab.apps.course import hoops_figure
 from navlab.apps.drift_demo import drift_demo_figure, run_drift_demo
 from navlab.apps.flight_demo import flight_figures, paper_arena, run_flight_demo
+from navlab.apps.hoops_demo import hoops_arena, run_hoops_demo
 from navlab.apps.landing_demo import landing_figures, run_landing_demo
 from navlab.apps.render import render_arena
 from navlab.apps.tune import run_tune, tune_figures
@@ -109,6 +112,12 @@ FIGURES = (
         "navlab demo landing --trials 1 --seed 0",
         "navlab.apps.landing_demo",
     ),
+    DocFigure(
+        "hoops_top.png",
+        "navlab demo hoops --seed 0 (hoops_top.png)",
+        "navlab.apps.hoops_demo",
+        ("navlab.apps.course", "navlab.viz.course_figures"),
+    ),
 )
 """Every figure in docs/img."""
 
@@ -143,12 +152,21 @@ def landing() -> dict[str, Figure]:
     return landing_figures(result.log)
 
 
+def hoops() -> dict[str, Figure]:
+    """``hoops_top.png``: the three-hoop course, planned and flown."""
+    result = run_hoops_demo(seed=SEED)
+    arena = hoops_arena(3, SEED)
+    flown = result.log.body_m[:, 0, :]
+    return {"hoops_top.png": hoops_figure(arena, result.plan, flown, view="top")}
+
+
 BUILDERS: tuple[Callable[[], dict[str, Figure]], ...] = (
     drift,
     hover,
     waypoints,
     tune_x,
     landing,
+    hoops,
 )
 """The matplotlib figures, by the flights that make them (``sim_frame.png`` is rendered)."""
 

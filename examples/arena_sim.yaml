@@ -21,7 +21,7 @@ robot:
   speed_m_s: 0.1
   deck_height_m: 0.12
 hoops:
-  - {centre_m: [1.0, -0.8, 1.0], yaw_deg: 30, aruco_id: 3}
+  - {centre_m: [1.0, -0.8, 1.0], yaw_deg: 30, tag: {id: 3}}   # its tag on the floor before it
 obstacles:
   - {centre_m: [-1.0, 0.8], radius_m: 0.05, height_m: 1.2}
 reference_markers:

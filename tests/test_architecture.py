@@ -13,7 +13,7 @@ import pytest
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "navlab"
 
-DOMAIN = ("msp", "sim", "vision", "estimate", "control", "missions", "viz")
+DOMAIN = ("msp", "sim", "vision", "estimate", "control", "missions", "plan", "viz")
 #: package → packages it must never import
 FORBIDDEN: dict[str, tuple[str, ...]] = {
     **dict.fromkeys(DOMAIN, ("cli", "apps", "runtime", "bench")),
@@ -21,8 +21,9 @@ FORBIDDEN: dict[str, tuple[str, ...]] = {
     "apps": ("cli",),
     "bench": ("cli",),
     "config": ("cli", "apps", "runtime", "bench"),
+    "course": ("cli", "apps", "runtime", "bench", "sim"),
 }
-for _p in ("msp", "vision", "control", "estimate"):
+for _p in ("msp", "vision", "control", "estimate", "plan"):
     FORBIDDEN[_p] = (*FORBIDDEN[_p], "sim")
 
 

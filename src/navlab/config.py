@@ -23,12 +23,15 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any, Literal
 
+import cv2
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import Field, model_validator
 
 from navlab.control import ControllerConfig
+from navlab.course import HoopConfig, ObstacleConfig, PlanSettings, StrictModel
 from navlab.errors import InputError
 from navlab.estimate import EstimatorConfig, IdentityMethod, TrackerConfig
+from navlab.estimate.landmarks import TagMount
 from navlab.files import read_yaml, validate_file
 from navlab.missions import SafetyConfig
 from navlab.sim.params import SimParams, dataclass_from_dict, sim_params_from_dict
@@ -41,6 +44,7 @@ from navlab.sim.world import (
     ReferenceMarkerSpec,
     RobotSpec,
     SpeedProfile,
+    TagSpec,
     WorldSpec,
 )
 from navlab.vision.calibration import read_camera_info, read_extrinsics
@@ -60,12 +64,10 @@ __all__ = [
 _MARKER = MarkerSpec()
 _ROBOT = RobotSpec()
 _SPEED = SpeedProfile()
-_HOOP = HoopSpec((0.0, 0.0, 1.0))
 _REFERENCE = ReferenceMarkerSpec((0.0, 0.0))
 
 
-class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+_Model = StrictModel
 
 
 class MarkerConfig(_Model):
@@ -375,25 +377,6 @@ class RobotConfig(_Model):
         )
 
 
-class HoopConfig(_Model):
-    """A hoop to fly through."""
-
-    centre_m: tuple[float, float, float]
-    yaw_deg: float = 0.0
-    inner_radius_m: float = Field(default=_HOOP.inner_radius_m, gt=0.0)
-    tube_m: float = Field(default=_HOOP.tube_m, gt=0.0)
-    aruco_id: int = Field(default=0, ge=0, lt=50)
-    aruco_size_m: float = Field(default=_HOOP.aruco_size_m, gt=0.0)
-
-
-class ObstacleConfig(_Model):
-    """A vertical cylinder obstacle."""
-
-    centre_m: tuple[float, float]
-    radius_m: float = Field(gt=0.0)
-    height_m: float = Field(gt=0.0)
-
-
 class ReferenceMarkerConfig(_Model):
     """A marker on the floor at a measured position."""
 
@@ -426,8 +409,14 @@ class ArenaConfig(_Model):
         description="simulator: side of the grey body drawn under each drone's marker, m "
         "(it hides what lies below, e.g. the robot's marker); null: the marker only",
     )
+    aruco_dictionary: str = Field(
+        default="4X4_50",
+        description="OpenCV's ArUco dictionary of the hoops' and obstacles' tags, without "
+        "the DICT_ prefix",
+    )
     hoops: tuple[HoopConfig, ...] = ()
     obstacles: tuple[ObstacleConfig, ...] = ()
+    plan: PlanSettings = Field(default_factory=PlanSettings)
     reference_markers: tuple[ReferenceMarkerConfig, ...] = ()
     sim: dict[str, Any] = Field(default_factory=dict)
     render: dict[str, Any] = Field(default_factory=dict)
@@ -453,21 +442,111 @@ class ArenaConfig(_Model):
             hoops=tuple(
                 HoopSpec(
                     h.centre_m,
-                    math.radians(h.yaw_deg),
+                    h.yaw_rad,
                     h.inner_radius_m,
                     h.tube_m,
-                    h.aruco_id,
-                    h.aruco_size_m,
+                    self._tag_spec(h.mount(k), h.centre_m, h.yaw_rad),
                 )
-                for h in self.hoops
+                for k, h in enumerate(self.hoops)
             ),
             obstacles=tuple(
-                ObstacleSpec(o.centre_m, o.radius_m, o.height_m) for o in self.obstacles
+                ObstacleSpec(
+                    o.centre_m,
+                    o.height_m,
+                    o.radius_m,
+                    o.size_m,
+                    math.radians(o.yaw_deg),
+                    self._tag_spec(o.mount(k), (*o.centre_m, 0.0), math.radians(o.yaw_deg)),
+                )
+                for k, o in enumerate(self.obstacles)
             ),
             reference_markers=tuple(
                 ReferenceMarkerSpec(r.position_m, r.marker.spec()) for r in self.reference_markers
             ),
         )
+
+    def _tag_spec(
+        self, mount: TagMount | None, object_m: tuple[float, float, float], yaw_rad: float
+    ) -> TagSpec | None:
+        if mount is None:
+            return None
+        centre, tag_yaw = mount.tag_pose(object_m, yaw_rad)
+        return TagSpec(mount.tag_id, mount.size_m, centre, tag_yaw, self.aruco_dictionary)
+
+    def tag_mounts(self) -> tuple[TagMount, ...]:
+        """Every tag binding of the hoops and obstacles, hoops first, in file order."""
+        mounts = [h.mount(k) for k, h in enumerate(self.hoops)]
+        mounts += [o.mount(k) for k, o in enumerate(self.obstacles)]
+        return tuple(m for m in mounts if m is not None)
+
+    def tag_heights_m(self) -> dict[int, float]:
+        """Height of the plane each bound tag lies on, by tag id, m (from the declared poses)."""
+        out: dict[int, float] = {}
+        for mount in self.tag_mounts():
+            z = self.hoops[mount.index].centre_m[2] if mount.kind == "hoop" else 0.0
+            out[mount.tag_id] = mount.plane_height_m(z)
+        return out
+
+    def check_course(self, source: str = "arena") -> None:
+        """Check the hoops, obstacles and tags: a flyable course with unambiguous tags.
+
+        Raises
+        ------
+        InputError
+            An unknown ArUco dictionary, a tag id bound twice or outside the dictionary,
+            a hoop the drone (with its margin) cannot pass, a hoop or its entry and exit
+            points outside the ``plan:`` bounds, or an ``order`` naming no hoop.
+        """
+        const = getattr(cv2.aruco, f"DICT_{self.aruco_dictionary}", None)
+        if not isinstance(const, int):
+            raise InputError(
+                f"{source}: aruco_dictionary {self.aruco_dictionary!r} is not an OpenCV ArUco "
+                "dictionary (e.g. 4X4_50, 5X5_100, 6X6_250, APRILTAG_36h11)"
+            )
+        n_ids = int(cv2.aruco.getPredefinedDictionary(const).bytesList.shape[0])
+        seen: dict[int, str] = {}
+        for mount in self.tag_mounts():
+            where = f"{mount.kind}s[{mount.index}].tag"
+            if mount.tag_id >= n_ids:
+                raise InputError(
+                    f"{source}: {where}.id {mount.tag_id} is not in {self.aruco_dictionary} "
+                    f"(ids 0..{n_ids - 1})"
+                )
+            if mount.tag_id in seen:
+                raise InputError(
+                    f"{source}: {where}.id {mount.tag_id} is already bound to "
+                    f"{seen[mount.tag_id]}: each tag locates one object"
+                )
+            seen[mount.tag_id] = where.removesuffix(".tag")
+        plan = self.plan
+        need = plan.drone_radius_m + plan.margin_m
+        lo, hi = plan.bounds_min_m, plan.bounds_max_m
+        for k, hoop in enumerate(self.hoops):
+            if hoop.inner_radius_m <= need:
+                raise InputError(
+                    f"{source}: hoops[{k}].inner_radius_m {hoop.inner_radius_m:g} m is not "
+                    f"larger than the drone's radius plus margin ({need:g} m, plan: "
+                    "drone_radius_m + margin_m): the drone cannot pass"
+                )
+            c, a = hoop.centre_m, plan.approach_m
+            ax, ay = math.cos(hoop.yaw_rad), math.sin(hoop.yaw_rad)
+            for name, p in (
+                ("centre", c),
+                ("entry point", (c[0] - a * ax, c[1] - a * ay, c[2])),
+                ("exit point", (c[0] + a * ax, c[1] + a * ay, c[2])),
+            ):
+                if not all(lo[i] <= p[i] <= hi[i] for i in range(3)):
+                    raise InputError(
+                        f"{source}: hoops[{k}]: its {name} ({p[0]:.2f}, {p[1]:.2f}, "
+                        f"{p[2]:.2f}) m is outside the plan bounds {list(lo)}..{list(hi)}"
+                    )
+        if plan.order is not None:
+            bad = [i for i in plan.order if not 0 <= i < len(self.hoops)]
+            if bad:
+                raise InputError(
+                    f"{source}: plan.order {list(plan.order)} names hoop {bad[0]}, but the "
+                    f"arena has {len(self.hoops)} hoop(s)"
+                )
 
     def check_robot(self, base_dir: Path | None = None, source: str = "arena") -> None:
         """Check that a drone can land on the robot: the deck holds it, the camera sees the line.
@@ -617,4 +696,5 @@ def load_arena(path: str | Path) -> ArenaConfig:
         except ValueError as err:
             raise InputError(f"{p}: field 'cameras.{i}': {err}") from err
     config.check_robot(p.parent, str(p))
+    config.check_course(str(p))
     return config

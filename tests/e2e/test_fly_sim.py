@@ -69,3 +69,23 @@ def test_fly_sim_lands_on_the_moving_robot_over_tcp() -> None:
     assert result["land_reason"] == ["landed on the platform"]
     assert result["landed"] == [True]
     assert result["completed"] == [True]
+
+
+def test_fly_sim_flies_the_planned_path_through_the_hoops_over_tcp() -> None:
+    """`navlab fly examples/hoops.yaml --sim`: survey the tags, plan, fly every hoop, land."""
+    proc = subprocess.run(
+        [sys.executable, "-m", "navlab", "fly", str(EXAMPLES / "hoops.yaml"), "--sim", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=180,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    result = json.loads(proc.stdout)
+    assert "planned 9 legs through 3 hoops" in proc.stderr
+    gates = [e["detail"] for e in result["events"] if e["kind"] == "gate"]
+    assert [g.split(":")[0] for g in gates] == ["gate 0", "gate 1", "gate 2"], gates
+    assert not any("missed" in g for g in gates)
+    assert result["landed"] == [True]
+    assert result["completed"] == [True]
+    assert result["land_reason"] == ["mission complete"]

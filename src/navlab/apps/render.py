@@ -9,14 +9,8 @@ from typing import Any
 import cv2
 import numpy as np
 
-from navlab.config import (
-    ArenaConfig,
-    DroneConfig,
-    HoopConfig,
-    ObstacleConfig,
-    ReferenceMarkerConfig,
-    RobotConfig,
-)
+from navlab.config import ArenaConfig, DroneConfig, ReferenceMarkerConfig, RobotConfig
+from navlab.course import HoopConfig, ObstacleConfig, TagConfig
 from navlab.errors import InputError
 from navlab.files import write_atomic
 from navlab.sim.render import Renderer
@@ -39,7 +33,7 @@ def demo_arena() -> ArenaConfig:
             DroneConfig(start_m=(-0.6, -0.2, 0.8), heading_deg=-45.0),
         ),
         robot=RobotConfig(),
-        hoops=(HoopConfig(centre_m=(1.0, -0.8, 1.0), yaw_deg=30.0, aruco_id=3),),
+        hoops=(HoopConfig(centre_m=(1.0, -0.8, 1.0), yaw_deg=30.0, tag=TagConfig(id=3)),),
         obstacles=(ObstacleConfig(centre_m=(-1.0, 0.8), radius_m=0.05, height_m=1.2),),
         reference_markers=tuple(
             ReferenceMarkerConfig(position_m=p)

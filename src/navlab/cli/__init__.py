@@ -18,7 +18,19 @@ import typer
 from typer._click import exceptions as click  # typer ≥ 0.29 carries its own click
 
 from navlab import __version__
-from navlab.cli import bench, calibrate, demo, detect, doctor, drone, fly, markers, sim, tune
+from navlab.cli import (
+    bench,
+    calibrate,
+    demo,
+    detect,
+    doctor,
+    drone,
+    fly,
+    markers,
+    plan,
+    sim,
+    tune,
+)
 from navlab.cli._common import print_error
 
 __all__ = ["app", "main"]
@@ -73,6 +85,7 @@ app.command()(demo.demo)
 app.command()(fly.fly)
 app.command()(tune.tune)
 app.command()(detect.detect)
+app.command()(plan.plan)
 app.command()(doctor.doctor)
 app.add_typer(sim.app, name="sim")
 app.add_typer(drone.app, name="drone")

@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Annotated, Any, NoReturn
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 
 from navlab.errors import InputError, NavlabError
 
@@ -59,7 +60,7 @@ Progress = Callable[..., None]
 
 def print_error(message: str) -> None:
     """Print one ``error:`` line on stderr (never wrapped, so scripts can grep it)."""
-    err_console.print(f"[bold red]error:[/] {message}", highlight=False, soft_wrap=True)
+    err_console.print(f"[bold red]error:[/] {escape(message)}", highlight=False, soft_wrap=True)
 
 
 def fail(message: str, code: int) -> NoReturn:
@@ -71,7 +72,7 @@ def fail(message: str, code: int) -> NoReturn:
 def say(label: str, message: str, *, quiet: bool = False) -> None:
     """One line on stderr for humans: ``label: message`` (nothing when ``quiet``)."""
     if not quiet:
-        err_console.print(f"[cyan]{label}:[/] {message}", highlight=False, soft_wrap=True)
+        err_console.print(f"[cyan]{label}:[/] {escape(message)}", highlight=False, soft_wrap=True)
 
 
 def run(fn: Callable[[], Any]) -> Any:

@@ -40,6 +40,7 @@ class DemoName(StrEnum):
     link = "link"
     formation = "formation"
     landing = "landing"
+    hoops = "hoops"
     all = "all"
 
 
@@ -109,6 +110,16 @@ def demo(
             help="Landing: circle, ellipse or figure8 (default: ellipse, figure8 in turn).",
         ),
     ] = None,
+    hoops: Annotated[
+        int | None,
+        typer.Option("--hoops", help="Hoops: number of hoops on the course (1..5, default 3)."),
+    ] = None,
+    planner: Annotated[
+        str | None,
+        typer.Option(
+            "--planner", help="Hoops: OMPL planner rrtstar (default), informed or bitstar."
+        ),
+    ] = None,
     config: ConfigOption = None,
     out: Annotated[
         Path, typer.Option("--out", help="Directory for figures, logs and metrics.json.")
@@ -121,7 +132,8 @@ def demo(
     neutral sticks without external control. link: virtual Plutos over TCP. formation:
     many drones in a pattern (--pattern, --drones), identities counted against the
     truth beside the paper's nearest-position method. landing: land on a ground robot
-    driving its line (--trials, --speed | --speed-range, --path). Writes
+    driving its line (--trials, --speed | --speed-range, --path). hoops: ArUco-located
+    hoops, OMPL RRT* paths through them, flown and judged (--hoops, --planner). Writes
     OUT/metrics.json and, per demo, OUT/<demo>/ with figures and the flight log.
     """
     from navlab.apps import run_drift_demo, run_flight_demo, run_formation_demo, run_link_demo
@@ -146,8 +158,29 @@ def demo(
             for flag, value in landing_flags:
                 if value is not None:
                     raise InputError(f"{flag} is for `navlab demo landing`, not {name.value}")
+        if name != DemoName.hoops:
+            for flag, value in (("--hoops", hoops), ("--planner", planner)):
+                if value is not None:
+                    raise InputError(f"{flag} is for `navlab demo hoops`, not {name.value}")
         arena = None if config is None else load_arena(config)
         results: dict[str, Any] = {}
+        if name == DemoName.hoops:
+            from navlab.apps.hoops_demo import run_hoops_demo
+
+            ensure_kernels()
+            with progress("hoops demo", enabled=True) as tick:
+                course = run_hoops_demo(
+                    hoops=3 if hoops is None else hoops,
+                    seed=seed,
+                    planner=planner or "rrtstar",
+                    arena=arena,
+                    out=out / "hoops",
+                    progress=tick,
+                )
+            results["hoops"] = course.to_json()
+            written.extend(course.figures)
+            if not as_json:
+                _print_hoops_table(results["hoops"])
         if name == DemoName.landing:
             from navlab.apps.landing_demo import PATHS, run_landing_demo
 
@@ -272,6 +305,18 @@ def _print_landing_table(r: dict[str, Any]) -> None:
         f"mean {cm(r['touchdown_err_mean_m'])}, p95 {cm(r['touchdown_err_p95_m'])}, "
         f"time to land {r['time_to_land_s']} s (median), aborts {r['aborts']}, "
         f"crashes {r['crashes']}",
+    )
+
+
+def _print_hoops_table(r: dict[str, Any]) -> None:
+    say(
+        "hoops",
+        f"{r['hoops_passed']} of {r['hoops']} hoops passed, {r['collisions']} collisions, "
+        f"min clearance {100.0 * r['min_clearance_m']:.1f} cm; planned in "
+        f"{r['plan_time_s']:.2f} s (paper: up to 180 s), path {r['path_len_m']:.2f} m "
+        f"({r['path_len_ratio']:.3f} of the long-budget plan); hoops located within "
+        f"{100.0 * r['hoop_pose_err_m']:.1f} cm and {r['hoop_pose_err_deg']:.1f}°; flight "
+        f"{r['flight_time_s']:.1f} s",
     )
 
 

@@ -70,7 +70,7 @@ def fly(
     with flight_interrupts("landing every drone, then disarming") as irq:
 
         def go() -> Any:
-            arena, missions, limit, expected = _plan(config, mission, seconds, sim)
+            arena, missions, limit, expected = _plan(config, mission, seconds, sim, seed)
             with progress("flying", enabled=True, clock="") as tick:
 
                 def on_event(i: int, e: MissionEvent) -> None:
@@ -101,18 +101,36 @@ def _refuse(err: Exception) -> None:
 
 
 def _plan(
-    config: Path, mission: Path | None, seconds: float, sim: bool
+    config: Path, mission: Path | None, seconds: float, sim: bool, seed: int = 0
 ) -> tuple[Any, list[Any], float, float]:
     """The arena, one mission per drone, the time limit and the expected duration (s)."""
     from navlab.config import load_arena
     from navlab.errors import InputError
-    from navlab.missions import FormationError, FormationSpec, MissionSpec, load_flight
+    from navlab.missions import (
+        CourseMission,
+        FormationError,
+        FormationSpec,
+        MissionSpec,
+        load_flight,
+    )
 
     arena = load_arena(config)
     if mission is None and arena.mission is not None:
         mission = config.parent / arena.mission
     spec = MissionSpec.hover() if mission is None else load_flight(mission)
     starts = [d.start_m for d in arena.drones]
+    if isinstance(spec, CourseMission):
+        from navlab.apps.course import plan_course_mission
+
+        ensure_kernels()
+        course = plan_course_mission(arena, spec, sim=sim, base_dir=config.parent, seed=seed)
+        say(
+            "fly",
+            f"located {len(course.survey.located)} tags in {course.survey.frames} frames; "
+            f"planned {len(course.plan.legs)} legs through {len(arena.hoops)} hoops: "
+            f"{course.plan.length_m:.2f} m in {course.plan.plan_time_s:.2f} s",
+        )
+        spec = course.mission
     if isinstance(spec, FormationSpec):
         safety = arena.safety_config(str(config))
         try:

@@ -107,13 +107,21 @@ def hoop_legs(
     return tuple(legs)
 
 
+RUN_OUT_SKIN_M = 0.02
+"""A run-out point keeps at least this clearance, m: the next leg starts there, and a
+start on an obstacle's inflated surface leaves the planner no way out."""
+
+
 def _run_out(world: PlanningWorld, hoop: HoopGeometry) -> Vec3:
-    """The run-out point: ``approach_m`` on past the exit, or as far as the axis is free."""
+    """The run-out point: ``approach_m`` on past the exit, or as far as the axis is free.
+
+    "Free" also asks :data:`RUN_OUT_SKIN_M` of clearance at the point itself.
+    """
     a = world.approach_m
     exit_ = hoop.point_on_axis(a)
     for eighths in range(8, 0, -1):
         p = hoop.point_on_axis(a + a * eighths / 8.0)
-        if world.motion_free(exit_, p):
+        if world.clearance_m(*p) >= RUN_OUT_SKIN_M and world.motion_free(exit_, p):
             return p
     return exit_
 

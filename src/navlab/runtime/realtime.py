@@ -57,12 +57,13 @@ from navlab.sim.server import PlutoServer
 from navlab.sim.world import World
 from navlab.vision.sources import Frame, FrameGrabber, FrameSource, open_source
 
-__all__ = ["LAND_GRACE_S", "RealtimeResult", "SimulatedCamera", "fly_realtime"]
+__all__ = ["LAND_GRACE_S", "RealtimeResult", "SimulatedCamera", "fly_realtime", "hardware_source"]
 
 FloatArray = NDArray[np.float64]
 
 
-def _hardware_source(arena: ArenaConfig) -> FrameSource:
+def hardware_source(arena: ArenaConfig) -> FrameSource:
+    """Open the arena's first camera (``cameras.0.source``) with its configured settings."""
     cam = arena.cameras[0]
     if cam.source is None:
         raise InputError("cameras.0.source: the camera to read (index, /dev/videoN or a video)")
@@ -186,7 +187,7 @@ def fly_realtime(
                     f"drones.{missing[0]}.address: needed to fly real drones (or use --sim)"
                 )
             addresses = [str(d.address) for d in arena.drones]
-            camera = _hardware_source(arena) if source is None else source
+            camera = hardware_source(arena) if source is None else source
             cam = arena.cameras[0]
             cfg = flight_config(
                 arena, link=link_config, base_dir=base_dir, exposure_s=cam.exposure or 0.008

@@ -36,6 +36,7 @@ from navlab.sim.scene import (
 )
 
 __all__ = [
+    "OBSTACLE_TOP_DROP_M",
     "REFERENCE_MARKER_ID0",
     "ROBOT_MARKER_ID",
     "ROBOT_MARKER_LIFT_M",
@@ -47,6 +48,7 @@ __all__ = [
     "ReferenceMarkerSpec",
     "RobotSpec",
     "SpeedProfile",
+    "TagSpec",
     "World",
     "WorldSpec",
 ]
@@ -68,6 +70,10 @@ def _deck_texture() -> NDArray[np.uint8]:
 
 
 _BODY_TEXTURE = np.full((8, 8), 120, np.uint8)
+_BOX_TEXTURE = np.full((8, 8), 70, np.uint8)
+
+OBSTACLE_TOP_DROP_M = 0.001
+"""An obstacle's top is drawn this far below its height, m, so its tag lies on top of it."""
 """A drone's frame and props from above: uniform mid grey (albedo 0.43).
 
 Not darker: a dark body right around a marker printed with its 15 mm margin (1.5 px at
@@ -211,8 +217,33 @@ class RobotSpec:
 
 
 @dataclass(frozen=True, slots=True)
+class TagSpec:
+    """An ArUco tag lying face up where the world puts it (on a hoop, an obstacle, the floor).
+
+    Attributes
+    ----------
+    id : int
+        Id in ``dictionary``.
+    size_m : float
+        Side of the black square, m.
+    centre_m : tuple of 3 float
+        Centre of the tag, world frame, m.
+    yaw_rad : float
+        Direction of the tag's x axis (right on the printed tag), rad from world +x.
+    dictionary : str
+        OpenCV's dictionary name without ``DICT_`` (``"4X4_50"``).
+    """
+
+    id: int
+    size_m: float
+    centre_m: tuple[float, float, float]
+    yaw_rad: float = 0.0
+    dictionary: str = "4X4_50"
+
+
+@dataclass(frozen=True, slots=True)
 class HoopSpec:
-    """A vertical hoop to fly through, with an ArUco tag on top of its stand.
+    """A vertical hoop to fly through, optionally carrying an ArUco tag.
 
     Attributes
     ----------
@@ -224,27 +255,47 @@ class HoopSpec:
         Radius of the opening, m.
     tube_m : float
         Thickness of the frame, m.
-    aruco_id : int
-        Id of the tag (DICT_4X4_50) on the stand's top, facing up.
-    aruco_size_m : float
-        Side of the tag, m.
+    tag : TagSpec or None
+        Its tag (the arena file's binding puts it, by default on the hoop's top).
     """
 
     centre_m: tuple[float, float, float]
     yaw_rad: float = 0.0
     inner_radius_m: float = 0.25
-    tube_m: float = 0.02
-    aruco_id: int = 0
-    aruco_size_m: float = 0.10
+    tube_m: float = 0.03
+    tag: TagSpec | None = None
 
 
 @dataclass(frozen=True, slots=True)
 class ObstacleSpec:
-    """A vertical cylinder obstacle (a pole, a box approximated by its circumscribed circle)."""
+    """An obstacle standing on the floor: a vertical cylinder or a box.
+
+    Attributes
+    ----------
+    centre_m : tuple of 2 float
+        Centre of its base, m.
+    height_m : float
+        Height of its top, m.
+    radius_m : float or None
+        A cylinder's radius, m (None: a box).
+    size_m : tuple of 2 float or None
+        A box's sides along its x and y, m.
+    yaw_rad : float
+        A box's yaw, rad.
+    tag : TagSpec or None
+        Its tag (by default on the centre of its top).
+    """
 
     centre_m: tuple[float, float]
-    radius_m: float
     height_m: float
+    radius_m: float | None = None
+    size_m: tuple[float, float] | None = None
+    yaw_rad: float = 0.0
+    tag: TagSpec | None = None
+
+    def __post_init__(self) -> None:
+        if (self.radius_m is None) == (self.size_m is None):
+            raise ValueError("an obstacle has either radius_m (cylinder) or size_m (box)")
 
 
 @dataclass(frozen=True, slots=True)
@@ -273,6 +324,8 @@ class WorldSpec:
         marker under a drone about to land on it. None: only the marker is drawn.
     robot : RobotSpec or None
     hoops, obstacles, reference_markers : tuples
+    tags : tuple of TagSpec
+        Loose tags (on the floor, say), besides those of the hoops and obstacles.
     """
 
     drone_starts_m: tuple[tuple[float, float, float], ...] = ((0.0, 0.0, 0.0),)
@@ -283,6 +336,7 @@ class WorldSpec:
     hoops: tuple[HoopSpec, ...] = ()
     obstacles: tuple[ObstacleSpec, ...] = ()
     reference_markers: tuple[ReferenceMarkerSpec, ...] = ()
+    tags: tuple[TagSpec, ...] = ()
 
 
 class GroundRobot:
@@ -356,6 +410,7 @@ class World:
         )
         self.link_rng = np.random.default_rng(self.rng.integers(2**63))
         self.robot = GroundRobot(self.spec.robot) if self.spec.robot is not None else None
+        self._hoops, self._static_patches = self._course()
         self._events: list[tuple[float, int, Callable[[], None]]] = []
         self._seq = itertools.count()
         self._update_surfaces()
@@ -502,40 +557,55 @@ class World:
                     kind=MarkerKind.REFERENCE,
                 )
             )
+        patches.extend(self._static_patches)
+        return Scene(tuple(markers), tuple(patches), self._hoops, FloorParams(seed=floor_seed))
+
+    def _course(self) -> tuple[tuple[Hoop, ...], tuple[TexturedPatch, ...]]:
+        """The hoops, and the obstacles' tops and tags: static, built once."""
+        spec = self.spec
+        patches: list[TexturedPatch] = []
         hoops = []
         for k, hoop in enumerate(spec.hoops):
             axis = (math.cos(hoop.yaw_rad), math.sin(hoop.yaw_rad), 0.0)
-            centre = np.asarray(hoop.centre_m, dtype=np.float64)
             hoops.append(
                 Hoop(
-                    centre_m=centre,
+                    centre_m=np.asarray(hoop.centre_m, dtype=np.float64),
                     inner_radius_m=hoop.inner_radius_m,
                     tube_m=hoop.tube_m,
                     world_R_hoop=rotation_from_normal(axis),
                     id=k,
                 )
             )
-            top = centre + np.array([0.0, 0.0, hoop.inner_radius_m + hoop.tube_m + 0.01])
-            patches.append(
-                aruco_patch(
-                    "DICT_4X4_50",
-                    hoop.aruco_id,
-                    hoop.aruco_size_m,
-                    top,
-                    rotation_from_normal((0.0, 0.0, 1.0), yaw_rad=hoop.yaw_rad),
-                )
-            )
         for obstacle in spec.obstacles:
-            side = 2.0 * obstacle.radius_m
+            top = np.array([*obstacle.centre_m, obstacle.height_m - OBSTACLE_TOP_DROP_M])
+            if obstacle.radius_m is not None:
+                side = 2.0 * obstacle.radius_m
+                texture, size = _disc_texture(), (side, side)
+            else:
+                assert obstacle.size_m is not None
+                texture, size = _BOX_TEXTURE, obstacle.size_m
             patches.append(
                 TexturedPatch(
-                    texture=_disc_texture(),
-                    centre_m=np.array([*obstacle.centre_m, obstacle.height_m]),
-                    size_m=(side, side),
+                    texture=texture,
+                    centre_m=top,
+                    size_m=size,
+                    world_R_patch=rotation_from_normal((0.0, 0.0, 1.0), yaw_rad=obstacle.yaw_rad),
                     name="obstacle",
                 )
             )
-        return Scene(tuple(markers), tuple(patches), tuple(hoops), FloorParams(seed=floor_seed))
+        tags = [h.tag for h in spec.hoops] + [o.tag for o in spec.obstacles] + list(spec.tags)
+        patches.extend(
+            aruco_patch(
+                f"DICT_{tag.dictionary}",
+                tag.id,
+                tag.size_m,
+                tag.centre_m,
+                rotation_from_normal((0.0, 0.0, 1.0), yaw_rad=tag.yaw_rad),
+            )
+            for tag in tags
+            if tag is not None
+        )
+        return tuple(hoops), tuple(patches)
 
     # -- DroneBackend (delegated to the fleet) ------------------------------------------
     def receive_rc(self, index: int, channels: tuple[int, ...]) -> None:
