@@ -528,12 +528,11 @@ class ArenaConfig(_Model):
                     f"larger than the drone's radius plus margin ({need:g} m, plan: "
                     "drone_radius_m + margin_m): the drone cannot pass"
                 )
-            c, a = hoop.centre_m, plan.approach_m
-            ax, ay = math.cos(hoop.yaw_rad), math.sin(hoop.yaw_rad)
+            a = plan.approach_m
             for name, p in (
-                ("centre", c),
-                ("entry point", (c[0] - a * ax, c[1] - a * ay, c[2])),
-                ("exit point", (c[0] + a * ax, c[1] + a * ay, c[2])),
+                ("centre", hoop.centre_m),
+                ("entry point", hoop.point_on_axis(-a)),
+                ("exit point", hoop.point_on_axis(a)),
             ):
                 if not all(lo[i] <= p[i] <= hi[i] for i in range(3)):
                     raise InputError(

@@ -84,6 +84,16 @@ class HoopConfig(StrictModel):
         return math.radians(self.yaw_deg)
 
     @property
+    def axis(self) -> tuple[float, float, float]:
+        """Unit direction of the way through (horizontal), world frame."""
+        return (math.cos(self.yaw_rad), math.sin(self.yaw_rad), 0.0)
+
+    def point_on_axis(self, offset_m: float) -> tuple[float, float, float]:
+        """The point ``offset_m`` along the axis from the centre (negative: before it), m."""
+        (cx, cy, cz), (ax, ay, _) = self.centre_m, self.axis
+        return (cx + offset_m * ax, cy + offset_m * ay, cz)
+
+    @property
     def outer_radius_m(self) -> float:
         """Radius of the frame's outer edge, m."""
         return self.inner_radius_m + self.tube_m

@@ -165,7 +165,7 @@ def survey_course(
 def _hoop_geometry(k: int, hoop: HoopConfig) -> HoopGeometry:
     return HoopGeometry(
         centre_m=hoop.centre_m,
-        normal=(math.cos(hoop.yaw_rad), math.sin(hoop.yaw_rad), 0.0),
+        normal=hoop.axis,
         inner_radius_m=hoop.inner_radius_m,
         tube_m=hoop.tube_m,
         id=k,
@@ -237,6 +237,7 @@ def course_world(
     arena: ArenaConfig,
     survey: CourseSurvey | None = None,
     *,
+    camera: CameraModel | None = None,
     margin_m: float | None = None,
     unbounded: bool = False,
     judge: bool = False,
@@ -249,6 +250,9 @@ def course_world(
         Bounds, drone radius and margin (``plan:``), the declared course.
     survey : CourseSurvey, optional
         Located hoops and obstacles to use instead of the declared ones.
+    camera : CameraModel, optional
+        The camera whose blind spots to keep out of (default: the arena's first, with
+        calibration files relative to the working directory).
     margin_m : float, optional
         Override the planning margin, m (0 to judge collisions of the drone itself).
     unbounded : bool
@@ -261,11 +265,10 @@ def course_world(
     hoops = arena.hoops if survey is None else survey.hoops
     obstacles = arena.obstacles if survey is None else survey.obstacles
     plan = arena.plan
-    shadows = (
-        camera_shadows(obstacles, arena.camera_models()[0].position_m, plan.bounds_min_m[2])
-        if plan.keep_visible and not judge
-        else []
-    )
+    shadows = []
+    if plan.keep_visible and not judge:
+        eye = (camera or arena.camera_models()[0]).position_m
+        shadows = camera_shadows(obstacles, eye, plan.bounds_min_m[2])
     lo, hi = (
         ((-1e3, -1e3, -1e3), (1e3, 1e3, 1e3))
         if unbounded
@@ -288,15 +291,18 @@ def plan_course(
     config: PlannerConfig,
     *,
     start_m: tuple[float, float, float],
+    camera: CameraModel | None = None,
 ) -> HoopPlan:
     """Plan the arena's hoops in order (``plan.order``) from ``start_m``, back to it.
+
+    ``camera`` as in :func:`course_world`.
 
     Raises
     ------
     UnreachableError
         A leg had no path within the budget (the message names it).
     """
-    world = course_world(arena, survey)
+    world = course_world(arena, survey, camera=camera)
     order = arena.plan.order or tuple(range(len(arena.hoops)))
     return plan_hoops(world, start_m, order, config, end_m=start_m)
 
@@ -317,7 +323,7 @@ def hoops_path(
         gates.append(
             Gate(
                 centre_m=hoop.centre_m,
-                normal=(math.cos(hoop.yaw_rad), math.sin(hoop.yaw_rad), 0.0),
+                normal=hoop.axis,
                 radius_m=hoop.inner_radius_m - arena.plan.drone_radius_m,
                 id=leg.hoop,
             )
@@ -334,7 +340,7 @@ def hoops_figure(
     hoops = [
         CourseHoop(
             h.centre_m,
-            (math.cos(h.yaw_rad), math.sin(h.yaw_rad), 0.0),
+            h.axis,
             h.inner_radius_m,
             h.outer_radius_m,
             f"hoop {k}",
@@ -423,7 +429,7 @@ def judge_flight(
     passes = []
     for k, hoop in enumerate(arena.hoops):
         c = np.asarray(hoop.centre_m)
-        axis = np.array([math.cos(hoop.yaw_rad), math.sin(hoop.yaw_rad), 0.0])
+        axis = np.array(hoop.axis)
         d = (centre_m - c) @ axis
         best: tuple[float, float] | None = None
         for i in np.flatnonzero(np.sign(d[:-1]) * np.sign(d[1:]) < 0):
@@ -472,11 +478,13 @@ def run_plan(
     budget_s: float | None = None,
     seed: int | None = None,
     out: Path | None = None,
+    base_dir: Path | None = None,
 ) -> CoursePlanResult:
     """Plan through the arena's hoops as declared (``plan:`` settings, overridden here).
 
     The path starts at the first drone's take-off point (1 m above its start) and
-    returns there. Figures ``plan_top.png`` and ``plan_side.png`` go to ``out``.
+    returns there. Figures ``plan_top.png`` and ``plan_side.png`` go to ``out``; the
+    camera's calibration files are read relative to ``base_dir``.
 
     Raises
     ------
@@ -497,7 +505,9 @@ def run_plan(
         seed=settings.seed if seed is None else seed,
     )
     start = arena.drones[0].start_m
-    plan = plan_course(arena, None, config, start_m=(start[0], start[1], start[2] + 1.0))
+    takeoff = (start[0], start[1], start[2] + 1.0)
+    camera = arena.camera_models(base_dir)[0]
+    plan = plan_course(arena, None, config, start_m=takeoff, camera=camera)
     figures: list[Path] = []
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
@@ -570,6 +580,6 @@ def plan_course_mission(
     start = arena.drones[0].start_m
     takeoff = (start[0], start[1], start[2] + course.takeoff_height_m)
     config = PlannerConfig(planner=settings.planner, budget_s=settings.budget_s, seed=settings.seed)
-    plan = plan_course(arena, survey, config, start_m=takeoff)
+    plan = plan_course(arena, survey, config, start_m=takeoff, camera=camera)
     path = hoops_path(plan, arena, survey, course.follow)
     return PlannedCourse(survey, plan, course.mission(path))

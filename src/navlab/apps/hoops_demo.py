@@ -284,10 +284,9 @@ def run_hoops_demo(
     start = arena.drones[0].start_m
     takeoff = (start[0], start[1], start[2] + 1.0)
     config = PlannerConfig(planner=planner_name(planner), budget_s=settings.budget_s, seed=seed)
-    plan = plan_course(arena, survey, config, start_m=takeoff)
-    reference = plan_course(
-        arena, survey, replace(config, budget_s=LONG_BUDGET_S, seed=seed + 1), start_m=takeoff
-    )
+    plan = plan_course(arena, survey, config, start_m=takeoff, camera=camera)
+    long_run = replace(config, budget_s=LONG_BUDGET_S, seed=seed + 1)
+    reference = plan_course(arena, survey, long_run, start_m=takeoff, camera=camera)
     path = hoops_path(plan, arena, survey, follow or COURSE_FOLLOW)
     mission = MissionSpec.along_path(path, name="hoops", takeoff_height_m=1.0)
     expected = mission.expected_duration_s()

@@ -45,7 +45,14 @@ def plan(
     from navlab.config import load_arena
 
     result = run(
-        lambda: run_plan(load_arena(arena), planner=planner, budget_s=budget, seed=seed, out=out)
+        lambda: run_plan(
+            load_arena(arena),
+            planner=planner,
+            budget_s=budget,
+            seed=seed,
+            out=out,
+            base_dir=arena.parent,
+        )
     )
     if as_json:
         emit(result.to_json())
