@@ -65,9 +65,11 @@ LOST_HOLD_S = 0.5
 """The course's safety rule: a marker hidden up to this long keeps flying on the estimate,
 s. Seen from above, the drone's marker crosses the outline of the hoop's frame as it
 passes and is hidden for 0.3–0.6 s. Neutral sticks after the default 0.2 s let the drone
-drift off the line right at the opening; flying much longer on the constant-velocity
-prediction runs away instead (the controller chases a prediction that ignores it: with
-0.8 s, two seeds of 20 flew off that way)."""
+drift off the line right at the opening. While hidden the filter coasts on the sticks it
+was sent (:mod:`navlab.estimate.command_model`); on a constant-velocity prediction
+instead, 0.8 s ran away (the controller chased a prediction that ignored it). With the
+model 0.8 s flew as well as 0.5 s; 0.5 s covers every hidden spell measured (≤ 0.58 s)
+and keeps open-loop flight short."""
 
 COURSE_FOLLOW = FollowSpec(gate_speed_m_s=0.35)
 """How the demo flies its path: through the hoops at 0.35 m/s, so the frame hides the

@@ -5,10 +5,13 @@ noisy range, in the world frame), :mod:`~navlab.estimate.kalman` (constant-veloc
 filter per drone fusing camera fixes with the telemetry altitude and its bias) and
 :mod:`~navlab.estimate.identity` (the optimal assignment solver, with WhyCode ids) and
 :mod:`~navlab.estimate.tracks` (each drone's track predicted, gated by its own
-covariance, coasting, lost and re-acquired; the paper's nearest-position baseline).
+covariance, coasting, lost and re-acquired; the paper's nearest-position baseline);
+:mod:`~navlab.estimate.command_model` turns the sticks sent into the acceleration a
+coasting filter predicts with.
 Nothing here imports :mod:`navlab.sim` or :mod:`navlab.runtime`.
 """
 
+from navlab.estimate.command_model import CommandModel, CommandModelConfig
 from navlab.estimate.identity import Assignment, Identifier
 from navlab.estimate.kalman import DroneEstimator, DroneState, EstimatorConfig, predict_positions
 from navlab.estimate.measurement import (
@@ -37,6 +40,8 @@ __all__ = [
     "Assignment",
     "Association",
     "CameraMeasurement",
+    "CommandModel",
+    "CommandModelConfig",
     "DroneEstimator",
     "DroneState",
     "EstimatorConfig",

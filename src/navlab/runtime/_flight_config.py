@@ -1,7 +1,8 @@
 """What the closed loop knows about the arena and its drones: :class:`FlightConfig`.
 
 Camera, marker size, start poses, the controller, estimator and safety settings, and the
-loop's latency, identity-tracker, link-timeout and start-up settings.
+loop's latency, identity-tracker, link-timeout and start-up settings, and the drones'
+stick → acceleration model for coasting.
 """
 
 from __future__ import annotations
@@ -9,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from navlab.control import ControllerConfig
-from navlab.estimate import EstimatorConfig, PlatformConfig, TrackerConfig
+from navlab.estimate import CommandModelConfig, EstimatorConfig, PlatformConfig, TrackerConfig
 from navlab.missions import SafetyConfig
 from navlab.msp.rc import HeadingMode
 from navlab.vision.camera import CameraModel
@@ -63,6 +64,10 @@ class FlightConfig:
     platform : PlatformConfig or None
         The landing platform (ground robot) whose marker is tracked beside the drones'
         (None: no platform; every marker is a drone candidate).
+    command_model : CommandModelConfig or None
+        Stick → horizontal acceleration model of the drones: while a drone's camera fix
+        is missing, its filter coasts on the acceleration the streamed RC frames cause
+        (None: constant velocity).
     """
 
     camera: CameraModel
@@ -83,6 +88,7 @@ class FlightConfig:
     mission_start_s: float = 0.3
     heading: HeadingMode = HeadingMode.FREE
     platform: PlatformConfig | None = None
+    command_model: CommandModelConfig | None = field(default_factory=CommandModelConfig)
 
     def __post_init__(self) -> None:
         if len(self.starts_m) == 0:

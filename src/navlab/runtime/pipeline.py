@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 from navlab.control import PositionController
 from navlab.estimate import (
     CameraMeasurement,
+    CommandModel,
     DroneEstimator,
     DroneState,
     NearestIdentifier,
@@ -233,6 +234,11 @@ class Pipeline:
         self._pending_events: list[list[MissionEvent]] = [[] for _ in range(config.n)]
         self._rejected = [0] * config.n
         self._conflicts: set[tuple[int, int]] = set()
+        mc = config.command_model
+        self.command_models = (
+            None if mc is None else [CommandModel(mc, 0.0) for _ in range(config.n)]
+        )
+        self._stick_yaw = list(config.headings_rad)
 
     @property
     def done(self) -> bool:
@@ -270,6 +276,7 @@ class Pipeline:
             rc = RcCommand.disarmed(heading=self.config.heading)
         self._last_action[i] = result.action
         self._last_rc[i] = rc
+        self._sent(i, t_s, self._act_delay_s[i], DroneCommand(result.action, rc))
         return DroneCommand(result.action, rc)
 
     def process(
@@ -350,11 +357,16 @@ class Pipeline:
                     self._reseed_if_diverged(i, measurement)
                 observed_m.append(observations[k].position_world_m)
             else:
-                est.predict(t_s)
+                before = est.state()
+                since = before.since_camera_s + (t_s - before.t_s)
+                est.predict(t_s, self._command_accel(i, before.t_s, t_s, before, since))
                 observed_m.append(None)
                 self._rejected[i] = 0  # only consecutive rejections restart the filter
-            states.append(est.state())
-            control_states.append(est.predicted(t_s + self._act_delay_s[i] + age))
+            state = est.state()
+            states.append(state)
+            lead = t_s + self._act_delay_s[i] + age
+            accel = self._command_accel(i, t_s, lead, state, state.since_camera_s)
+            control_states.append(est.predicted(lead, accel))
         t3 = time.perf_counter()
 
         drones: list[DroneFrame] = []
@@ -374,6 +386,7 @@ class Pipeline:
                 lead_s=self._act_delay_s[i] + age,
             )
             commands.append(command)
+            self._sent(i, t_s, self._act_delay_s[i] + age, command)
             drones.append(
                 DroneFrame(
                     observed_m=observed_m[i],
@@ -581,6 +594,39 @@ class Pipeline:
         est.update_camera(m)
         self._rejected[i] = 0
 
+    def _command_accel(
+        self, i: int, t0_s: float, t1_s: float, state: DroneState, since_camera_s: float
+    ) -> FloatArray | None:
+        """Drone ``i``'s mean acceleration over ``[t0_s, t1_s]`` from its sticks, m/s².
+
+        The input of a coasting filter: the sticks sent, through the firmware's angle
+        mode and the airframe's drag at the estimated velocity. None (constant velocity)
+        without a command model, while the drone is not airborne, or until its marker
+        has been missing for the model's ``coast_after_s`` (``since_camera_s``, s).
+        """
+        models = self.command_models
+        if models is None or not self._airborne(i):
+            return None
+        if not since_camera_s >= models[i].config.coast_after_s:
+            return None
+        return models[i].acceleration(t0_s, t1_s, state.velocity_m_s)
+
+    def _sent(self, i: int, t_s: float, lead_s: float, command: DroneCommand) -> None:
+        """Drone ``i``'s command computed on the frame at ``t_s``, acting ``lead_s`` later.
+
+        Streamed sticks go to its command model; a take-off or land command leaves the
+        link streaming the previous frame, so the model keeps that.
+        """
+        models = self.command_models
+        if models is None:
+            return
+        model = models[i]
+        model.advance(t_s)
+        if command.action in (Action.TAKEOFF, Action.LAND):
+            return
+        rc = command.rc
+        model.command(t_s + lead_s, roll_us=rc.roll, pitch_us=rc.pitch, yaw_rad=self._stick_yaw[i])
+
     def _take_events(self, i: int, out: MissionOutput | None) -> tuple[MissionEvent, ...]:
         pending = tuple(self._pending_events[i])
         self._pending_events[i].clear()
@@ -729,11 +775,12 @@ class Pipeline:
             if away_m is not None and action == Action.CONTROL:
                 target, ffv = away_m, None
             assert target is not None
+            yaw = self._stick_yaw[i] = self._yaw(i, tel)
             rc = controller.update(
                 target,
                 control_state.position_m,
                 control_state.velocity_m_s,
-                self._yaw(i, tel),
+                yaw,
                 t_s,
                 feedforward_velocity_m_s=ffv,
             ).rc
