@@ -29,7 +29,16 @@ class _Fly:
     def __init__(self, *args: str, stdin: int = subprocess.DEVNULL) -> None:
         env = {**os.environ, "COLUMNS": "200"}
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "navlab", "fly", str(EXAMPLES / "sim.yaml"), "--sim", *args],
+            [
+                sys.executable,
+                "-m",
+                "navlab",
+                "fly",
+                str(EXAMPLES / "sim.yaml"),
+                "--sim",
+                "--no-record",
+                *args,
+            ],
             stdin=stdin,
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,

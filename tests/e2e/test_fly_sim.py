@@ -22,14 +22,19 @@ EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 LOCKSTEP_HOLD_RMS_XY_M = 0.025
 
 
-def test_fly_sim_hovers_twenty_seconds_over_tcp() -> None:
-    """20 s hover at 1 m in real time: hold within 2× the lockstep figure, lands, link fine."""
+def test_fly_sim_hovers_twenty_seconds_over_tcp(tmp_path: Path) -> None:
+    """20 s hover at 1 m in real time: hold within 2× the lockstep figure, lands, link fine.
+
+    Recorded as every flight is by default (navlab-out/flight-*.mcap), which the loop
+    must afford.
+    """
     proc = subprocess.run(
         [sys.executable, "-m", "navlab", "fly", str(EXAMPLES / "sim.yaml"), "--sim", "--json"],
         capture_output=True,
         text=True,
         timeout=120,
         check=False,
+        cwd=tmp_path,
     )
     assert proc.returncode == 0, proc.stderr
     result = json.loads(proc.stdout)
@@ -50,12 +55,24 @@ def test_fly_sim_hovers_twenty_seconds_over_tcp() -> None:
     # On a loaded machine the camera drops frames (counted), as a real one would; the loop
     # must still have run at a useful rate.
     assert result["frames"] > 20 * 20
+    recording = Path(result["recording"])
+    assert recording.parent == tmp_path / "navlab-out"
+    assert recording.stat().st_size > 0
 
 
 def test_fly_sim_lands_on_the_moving_robot_over_tcp() -> None:
     """`navlab fly examples/landing.yaml --sim`: the same code lands on the moving virtual robot."""
     proc = subprocess.run(
-        [sys.executable, "-m", "navlab", "fly", str(EXAMPLES / "landing.yaml"), "--sim", "--json"],
+        [
+            sys.executable,
+            "-m",
+            "navlab",
+            "fly",
+            str(EXAMPLES / "landing.yaml"),
+            "--sim",
+            "--json",
+            "--no-record",
+        ],
         capture_output=True,
         text=True,
         timeout=150,
@@ -74,7 +91,16 @@ def test_fly_sim_lands_on_the_moving_robot_over_tcp() -> None:
 def test_fly_sim_flies_the_planned_path_through_the_hoops_over_tcp() -> None:
     """`navlab fly examples/hoops.yaml --sim`: survey the tags, plan, fly every hoop, land."""
     proc = subprocess.run(
-        [sys.executable, "-m", "navlab", "fly", str(EXAMPLES / "hoops.yaml"), "--sim", "--json"],
+        [
+            sys.executable,
+            "-m",
+            "navlab",
+            "fly",
+            str(EXAMPLES / "hoops.yaml"),
+            "--sim",
+            "--json",
+            "--no-record",
+        ],
         capture_output=True,
         text=True,
         timeout=180,

@@ -55,6 +55,7 @@ def test_ten_minutes_of_flight_do_not_leak(tmp_path: Path) -> None:
         [
             sys.executable, "-m", "navlab", "fly", str(tmp_path / "arena.yaml"), "--sim",
             "--mission", str(tmp_path / "soak.yaml"), "--max-seconds", "660", "--json",
+            "--no-record",  # 10 minutes at 120 fps would record gigabytes of images
         ],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,

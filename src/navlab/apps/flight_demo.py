@@ -20,15 +20,18 @@ from typing import Any, Literal
 import numpy as np
 from matplotlib.figure import Figure
 
+from navlab.apps.record import RecordChoice, publishing
+from navlab.apps.report import HOLD_SETTLE_S, trace_from_log
 from navlab.config import ArenaConfig, CameraConfig, DroneConfig, MarkerConfig
 from navlab.control.sample_time import sample_time_s
 from navlab.errors import InputError
 from navlab.files import write_atomic
 from navlab.missions import MissionEvent, MissionSpec
 from navlab.runtime.flight import Fault, FlightLog, fly_lockstep
-from navlab.runtime.flight_metrics import FlightMetrics, flight_metrics, hold_mask
+from navlab.runtime.flight_metrics import FlightMetrics, flight_metrics
 from navlab.sim.fleet import grid_positions
-from navlab.viz.figures import hold_figure, save_figure, steps_figure
+from navlab.viz.figures import save_figure
+from navlab.viz.report import flight_figures as demo_figures
 
 __all__ = [
     "HOLD_SETTLE_S",
@@ -40,10 +43,6 @@ __all__ = [
 ]
 
 DemoKind = Literal["hover", "waypoints"]
-
-HOLD_SETTLE_S = 3.0
-"""Seconds after a setpoint change (or the take-off) left out of the hold, s: the
-default of :func:`~navlab.runtime.flight_metrics.flight_metrics`, which the demos use."""
 
 
 def paper_arena(drones: int = 1) -> ArenaConfig:
@@ -163,6 +162,7 @@ def run_flight_demo(
     faults: tuple[Fault, ...] = (),
     progress: Callable[[float, float], None] | None = None,
     on_event: Callable[[int, MissionEvent], None] | None = None,
+    record: RecordChoice | None = None,
 ) -> FlightDemoResult:
     """Take off, fly the hover or the A/B/C waypoint mission, land; measure everything.
 
@@ -186,6 +186,8 @@ def run_flight_demo(
         Called with (simulated time, expected total) after each frame.
     on_event : callable, optional
         Called with (drone index, event) as each mission event happens.
+    record : RecordChoice, optional
+        Record the flight (``--record``) and/or show it live (``--live``).
 
     Raises
     ------
@@ -201,15 +203,17 @@ def run_flight_demo(
     starts = [d.start_m for d in arena.drones]
     missions = [spec.offset(s[0] - starts[0][0], s[1] - starts[0][1], 0.0) for s in starts]
     expected = spec.expected_duration_s()
-    log = fly_lockstep(
-        arena,
-        missions,
-        seed=seed,
-        faults=faults,
-        max_seconds=min(spec.max_duration_s + 15.0, 600.0),
-        progress=None if progress is None else (lambda t: progress(t, expected)),
-        on_event=on_event,
-    )
+    with publishing(record, arena=arena, command=f"navlab demo {kind}", seed=seed) as observer:
+        log = fly_lockstep(
+            arena,
+            missions,
+            seed=seed,
+            faults=faults,
+            max_seconds=min(spec.max_duration_s + 15.0, 600.0),
+            progress=None if progress is None else (lambda t: progress(t, expected)),
+            on_event=on_event,
+            observer=observer,
+        )
     metrics = tuple(flight_metrics(log, i, settle_s=HOLD_SETTLE_S) for i in range(log.n))
     latency = log.latency_ms()
     fps = arena.cameras[0].fps
@@ -238,11 +242,12 @@ def run_flight_demo(
 def flight_figures(kind: str, log: FlightLog, drone: int = 0) -> dict[str, Figure]:
     """The figures of a flight demo, by file name: ``hold.png`` (hover) or ``steps.png``.
 
-    The hold figure shows the true position minus the setpoint over the frames the hold
-    metrics use (:func:`~navlab.runtime.flight_metrics.hold_mask`, the same settling
-    time), so its RMS values are ``hold_rms_xy_m`` and ``hold_rms_z_m``. The steps figure
-    shows the setpoint, the truth and the estimate, with the firmware's take-off and land
-    shaded.
+    Drawn by :func:`navlab.viz.report.flight_figures` (as ``navlab report`` draws them
+    from a recording). The hold figure shows the true position minus the setpoint over
+    the frames the hold metrics use (:func:`~navlab.runtime.flight_metrics.hold_mask`,
+    the same settling time), so its RMS values are ``hold_rms_xy_m`` and
+    ``hold_rms_z_m``. The steps figure shows the setpoint, the truth and the estimate,
+    with the firmware's take-off and land shaded.
 
     Parameters
     ----------
@@ -251,18 +256,7 @@ def flight_figures(kind: str, log: FlightLog, drone: int = 0) -> dict[str, Figur
     drone : int
         Which drone to draw.
     """
-    t = log.t_s
-    truth = log.truth_m[:, drone]
-    sp = log.setpoint_m[:, drone]
-    phase = log.phase[:, drone]
-    if kind == "hover":
-        hold = hold_mask(t, sp, phase == "fly", HOLD_SETTLE_S)
-        return {"hold.png": hold_figure(t, truth - sp, hold, settle_s=HOLD_SETTLE_S)}
-    fig = steps_figure(
-        t, truth, sp, estimate_m=log.estimate_m[:, drone], phase=phase,
-        title="Waypoint steps A → B → C → A: setpoint, true position and estimate per axis",
-    )  # fmt: skip
-    return {"steps.png": fig}
+    return demo_figures(trace_from_log(kind, log, HOLD_SETTLE_S), drone)
 
 
 def _figures(kind: str, log: FlightLog, out: Path) -> list[Path]:

@@ -20,6 +20,7 @@ from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
 from navlab.apps.flight_demo import paper_arena, write_flight_log
+from navlab.apps.record import RecordChoice, publishing
 from navlab.config import ArenaConfig, DroneConfig, MarkerConfig
 from navlab.errors import InputError
 from navlab.missions import (
@@ -180,6 +181,7 @@ def run_formation_demo(
     progress: Callable[[float, float], None] | None = None,
     on_event: Callable[[int, MissionEvent], None] | None = None,
     dropout: float = 0.0,
+    record: RecordChoice | None = None,
 ) -> FormationDemoResult:
     """Plan and fly a formation in lockstep; measure identities, separation and error.
 
@@ -203,6 +205,8 @@ def run_formation_demo(
     dropout : float
         Probability that a marker is hidden in a frame (occlusions, missed detections):
         what tells the identity methods apart.
+    record : RecordChoice, optional
+        Record the flight (``--record``) and/or show it live (``--live``).
 
     Raises
     ------
@@ -231,15 +235,17 @@ def run_formation_demo(
     except FormationError as err:
         raise InputError(f"formation {pattern} with {n} drones: {err}") from err
     expected = plan.duration_s + 8.0
-    log = fly_lockstep(
-        arena,
-        plan.missions(),
-        seed=seed,
-        max_seconds=plan.duration_s + 45.0,
-        progress=None if progress is None else (lambda t: progress(t, expected)),
-        on_event=on_event,
-        dropout=dropout,
-    )
+    with publishing(record, arena=arena, command="navlab demo formation", seed=seed) as observer:
+        log = fly_lockstep(
+            arena,
+            plan.missions(),
+            seed=seed,
+            max_seconds=plan.duration_s + 45.0,
+            progress=None if progress is None else (lambda t: progress(t, expected)),
+            on_event=on_event,
+            dropout=dropout,
+            observer=observer,
+        )
     swaps = id_swaps(log.truth_m, log.observed_m)
     base, base_s = replay_nearest(starts, log.observations)
     base_swaps = id_swaps(log.truth_m, base)

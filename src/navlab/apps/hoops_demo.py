@@ -35,6 +35,7 @@ from navlab.apps.course import (
     survey_course,
 )
 from navlab.apps.flight_demo import paper_arena
+from navlab.apps.record import RecordChoice, publishing
 from navlab.config import ArenaConfig, DroneConfig
 from navlab.course import HoopConfig, ObstacleConfig, PlanSettings, TagConfig
 from navlab.errors import InputError
@@ -251,6 +252,7 @@ def run_hoops_demo(
     follow: FollowSpec | None = None,
     out: Path | None = None,
     progress: Callable[[float, float], None] | None = None,
+    record: RecordChoice | None = None,
 ) -> HoopsDemoResult:
     """Survey the tags, plan through the hoops, fly the path in lockstep, judge it.
 
@@ -269,6 +271,8 @@ def run_hoops_demo(
         Directory for the figures (top and side views of the plan and the flight).
     progress : callable, optional
         Called with the simulated time after each frame and the expected duration, s.
+    record : RecordChoice, optional
+        Record the flight (``--record``) and/or show it live (``--live``).
 
     Raises
     ------
@@ -292,13 +296,15 @@ def run_hoops_demo(
     path = hoops_path(plan, arena, survey, follow or COURSE_FOLLOW)
     mission = MissionSpec.along_path(path, name="hoops", takeoff_height_m=1.0)
     expected = mission.expected_duration_s()
-    log = fly_lockstep(
-        arena,
-        [mission],
-        seed=seed,
-        max_seconds=mission.max_duration_s,
-        progress=None if progress is None else (lambda t: progress(t, expected)),
-    )
+    with publishing(record, arena=arena, command="navlab demo hoops", seed=seed) as observer:
+        log = fly_lockstep(
+            arena,
+            [mission],
+            seed=seed,
+            max_seconds=mission.max_duration_s,
+            progress=None if progress is None else (lambda t: progress(t, expected)),
+            observer=observer,
+        )
     airborne = log.body_m[:, 0, 2] > 0.15
     judgement = judge_flight(arena, log.t_s, log.body_m[:, 0, :], airborne=airborne)
     figures: list[Path] = []

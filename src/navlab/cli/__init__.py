@@ -28,6 +28,8 @@ from navlab.cli import (
     fly,
     markers,
     plan,
+    replay,
+    report,
     sim,
     tune,
 )
@@ -86,6 +88,8 @@ app.command()(fly.fly)
 app.command()(tune.tune)
 app.command()(detect.detect)
 app.command()(plan.plan)
+app.command()(replay.replay)
+app.command()(report.report)
 app.command()(doctor.doctor)
 app.add_typer(sim.app, name="sim")
 app.add_typer(drone.app, name="drone")

@@ -15,6 +15,7 @@ import sys
 import threading
 import time
 from collections.abc import Callable, Iterator
+from pathlib import Path
 from types import FrameType
 from typing import TYPE_CHECKING, Annotated, Any, NoReturn
 
@@ -265,4 +266,76 @@ def _done(label: str, t: float, clock: str, start: float) -> None:
         f"[cyan]{label}:[/] done, {t:.1f} s{' ' + clock if clock else ''}"
         + (f" in {wall:.1f} s wall time" if clock else ""),
         highlight=False,
+    )
+
+
+# -- recording and live view (navlab fly, navlab demo) --------------------------------------
+RecordOption = Annotated[
+    Path | None,
+    typer.Option(
+        "--record",
+        help="Write the flight's MCAP recording here (Foxglove and the mcap library read it; "
+        "navlab replay and navlab report too).",
+    ),
+]
+RecordFramesFlag = Annotated[
+    bool,
+    typer.Option(
+        "--record-frames",
+        help="Also record every camera frame losslessly (640x480: about 250 kB per frame; "
+        "what navlab replay re-detects on).",
+    ),
+]
+RecordFormatOption = Annotated[
+    str,
+    typer.Option(
+        "--record-format",
+        help="mcap (Foxglove schemas, default) or ros2 (a rosbag2 directory, MCAP storage, "
+        "CDR, for ros2 bag).",
+    ),
+]
+LiveOption = Annotated[
+    str | None,
+    typer.Option(
+        "--live",
+        help="Serve a live Foxglove view on [HOST:]PORT (127.0.0.1 unless a host is given; "
+        "open ws://HOST:PORT in Foxglove or Lichtblick).",
+    ),
+]
+
+LiveImageHzOption = Annotated[
+    float,
+    typer.Option(
+        "--live-image-hz",
+        help="Camera images per second in the live view (the recording keeps every frame).",
+        callback=positive("--live-image-hz"),
+    ),
+]
+
+
+def record_choice(
+    record: Path | None,
+    live: str | None,
+    *,
+    frames: bool = False,
+    record_format: str = "mcap",
+    pace: bool = False,
+    live_image_hz: float = 10.0,
+) -> Any:
+    """The :class:`~navlab.apps.record.RecordChoice` of the recording and live-view flags."""
+    from navlab.apps.record import RecordChoice
+
+    if record_format not in ("mcap", "ros2"):
+        raise InputError(f"--record-format must be mcap or ros2, got {record_format!r}")
+    if record is None and (frames or record_format != "mcap"):
+        flag = "--record-frames" if frames else "--record-format"
+        raise InputError(f"{flag}: only with --record FILE")
+    return RecordChoice(
+        record,
+        live,
+        frames,
+        record_format,  # type: ignore[arg-type]
+        pace,
+        on_live=lambda url: say("live", f"{url} (open it in Foxglove or Lichtblick)"),
+        image_hz=live_image_hz,
     )

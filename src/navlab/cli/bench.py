@@ -256,3 +256,45 @@ def bench_plan(
         f"{s['length_ratio']['median']}, max {s['length_ratio']['max']} (target ≤ 1.05); "
         f"min clearance {s['min_clearance_m']} m; every hoop passed: {s['through_inside']}"
     )
+
+
+@app.command("live")
+def bench_live(
+    as_json: JsonFlag = False,
+    frames: Annotated[int, typer.Option("--frames", min=1, help="Frames per repeat.")] = 240,
+    repeats: Annotated[int, typer.Option("--repeats", min=1, help="Repeats (interleaved).")] = 3,
+) -> None:
+    """What the live view and the recording add to the loop per frame (medians, p95)."""
+    from navlab.apps.record import INSTALL_HINT, viz_available
+    from navlab.errors import InputError
+
+    def go() -> Any:
+        if not viz_available():
+            raise InputError(f"navlab bench live needs the live view extra: {INSTALL_HINT}")
+        from navlab.bench.live import bench_live as measure
+
+        return measure(
+            frames=frames,
+            repeats=repeats,
+            progress=None if as_json else lambda m: err_console.print(f"bench: {m}"),
+        )
+
+    result = run(go)
+    if as_json:
+        emit(result.to_json())
+        return
+    table = Table(title=f"loop time per frame at {result.fps:g} fps ({result.frames} frames each)")
+    for col in ("variant", "median", "p95", "added (median)", "added (p95)"):
+        table.add_column(col)
+    for name, row in result.loop_ms.items():
+        added = result.cost_ms.get(name)
+        table.add_row(
+            name, f"{row['median']:.3f} ms", f"{row['p95']:.3f} ms",
+            "" if added is None else f"{added['median']:+.3f} ms",
+            "" if added is None else f"{added['p95']:+.3f} ms",
+        )  # fmt: skip
+    err_console.print(table)
+    err_console.print(
+        f"viewer subscribed: {result.subscribed} ({result.messages} messages); "
+        f"steps dropped by the publisher: {result.dropped_steps}; target: live ≤ 0.2 ms"
+    )

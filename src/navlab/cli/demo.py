@@ -13,13 +13,19 @@ from rich.table import Table
 
 from navlab.cli._common import (
     JsonFlag,
+    LiveImageHzOption,
+    LiveOption,
     Progress,
+    RecordFormatOption,
+    RecordFramesFlag,
+    RecordOption,
     emit,
     ensure_kernels,
     err_console,
     event_phase,
     positive,
     progress,
+    record_choice,
     run,
     say,
 )
@@ -124,6 +130,11 @@ def demo(
     out: Annotated[
         Path, typer.Option("--out", help="Directory for figures, logs and metrics.json.")
     ] = Path("navlab-out"),
+    record: RecordOption = None,
+    record_frames: RecordFramesFlag = False,
+    record_format: RecordFormatOption = "mcap",
+    live: LiveOption = None,
+    live_image_hz: LiveImageHzOption = 10.0,
     as_json: JsonFlag = False,
 ) -> None:
     """Fly the paper's experiments against the built-in simulator (no hardware needed).
@@ -135,6 +146,8 @@ def demo(
     driving its line (--trials, --speed | --speed-range, --path). hoops: ArUco-located
     hoops, OMPL RRT* paths through them, flown and judged (--hoops, --planner). Writes
     OUT/metrics.json and, per demo, OUT/<demo>/ with figures and the flight log.
+    --record FILE writes the flight's MCAP recording and --live [HOST:]PORT shows it in
+    Foxglove as it flies, paced to real time (hover, waypoints, formation, hoops).
     """
     from navlab.apps import run_drift_demo, run_flight_demo, run_formation_demo, run_link_demo
     from navlab.config import load_arena
@@ -163,6 +176,21 @@ def demo(
                 if value is not None:
                     raise InputError(f"{flag} is for `navlab demo hoops`, not {name.value}")
         arena = None if config is None else load_arena(config)
+        choice = record_choice(
+            record,
+            live,
+            frames=record_frames,
+            record_format=record_format,
+            live_image_hz=live_image_hz,
+        )
+        recordable = (DemoName.hover, DemoName.waypoints, DemoName.formation, DemoName.hoops)
+        if choice.wanted and name not in recordable:
+            flag = "--record" if record is not None else "--live"
+            raise InputError(
+                f"{flag}: one flight at a time: demo hover, waypoints, formation or hoops, "
+                f"not {name.value}"
+            )
+        rec = choice if choice.wanted else None
         results: dict[str, Any] = {}
         if name == DemoName.hoops:
             from navlab.apps.hoops_demo import run_hoops_demo
@@ -176,6 +204,7 @@ def demo(
                     arena=arena,
                     out=out / "hoops",
                     progress=tick,
+                    record=rec,
                 )
             results["hoops"] = course.to_json()
             written.extend(course.figures)
@@ -235,6 +264,7 @@ def demo(
                     arena=arena,
                     progress=tick,
                     on_event=on_formation_event,
+                    record=rec,
                 )
             results["formation"] = formation.to_json()
             written.extend(formation.figures)
@@ -274,6 +304,7 @@ def demo(
                     seconds=seconds if kind == "hover" else None,
                     progress=tick,
                     on_event=on_event,
+                    record=rec,
                 )
             results[kind] = flight.to_json()
             written.extend(flight.figures)
@@ -281,6 +312,8 @@ def demo(
                 written.append(flight.log_path)
             if not as_json:
                 _print_flight_table(kind, results[kind])
+        if record is not None:
+            written.append(record)
         metrics = write_atomic(out / "metrics.json", json.dumps(results, indent=2))
         written.append(metrics)
         return results

@@ -9,6 +9,11 @@ import typer
 
 from navlab.cli._common import (
     JsonFlag,
+    LiveImageHzOption,
+    LiveOption,
+    RecordFormatOption,
+    RecordFramesFlag,
+    RecordOption,
     emit,
     ensure_kernels,
     err_console,
@@ -16,6 +21,7 @@ from navlab.cli._common import (
     event_phase,
     positive,
     progress,
+    record_choice,
     run,
     say,
 )
@@ -53,6 +59,17 @@ def fly(
             callback=positive("--sim-camera-stall"),
         ),
     ] = None,
+    out: Annotated[
+        Path, typer.Option("--out", help="Directory of the run's recording (see --record).")
+    ] = Path("navlab-out"),
+    record: RecordOption = None,
+    no_record: Annotated[
+        bool, typer.Option("--no-record", help="Do not record (default: OUT/flight-*.mcap).")
+    ] = False,
+    record_frames: RecordFramesFlag = False,
+    record_format: RecordFormatOption = "mcap",
+    live: LiveOption = None,
+    live_image_hz: LiveImageHzOption = 10.0,
     as_json: JsonFlag = False,
 ) -> None:
     """Fly a mission in real time: real drones from the arena file, or with --sim the virtual ones.
@@ -60,17 +77,42 @@ def fly(
     Events (armed, airborne, waypoints, landing, link lost/back, camera stalled) are
     printed as they happen. Ctrl-C lands every drone and disarms it; a second Ctrl-C,
     the e key or SIGUSR1 cuts every motor at once (emergency stop). An interrupted
-    flight exits with code 130.
+    flight exits with code 130. Every flight is recorded (MCAP, into --out unless
+    --record or --no-record says otherwise); --live serves it to Foxglove as it flies.
     """
     from navlab.errors import InputError
     from navlab.runtime.realtime import fly_realtime
 
     if camera_stall is not None and not sim:
         run(lambda: _refuse(InputError("--sim-camera-stall: only with --sim")))
+    if no_record and record is not None:
+        run(lambda: _refuse(InputError("--no-record: not with --record")))
     with flight_interrupts("landing every drone, then disarming") as irq:
 
         def go() -> Any:
             arena, missions, limit, expected = _plan(config, mission, seconds, sim, seed)
+            publisher = _publisher(
+                arena,
+                config,
+                out,
+                record,
+                no_record,
+                record_frames,
+                record_format,
+                live,
+                seed,
+                live_image_hz,
+            )
+            try:
+                return _fly(arena, missions, limit, expected, publisher)
+            finally:
+                if publisher is not None:
+                    publisher.close()
+                    path = getattr(publisher, "record_path", None)
+                    if path is not None:
+                        say("fly", f"recorded {path}")
+
+        def _fly(arena: Any, missions: Any, limit: float, expected: float, publisher: Any) -> Any:
             with progress("flying", enabled=True, clock="") as tick:
 
                 def on_event(i: int, e: MissionEvent) -> None:
@@ -90,14 +132,63 @@ def fly(
                     progress=lambda t: tick(t, expected),
                     on_event=on_event,
                     sim_camera_stall_s=camera_stall,
-                )
+                    observer=publisher,
+                ), publisher
 
-        result = run(go)
-    _report(result.to_json(), as_json=as_json)
+        result, publisher = run(go)
+    summary = result.to_json()
+    summary["recording"] = None
+    if publisher is not None:
+        summary["recording"] = str(publisher.record_path) if publisher.record_path else None
+        summary["recording_dropped_steps"] = publisher.dropped_steps
+    _report(summary, as_json=as_json)
 
 
 def _refuse(err: Exception) -> None:
     raise err
+
+
+def _publisher(
+    arena: Any,
+    config: Path,
+    out: Path,
+    record: Path | None,
+    no_record: bool,
+    frames: bool,
+    record_format: str,
+    live: str | None,
+    seed: int,
+    live_image_hz: float,
+) -> Any:
+    """The flight's recorder and live view; by default a new recording in ``out``."""
+    import sys
+
+    from navlab.apps.record import INSTALL_HINT, default_recording, open_publisher, viz_available
+
+    explicit = record is not None
+    if record is None and not no_record:
+        if viz_available() or record_format == "ros2":
+            suffix = "" if record_format == "mcap" else "-ros2"
+            record = default_recording(out, "flight")
+            if suffix:
+                record = record.with_name(record.stem + suffix)
+        else:
+            say("fly", f"not recording: the recording needs {INSTALL_HINT} (or pass --no-record)")
+    if not explicit and frames and record is None:
+        from navlab.errors import InputError
+
+        raise InputError("--record-frames: nothing is recorded (--no-record)")
+    choice = record_choice(
+        record, live, frames=frames, record_format=record_format, live_image_hz=live_image_hz
+    )
+    return open_publisher(
+        choice,
+        arena=arena,
+        command=" ".join(["navlab", *sys.argv[1:]]),
+        seed=seed,
+        lockstep=False,
+        arena_file=config,
+    )
 
 
 def _plan(

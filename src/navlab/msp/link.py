@@ -280,6 +280,15 @@ class DroneLink(LinkThreads):
         """The firmware family, as identified at connection (or ``assume_variant``)."""
         return self._session.variant
 
+    def set_rc_listener(self, listener: Callable[[float, RcCommand], None] | None) -> None:
+        """Call ``listener(t, rc)`` for every RC frame the writer sends (``t``: monotonic, s).
+
+        It runs on the writer's thread at the stream rate: it must only hand the values
+        on (a recorder's queue), never block.
+        """
+        with self._lock:
+            self._session.rc_listener = listener
+
     # -- commands -------------------------------------------------------------------
     def _disarmed(self) -> RcCommand:
         return RcCommand.disarmed(alt_hold=self.config.alt_hold, heading=self.config.heading)

@@ -28,6 +28,7 @@ from __future__ import annotations
 import logging
 import statistics
 from collections import deque
+from collections.abc import Callable
 from dataclasses import replace
 from typing import TYPE_CHECKING
 
@@ -128,6 +129,9 @@ class MspSession:
         self._probe_last = -float("inf")
         self._probe_next = 0
         self._rtts: deque[float] = deque(maxlen=10)  # about the last 0.5 s of probes
+        self.rc_listener: Callable[[float, RcCommand], None] | None = None
+        """Called with (time, command) for every RC frame a batch carries (a recorder's
+        hook: it runs on the writer's thread, so it must only hand the values on)."""
 
     # -- what to send ---------------------------------------------------------------
     def set_rc(self, rc: RcCommand) -> None:
@@ -254,6 +258,8 @@ class MspSession:
         """The bytes of one writer tick: RC frame, ≤ ``oneshot_per_cycle`` queued, telemetry."""
         cfg = self.config
         parts = [rc_frame(self.rc)] if cfg.stream_rc and self.rc_enabled else []
+        if parts and self.rc_listener is not None:
+            self.rc_listener(now, self.rc)
         requests = 0
         for frame, cmd in self._next_oneshots(cfg.oneshot_per_cycle):
             parts.append(frame)

@@ -13,6 +13,7 @@ Faults for tests and demos: a marker hidden from the camera, a link cut, a push.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import heapq
 import itertools
 import math
@@ -29,6 +30,7 @@ from navlab.estimate import PlatformConfig
 from navlab.missions import MissionEvent, MissionSpec
 from navlab.msp import LinkConfig, MspId
 from navlab.runtime.lockstep import SimTimeLink
+from navlab.runtime.observe import FlightObserver, Step
 from navlab.runtime.pipeline import (
     COMPUTE_STAGES,
     DroneCommand,
@@ -306,6 +308,7 @@ def fly_lockstep(
     on_event: Callable[[int, MissionEvent], None] | None = None,
     dropout: float = 0.0,
     linger_s: float = 0.0,
+    observer: FlightObserver | None = None,
 ) -> FlightLog:
     """Fly ``missions`` (one per drone) in the simulated arena until they end.
 
@@ -335,6 +338,9 @@ def fly_lockstep(
     linger_s : float
         Keep filming and recording this long after every mission has ended, s (a
         drone landed on the robot rides its deck meanwhile).
+    observer : FlightObserver, optional
+        Shown every step (frame, telemetry, result, truth) and every RC frame the
+        links send (a recorder, the live view).
     """
     params = params or arena.sim_params()
     render = render or arena.render_options()
@@ -350,7 +356,12 @@ def fly_lockstep(
     if not 0.0 <= dropout < 1.0:
         raise ValueError(f"dropout must be within [0, 1), got {dropout}")
     links = [SimTimeLink(world, i, link_config) for i in range(cfg.n)]
+    if observer is not None:
+        for i, link in enumerate(links):
+            link.session.rc_listener = functools.partial(observer.rc_sent, i)
     pipeline = Pipeline(cfg, missions, controllers=controllers)
+    if observer is not None:
+        observer.begin(cfg, missions)
     capture = capture_latency_s(camera.fps, render.exposure_s)
     period = 1.0 / camera.fps
     pending: list[tuple[float, int, int, DroneCommand]] = []
@@ -404,9 +415,11 @@ def fly_lockstep(
         truth = world.marker_positions().copy()
         _record_world(rec, world)
         image = renderer.render(scene, rng).image
-        result = pipeline.process(
-            Frame(image, k, t_frame, "sim"), [link.telemetry for link in links]
-        )
+        frame = Frame(image, k, t_frame, "sim")
+        telemetry = [link.telemetry for link in links]
+        result = pipeline.process(frame, telemetry)
+        if observer is not None:
+            observer.step(Step(frame, t_frame, None, tuple(telemetry), result, truth_m=truth))
         due = t_frame + capture + COMPUTE_ALLOWANCE_S
         for i, d in enumerate(result.drones):
             heapq.heappush(pending, (due, next(order), i, d.command))

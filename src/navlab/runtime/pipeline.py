@@ -151,6 +151,8 @@ class FrameResult:
         The landing platform's estimate at ``t_s`` (None: no platform, or not seen yet).
     platform_observed_m : ndarray of shape (3,) or None
         Its marker as located in this frame on the deck's plane, m (None: not seen).
+    markers : tuple of MarkerDetection
+        What the detector found in the frame, image pixels (``detections`` of them).
     """
 
     seq: int
@@ -162,6 +164,7 @@ class FrameResult:
     ambiguous: int = 0
     platform: PlatformState | None = None
     platform_observed_m: FloatArray | None = None
+    markers: tuple[MarkerDetection, ...] = ()
 
 
 class Pipeline:
@@ -216,6 +219,8 @@ class Pipeline:
             if controllers is not None
             else [PositionController(config.controller, heading=config.heading) for _ in missions]
         )
+        self.specs = tuple(missions)
+        """The missions flown, one per drone."""
         self.missions = [
             MissionRunner(m, config.safety, start_m=np.asarray(s, dtype=np.float64))
             for m, s in zip(missions, config.starts_m, strict=True)
@@ -297,6 +302,24 @@ class Pipeline:
         t0 = time.perf_counter()
         detections = self.detector.detect(frame.image)
         return self._step(frame.t_s, frame.seq, detections, telemetry, now_s=now_s, t0=t0)
+
+    def process_detections(
+        self,
+        t_s: float,
+        seq: int,
+        detections: Sequence[MarkerDetection],
+        telemetry: Sequence[Telemetry | None],
+        *,
+        now_s: float | None = None,
+    ) -> FrameResult:
+        """Run the loop on a frame's detections (the detector already ran: a replay).
+
+        The same as :meth:`process` after its detector stage, so a recording's
+        detections give the same result as its frame did.
+        """
+        return self._step(
+            t_s, seq, tuple(detections), telemetry, now_s=now_s, t0=time.perf_counter()
+        )
 
     def coast(
         self, t_s: float, telemetry: Sequence[Telemetry | None], *, now_s: float | None = None
@@ -420,6 +443,7 @@ class Pipeline:
             ambiguous,
             platform,
             platform_seen,
+            tuple(detections),
         )
 
     # -- internals ---------------------------------------------------------------------

@@ -41,8 +41,9 @@ from numpy.typing import NDArray
 from navlab.config import ArenaConfig
 from navlab.errors import InputError
 from navlab.missions import Action, EventKind, MissionEvent, MissionSpec
-from navlab.msp import DroneLink, LinkConfig, LinkHealth, Telemetry
+from navlab.msp import DroneLink, LinkConfig, LinkHealth, RcCommand, Telemetry
 from navlab.runtime.flight import flight_config, flight_link_config
+from navlab.runtime.observe import FlightObserver, Step
 from navlab.runtime.pipeline import (
     COMPUTE_STAGES,
     DroneController,
@@ -94,6 +95,7 @@ def fly_realtime(
     camera_timeout_s: float = 0.5,
     sim_camera_stall_s: float | None = None,
     source: FrameSource | None = None,
+    observer: FlightObserver | None = None,
 ) -> RealtimeResult:
     """Fly ``missions`` (one per drone) in real time, then land every drone.
 
@@ -135,6 +137,9 @@ def fly_realtime(
         rehearse a camera that stops delivering frames).
     source : FrameSource, optional
         Frames from here instead of the arena's camera (or the simulated one).
+    observer : FlightObserver, optional
+        Shown every step of the loop and every RC frame the links send (a recorder,
+        the live view); it must not block.
 
     Raises
     ------
@@ -213,6 +218,7 @@ def fly_realtime(
             controllers=controllers,
             on_event=on_event,
             camera_timeout_s=camera_timeout_s,
+            observer=observer,
         ).run()
     raise AssertionError("unreachable")  # pragma: no cover
 
@@ -238,8 +244,10 @@ class _Loop:
         controllers: Sequence[DroneController] | None,
         on_event: Callable[[int, MissionEvent], None] | None,
         camera_timeout_s: float,
+        observer: FlightObserver | None = None,
     ) -> None:
         self.cfg = cfg
+        self.observer = observer
         self.pipeline = Pipeline(cfg, missions, controllers=controllers)
         self.grabber = grabber
         self.links = links
@@ -305,6 +313,11 @@ class _Loop:
         last_t = -math.inf
         camera = self.grabber.source
         faulty: set[int] = set()
+        observer = self.observer
+        if observer is not None:
+            observer.begin(cfg, pipeline.specs)
+            for i, link in enumerate(links):
+                link.set_rc_listener(_shifted(observer, i, t0))
         while True:
             frame = self.grabber.get(tick_s)
             now = time.monotonic()
@@ -318,16 +331,19 @@ class _Loop:
             t_s = (now if frame is None else frame.t_s) - t0
             t_s = last_t = max(t_s, last_t)
             elapsed = now - t0
+            aborts: list[tuple[int, str]] = []
             if (self.stop.is_set() or elapsed > self.max_seconds) and aborted_at is None:
                 why = "stopped" if self.stop.is_set() else "time"
                 for i, c in enumerate(pipeline.abort(t_s, why)):
                     deliver(links[i], c)
                 aborted_at = elapsed
+                aborts.append((-1, why))
             healths = [link.health for link in links]  # one snapshot per link and tick
             for i, link in enumerate(links):
                 if healths[i].faults and i not in faulty and aborted_at is None:
                     faulty.add(i)  # the link cannot be trusted: land that drone, end its mission
                     deliver(link, pipeline.abort_drone(i, t_s, "link fault"))
+                    aborts.append((i, "link fault"))
             telemetry = [_relative(link.telemetry, t0) for link in links]
             if frame is None:
                 if not stalled and now - last_frame_t > self.camera_timeout_s:
@@ -336,7 +352,9 @@ class _Loop:
                     detail = f"no frame for {now - last_frame_t:.1f} s"
                     for i in range(len(links)):
                         self.note(i, MissionEvent(t_s, EventKind.CAMERA_STALLED, detail))
-                result = pipeline.coast(t_s, telemetry, now_s=elapsed)
+                local: Frame | None = None
+                now_s = elapsed
+                result = pipeline.coast(t_s, telemetry, now_s=now_s)
             else:
                 if stalled:
                     stalled = False
@@ -344,7 +362,8 @@ class _Loop:
                         self.note(i, MissionEvent(t_s, EventKind.CAMERA_BACK))
                 last_frame_t = now
                 local = Frame(frame.image, frame.seq, t_s, frame.source)
-                result = pipeline.process(local, telemetry, now_s=max(elapsed, t_s))
+                now_s = max(elapsed, t_s)
+                result = pipeline.process(local, telemetry, now_s=now_s)
                 frames += 1
             for i, d in enumerate(result.drones):
                 if i not in faulty or d.command.action != Action.CONTROL:
@@ -352,14 +371,31 @@ class _Loop:
                 for e in d.events:
                     self.note(i, e)
             self.watch_links(t_s, healths)
+            latency: list[float | None] = [None] * len(links)
             for i, h in enumerate(healths):
                 if h.rtt_s is not None:
-                    pipeline.set_link_latency(i, 0.5 * h.rtt_s)
+                    latency[i] = one_way = 0.5 * h.rtt_s
+                    pipeline.set_link_latency(i, one_way)
+            truth = camera.last_truth if isinstance(camera, SimulatedCamera) else None
+            if observer is not None:
+                observer.step(
+                    Step(
+                        local,
+                        t_s,
+                        now_s,
+                        tuple(telemetry),
+                        result,
+                        aborts=tuple(aborts),
+                        latency_after_s=tuple(latency),
+                        truth_m=truth,
+                        link_health=tuple(healths),
+                    )
+                )
             rec.add(
                 result.t_s,
                 est=[d.state.position_m for d in result.drones],
                 sp=[nan3 if d.setpoint_m is None else d.setpoint_m for d in result.drones],
-                truth=camera.last_truth if isinstance(camera, SimulatedCamera) else None,
+                truth=truth,
                 phases=[str(d.phase) for d in result.drones],
                 compute=[result.timing_s[s] for s in COMPUTE_STAGES],
             )
@@ -390,6 +426,15 @@ class _Loop:
             link_health=tuple(health),
             land_reason=tuple(m.land_reason for m in pipeline.missions),
         )
+
+
+def _shifted(observer: FlightObserver, i: int, t0: float) -> Callable[[float, RcCommand], None]:
+    """Drone ``i``'s RC frames to the observer, on the run's clock."""
+
+    def sent(t_s: float, rc: RcCommand) -> None:
+        observer.rc_sent(i, t_s - t0, rc)
+
+    return sent
 
 
 def _relative(telemetry: Telemetry, t0: float) -> Telemetry:

@@ -170,6 +170,7 @@ def hold_figure(
     *,
     settle_s: float = 3.0,
     title: str = "Position hold with external control (camera, Wi-Fi, PID)",
+    error_label: str = "true position",
 ) -> Figure:
     """Per-axis hold error over the hold window only, one panel per axis.
 
@@ -190,6 +191,8 @@ def hold_figure(
         The seconds after a setpoint change that ``hold`` leaves out, s (for the title).
     title : str
         First line of the title.
+    error_label : str
+        What the error is taken from ("true position", or "estimate" without truth).
     """
     t = np.asarray(t_s, dtype=np.float64)
     err = np.asarray(error_m, dtype=np.float64).reshape(-1, 3)
@@ -213,7 +216,7 @@ def hold_figure(
     else:
         window = "no hold window"
     fig.suptitle(
-        f"{title}\nerror = true position − setpoint, over the {window} (flying, setpoint "
+        f"{title}\nerror = {error_label} − setpoint, over the {window} (flying, setpoint "
         f"held ≥ {settle_s:g} s)\nRMS: horizontal {100.0 * rms_xy:.2f} cm, "
         f"vertical {100.0 * rms_z:.2f} cm"
     )
@@ -228,6 +231,7 @@ def steps_figure(
     estimate_m: ArrayLike | None = None,
     phase: ArrayLike | None = None,
     title: str = "Waypoint steps: setpoint, true position and estimate per axis",
+    position_label: str = "true position",
 ) -> Figure:
     """Position against setpoint per axis through a waypoint mission (the paper's A/B/C steps).
 
@@ -245,6 +249,8 @@ def steps_figure(
     phase : array_like of shape (T,), optional
         Mission phase per frame; the firmware's take-off and land are shaded.
     title : str
+    position_label : str
+        Legend of ``position_m`` ("estimate" when there is no truth).
     """
     t = np.asarray(t_s, dtype=np.float64)
     pos = np.asarray(position_m, dtype=np.float64).reshape(-1, 3)
@@ -256,7 +262,7 @@ def steps_figure(
     _shade_firmware(axes, t, phase)
     for k, (ax, name) in enumerate(zip(axes, "xyz", strict=False)):
         ax.plot(t, sp[:, k], color="black", linewidth=1.0, label="setpoint", zorder=2)
-        ax.plot(t, pos[:, k], color=f"C{k}", linewidth=1.0, label="true position", zorder=3)
+        ax.plot(t, pos[:, k], color=f"C{k}", linewidth=1.0, label=position_label, zorder=3)
         if est is not None:
             ax.plot(
                 t, est[:, k], color="black", linestyle=(0, (3, 3)), linewidth=1.2,
