@@ -139,7 +139,8 @@ def fly(
     summary = result.to_json()
     summary["recording"] = None
     if publisher is not None:
-        summary["recording"] = str(publisher.record_path) if publisher.record_path else None
+        path = getattr(publisher, "record_path", None)
+        summary["recording"] = None if path is None else str(Path(path).resolve())
         summary["recording_dropped_steps"] = publisher.dropped_steps
     _report(summary, as_json=as_json)
 

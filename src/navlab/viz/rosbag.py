@@ -346,6 +346,8 @@ class RosbagRecorder:
         if queue_steps < 1:
             raise ValueError(f"queue_steps must be >= 1, got {queue_steps}")
         self.path = Path(path)
+        self.record_path = self.path
+        """Where the bag is written (as a publisher's recording is named)."""
         self.frames = frames
         self.jpeg_quality = jpeg_quality
         self.block = block
