@@ -24,7 +24,8 @@ from navlab.msp import RcCommand
 from navlab.runtime.flight import FlightLog, flight_config, fly_lockstep
 from navlab.runtime.observe import FlightObserver, Step
 from navlab.runtime.pipeline import FlightConfig
-from navlab.viz.rosbag import RC_LABEL, STORE, RosbagRecorder, quaternion_from_matrix
+from navlab.viz.pose import quaternion_from_matrix
+from navlab.viz.rosbag import RC_LABEL, STORE, RosbagRecorder
 
 SECONDS = 3.0  # simulated s: 361 frames at 120 fps, ~135 RC frames
 LINK_HZ = 45.0

@@ -13,11 +13,11 @@ from scipy.spatial.transform import Rotation
 from navlab.apps.hoops_demo import hoops_arena
 from navlab.vision import project_points
 from navlab.vision.detection import MarkerDetection
+from navlab.viz.pose import quaternion_from_matrix
 from navlab.viz.scene import (
     DroneView,
     drone_entities,
     image_annotations,
-    quaternion_from_matrix,
     scene_setup,
     static_entities,
     transforms,
@@ -37,9 +37,8 @@ def _pb(msg: Any) -> Any:
 @pytest.mark.parametrize("seed", range(6))
 def test_quaternions_match_scipy_for_any_rotation(seed: int) -> None:
     r = Rotation.random(random_state=seed)
-    q = _pb(quaternion_from_matrix(r.as_matrix()))
+    got = np.array(quaternion_from_matrix(r.as_matrix()))
     want = r.as_quat()  # x, y, z, w
-    got = np.array([q.x, q.y, q.z, q.w])
     assert np.allclose(got, want, atol=1e-12) or np.allclose(got, -want, atol=1e-12)
 
 

@@ -79,6 +79,7 @@ from navlab.runtime.observe import Step
 from navlab.runtime.pipeline import COMPUTE_STAGES, FlightConfig
 from navlab.viz import scene
 from navlab.viz.codec import to_json
+from navlab.viz.pose import HeadingTracker, yaw_quaternion
 from navlab.viz.recording import RECORDING_FORMAT
 
 __all__ = ["FlightPublisher", "PublishOptions", "outputs_record", "step_record"]
@@ -322,7 +323,7 @@ class FlightPublisher:
         self._last_scene = -math.inf
         self._last_static = -math.inf
         self._trails: list[collections.deque[tuple[float, np.ndarray]]] = []
-        self._heading0: list[float | None] = []
+        self._headings = HeadingTracker(())
         self._tel_t: list[float] = []
         self._wall0: float | None = None
 
@@ -337,7 +338,7 @@ class FlightPublisher:
         self._config = config
         n = config.n
         self._trails = [collections.deque() for _ in range(n)]
-        self._heading0 = [None] * n
+        self._headings = HeadingTracker(config.headings_rad)
         self._tel_t = [-math.inf] * n
         if self._setup is None:
             self._setup = scene.SceneSetup(config.camera)
@@ -431,21 +432,6 @@ class FlightPublisher:
             for sink in self._sinks():
                 sink.json(f"/drone{i}/rc", "rc").log(msg, log_time=self._ns(t_s))
 
-    def _yaws(self, step: Step) -> list[float]:
-        assert self._config is not None
-        out = []
-        for i, tel in enumerate(step.telemetry):
-            yaw = self._config.headings_rad[i]
-            if tel is not None and tel.attitude is not None:
-                h = tel.attitude.value.heading_rad
-                if self._heading0[i] is None:
-                    self._heading0[i] = h
-                h0 = self._heading0[i]
-                assert h0 is not None
-                yaw -= h - h0  # telemetry heading turns clockwise
-            out.append(yaw)
-        return out
-
     def _views(self, step: Step, yaws: list[float], *, trails: bool = False) -> list[Any]:
         return [
             scene.DroneView(
@@ -468,7 +454,7 @@ class FlightPublisher:
         t_ns = self._ns(step.t_s)
         ts = scene.stamp(t_ns)
         rec, live = self._rec, self._live
-        yaws = self._yaws(step)
+        yaws = self._headings.yaws(step.telemetry)
         if rec is not None and rec.step is not None:
             rec.step.log(_dumps(step_record(step)), log_time=t_ns)
         image_live = step.t_s >= self._last_image + 1.0 / opts.image_hz - 1e-9
@@ -528,11 +514,11 @@ class FlightPublisher:
         truth = None if step.truth_m is None else np.asarray(step.truth_m)
         for i, d in enumerate(r.drones):
             p = d.state.position_m
+            qx, qy, qz, qw = yaw_quaternion(yaws[i])
             pose = PoseInFrame(
                 timestamp=ts, frame_id="world",
                 pose=Pose(position=Vector3(x=float(p[0]), y=float(p[1]), z=float(p[2])),
-                          orientation=Quaternion(x=0.0, y=0.0, z=math.sin(0.5 * yaws[i]),
-                                                 w=math.cos(0.5 * yaws[i]))),
+                          orientation=Quaternion(x=qx, y=qy, z=qz, w=qw)),
             )  # fmt: skip
             state: dict[str, Any] = {
                 "t_s": step.t_s,

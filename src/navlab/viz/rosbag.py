@@ -89,8 +89,9 @@ from navlab.msp import RcCommand, Telemetry
 from navlab.vision.camera import CameraModel
 from navlab.vision.sources import Frame
 from navlab.viz.codec import to_json
+from navlab.viz.pose import HeadingTracker, quaternion_from_matrix, yaw_quaternion
 
-__all__ = ["RC_LABEL", "STORE", "RosbagRecorder", "camera_info", "quaternion_from_matrix"]
+__all__ = ["RC_LABEL", "STORE", "RosbagRecorder", "camera_info"]
 
 # The messages (rosbags' dataclasses of the ROS 2 Kilted definitions).
 Time = _ros.builtin_interfaces__msg__Time
@@ -201,45 +202,8 @@ def _vector(v: FloatArray) -> Vector3:
 
 
 def _yaw_quaternion(yaw_rad: float) -> Quaternion:
-    return Quaternion(x=0.0, y=0.0, z=math.sin(0.5 * yaw_rad), w=math.cos(0.5 * yaw_rad))
-
-
-def quaternion_from_matrix(r: FloatArray) -> tuple[float, float, float, float]:
-    """The unit quaternion of a rotation matrix.
-
-    Parameters
-    ----------
-    r : ndarray of shape (3, 3)
-        A rotation matrix.
-
-    Returns
-    -------
-    (x, y, z, w) : tuple of float
-        The quaternion, ``w`` ≥ 0.
-
-    Examples
-    --------
-    >>> quaternion_from_matrix(np.diag([1.0, -1.0, -1.0]))  # half a turn about x
-    (1.0, 0.0, 0.0, 0.0)
-    """
-    m = np.asarray(r, dtype=np.float64)
-    tr = float(np.trace(m))
-    if tr > 0.0:
-        s = 2.0 * math.sqrt(tr + 1.0)
-        q = (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, 0.25 * s
-    else:
-        k = int(np.argmax(np.diag(m)))
-        i, j = (k + 1) % 3, (k + 2) % 3
-        s = 2.0 * math.sqrt(max(1.0 + m[k, k] - m[i, i] - m[j, j], 0.0))
-        v = [0.0, 0.0, 0.0]
-        v[k] = 0.25 * s
-        v[i] = (m[i, k] + m[k, i]) / s
-        v[j] = (m[j, k] + m[k, j]) / s
-        q = v[0], v[1], v[2], (m[j, i] - m[i, j]) / s
-    x, y, z, w = (float(c) for c in q)
-    n = math.sqrt(x * x + y * y + z * z + w * w)
-    sign = -1.0 if w < 0.0 else 1.0
-    return sign * x / n + 0.0, sign * y / n + 0.0, sign * z / n + 0.0, sign * w / n + 0.0
+    x, y, z, w = yaw_quaternion(yaw_rad)
+    return Quaternion(x=x, y=y, z=z, w=w)
 
 
 def _covariances(state: DroneState, yaw_rad: float) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -373,7 +337,7 @@ class RosbagRecorder:
         self._config: _Config | None = None
         self._closed = False
         self._last_info = -math.inf
-        self._heading0: list[float | None] = []
+        self._headings = HeadingTracker(())
         self.dropped_steps = 0
         """Steps dropped because the writing thread was behind."""
         self.recorded_steps = 0
@@ -394,7 +358,7 @@ class RosbagRecorder:
         if self._writer is None or self._thread is not None:
             return
         self._config = config
-        self._heading0 = [None] * config.n
+        self._headings = HeadingTracker(config.headings_rad)
         w = self._writer
         w.set_custom_data("navlab.version", navlab.__version__)
         w.set_custom_data("navlab.drones", str(config.n))
@@ -511,22 +475,6 @@ class RosbagRecorder:
                 if self.failed_rc == 1:
                     _log.exception("recording an RC frame failed (further failures counted)")
 
-    def _yaws(self, step: _Step) -> list[float]:
-        """Each drone's heading: its start heading turned by its heading telemetry, rad."""
-        assert self._config is not None
-        out = []
-        for i in range(len(step.result.drones)):
-            yaw = float(self._config.headings_rad[i])
-            tel = step.telemetry[i] if i < len(step.telemetry) else None
-            if tel is not None and tel.attitude is not None:
-                h = tel.attitude.value.heading_rad
-                h0 = self._heading0[i]
-                if h0 is None:
-                    h0 = self._heading0[i] = h
-                yaw -= h - h0  # telemetry heading turns clockwise
-            out.append(yaw)
-        return out
-
     def _record(self, step: _Step) -> None:
         assert self._config is not None
         cam = self._config.camera
@@ -536,7 +484,7 @@ class RosbagRecorder:
         if step.t_s >= self._last_info + 1.0 - 1e-9:
             self._last_info = step.t_s
             self._write("/camera/camera_info", _INFO, camera_info(cam, t_ns), t_ns)
-        yaws = self._yaws(step)
+        yaws = self._headings.yaws(step.telemetry)
         transforms = [_camera_transform(cam, t_ns)]
         for i, d in enumerate(step.result.drones):
             p = np.asarray(d.state.position_m, dtype=np.float64)

@@ -45,6 +45,7 @@ from numpy.typing import NDArray
 from navlab.config import ArenaConfig
 from navlab.vision import CameraModel, project_points
 from navlab.vision.detection import MarkerDetection
+from navlab.viz.pose import quaternion_from_matrix, yaw_quaternion
 
 __all__ = [
     "DroneView",
@@ -52,7 +53,6 @@ __all__ = [
     "camera_calibration",
     "drone_entities",
     "image_annotations",
-    "quaternion_from_matrix",
     "scene_setup",
     "stamp",
     "static_entities",
@@ -169,7 +169,8 @@ def _point(p: Sequence[float] | FloatArray) -> Point3:
 
 
 def _yaw_q(yaw: float) -> Quaternion:
-    return Quaternion(x=0.0, y=0.0, z=math.sin(0.5 * yaw), w=math.cos(0.5 * yaw))
+    x, y, z, w = yaw_quaternion(yaw)
+    return Quaternion(x=x, y=y, z=z, w=w)
 
 
 def _pose(p: Sequence[float] | FloatArray, q: Quaternion | None = None) -> Pose:
@@ -177,25 +178,9 @@ def _pose(p: Sequence[float] | FloatArray, q: Quaternion | None = None) -> Pose:
     return Pose(position=v, orientation=q or Quaternion(x=0.0, y=0.0, z=0.0, w=1.0))
 
 
-def quaternion_from_matrix(r: FloatArray) -> Quaternion:
-    """The unit quaternion of a 3×3 rotation matrix (Shepperd's method)."""
-    m = np.asarray(r, dtype=np.float64)
-    tr = float(np.trace(m))
-    if tr > 0.0:
-        s = 2.0 * math.sqrt(tr + 1.0)
-        w, x = 0.25 * s, (m[2, 1] - m[1, 2]) / s
-        y, z = (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s
-    else:
-        k = int(np.argmax(np.diag(m)))
-        i, j = (k + 1) % 3, (k + 2) % 3
-        s = 2.0 * math.sqrt(max(1.0 + m[k, k] - m[i, i] - m[j, j], 1e-12))
-        q = [0.0, 0.0, 0.0]
-        q[k] = 0.25 * s
-        q[i] = (m[i, k] + m[k, i]) / s
-        q[j] = (m[j, k] + m[k, j]) / s
-        w = (m[j, i] - m[i, j]) / s
-        x, y, z = q
-    return Quaternion(x=float(x), y=float(y), z=float(z), w=float(w))
+def _quaternion(r: FloatArray) -> Quaternion:
+    x, y, z, w = quaternion_from_matrix(r)
+    return Quaternion(x=x, y=y, z=z, w=w)
 
 
 def _footprint(camera: CameraModel) -> FloatArray:
@@ -355,7 +340,7 @@ def transforms(camera: CameraModel, drones: Sequence[DroneView], t_ns: int) -> F
         FrameTransform(
             timestamp=ts, parent_frame_id="world", child_frame_id="camera",
             translation=Vector3(x=float(c[0]), y=float(c[1]), z=float(c[2])),
-            rotation=quaternion_from_matrix(camera.world_T_camera[:3, :3]),
+            rotation=_quaternion(camera.world_T_camera[:3, :3]),
         )
     ]  # fmt: skip
     for i, d in enumerate(drones):
