@@ -133,3 +133,17 @@ def test_a_truncated_recording_that_holds_nothing_is_one_message_and_exit_2(
     cut.write_bytes(hover[0].read_bytes()[:40])  # the magic and part of the header
     assert "not a navlab recording" in _one_error(navlab_main("replay", str(cut)))
     assert "not a navlab recording" in _one_error(navlab_main("report", str(cut)))
+
+
+def test_fly_without_the_viz_extra_flies_unrecorded_and_says_so(
+    navlab_main: Callable[..., Ran], monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    from navlab.apps import record
+
+    monkeypatch.setattr(record, "viz_available", lambda: False)
+    ran = navlab_main("fly", str(EXAMPLES / "sim.yaml"), "--sim", "--max-seconds", "2",
+                      "--out", str(tmp_path), "--json")  # fmt: skip
+    assert ran.code == 0, ran.err
+    assert 'not recording: the recording needs pip install "navlab[viz]"' in ran.err
+    assert json.loads(ran.out)["recording"] is None
+    assert list(tmp_path.iterdir()) == []
