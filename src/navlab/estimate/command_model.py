@@ -24,7 +24,10 @@ The chain, with the firmware's facts (Magis/MagisV2 defaults):
 
 A loop takes the input only once the marker has been missing for ``coast_after_s``
 (:class:`CommandModelConfig`): for a missed detection or two, constant velocity is the
-better guess.
+better guess. And only while the drone is under position control: on neutral sticks
+(a safety hold, the firmware's own take-off and landing) it moves with its trim and the
+air, which the filter's velocity has measured and this model cannot see (drones leaving
+the image at take-off were estimated worse with it; 50 drones came 0.245 m close).
 
 Not modelled, because nothing on the ground knows them: the accelerometer's level
 error (the controller's integrator carries its trim, ≈ 0.17 m/s² per degree), air

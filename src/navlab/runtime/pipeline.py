@@ -625,11 +625,14 @@ class Pipeline:
 
         The input of a coasting filter: the sticks sent, through the firmware's angle
         mode and the airframe's drag at the estimated velocity. None (constant velocity)
-        without a command model, while the drone is not airborne, or until its marker
-        has been missing for the model's ``coast_after_s`` (``since_camera_s``, s).
+        without a command model, unless the drone is under position control (a drone on
+        neutral sticks, holding for safety or in the firmware's own take-off and landing,
+        moves with its trim and the air, which the model cannot see and the filter's
+        velocity has measured), or until its marker has been missing for the model's
+        ``coast_after_s`` (``since_camera_s``, s).
         """
         models = self.command_models
-        if models is None or not self._airborne(i):
+        if models is None or self._last_action[i] != Action.CONTROL:
             return None
         if not since_camera_s >= models[i].config.coast_after_s:
             return None
