@@ -16,7 +16,7 @@ from tests.recordings import record_hover
 @pytest.fixture(scope="module")
 def with_frames(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, FlightLog]:
     path = tmp_path_factory.mktemp("replay") / "frames.mcap"
-    log, _ = record_hover(path, frames=True)
+    log, _ = record_hover(path, frames=True, max_seconds=3.5)  # raw frames: keep the file small
     return path, log
 
 

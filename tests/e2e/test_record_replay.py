@@ -18,13 +18,13 @@ EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 
 def _arena(tmp_path: Path) -> tuple[Path, Path]:
-    """examples/sim.yaml filmed at 30 fps (a small recording) and a 3 s hover."""
+    """examples/sim.yaml filmed at 30 fps (a small recording) and a 1 s hover."""
     arena = yaml.safe_load((EXAMPLES / "sim.yaml").read_text())
     arena["cameras"][0]["fps"] = 30
     path = tmp_path / "arena.yaml"
     path.write_text(yaml.safe_dump(arena))
     mission = yaml.safe_load((EXAMPLES / "missions" / "hover.yaml").read_text())
-    mission["hover_s"] = 3.0
+    mission["hover_s"] = 1.0  # raw frames are 350 kB each: a short flight
     (tmp_path / "hover.yaml").write_text(yaml.safe_dump(mission))
     return path, tmp_path / "hover.yaml"
 

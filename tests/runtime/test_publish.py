@@ -19,7 +19,7 @@ from tests.recordings import record_hover
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, FlightLog]:
     path = tmp_path_factory.mktemp("rec") / "hover.mcap"
-    log, pub = record_hover(path, frames=True)
+    log, pub = record_hover(path, frames=True, max_seconds=3.5)  # raw frames: keep the file small
     assert pub.dropped_steps == 0
     assert pub.failed_steps == 0
     return path, log

@@ -26,8 +26,9 @@ from navlab.runtime.observe import FlightObserver, Step
 from navlab.runtime.pipeline import FlightConfig
 from navlab.viz.pose import quaternion_from_matrix
 from navlab.viz.rosbag import RC_LABEL, STORE, RosbagRecorder
+from tests.recordings import small_arena
 
-SECONDS = 3.0  # simulated s: 361 frames at 120 fps, ~135 RC frames
+SECONDS = 3.0  # simulated s: 91 frames at 30 fps (raw frames kept small), ~135 RC frames
 LINK_HZ = 45.0
 TS = get_typestore(STORE)
 
@@ -78,7 +79,7 @@ def flight(tmp_path_factory: pytest.TempPathFactory) -> _Flight:
     recs = {k: RosbagRecorder(p, frames=k, block=True) for k, p in bags.items()}
     tee = _Tee([recs[True], recs[False]])
     mission = MissionSpec.hover((0.0, 0.0, 1.0), seconds=1.0)
-    log = fly_lockstep(paper_arena(), [mission], seed=1, observer=tee, max_seconds=SECONDS)
+    log = fly_lockstep(small_arena(), [mission], seed=1, observer=tee, max_seconds=SECONDS)
     for rec in recs.values():
         rec.close()
     return _Flight(log, tee, bags, recs)
